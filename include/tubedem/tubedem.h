@@ -1,0 +1,16 @@
+/*
+ * tubedem/tubedem.h - the umbrella header: include this one.
+ *
+ * tubedem simulates bendable tubes (copper and PVC pipes, plant stems,
+ * straw, fibres) with the discrete element model of Leblicq, Vanmaercke,
+ * Ramon and Saeys, "Discrete element modelling of bendable tubes",
+ * Int. J. Mech. Sci. (2015). See README.md and docs/model.md.
+ */
+#ifndef TUBEDEM_TUBEDEM_H
+#define TUBEDEM_TUBEDEM_H
+
+#include "tubedem/version.h"
+#include "tubedem/base.h"
+#include "tubedem/joint_law.h"
+
+#endif /* TUBEDEM_TUBEDEM_H */
