@@ -1,0 +1,291 @@
+# tubedem: discrete element simulation of bendable tubes (an embeddable C11 library).
+#
+#   cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release
+#   cmake --build build/release -j2
+#   (cd build/release && ctest --output-on-failure)
+#   cmake --install build/release --prefix /some/prefix
+#
+# The whole CI sequence (release + sanitizer builds, ABI check, install and
+# examples against the installed package) is `bash scripts/test.sh`.
+cmake_minimum_required(VERSION 3.16)
+
+# The version has one source: include/tubedem/version.h (zstd's discipline).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/tubedem/version.h" _tubedem_version_lines
+     REGEX "^#define[ \t]+TUBEDEM_VERSION_(MAJOR|MINOR|PATCH)[ \t]+[0-9]+")
+foreach(_part MAJOR MINOR PATCH)
+  set(_tubedem_v_${_part} "")
+  foreach(_line IN LISTS _tubedem_version_lines)
+    if(_line MATCHES "^#define[ \t]+TUBEDEM_VERSION_${_part}[ \t]+([0-9]+)")
+      set(_tubedem_v_${_part} "${CMAKE_MATCH_1}")
+    endif()
+  endforeach()
+  if(_tubedem_v_${_part} STREQUAL "")
+    message(FATAL_ERROR "include/tubedem/version.h has no TUBEDEM_VERSION_${_part} line")
+  endif()
+endforeach()
+
+project(tubedem
+  VERSION "${_tubedem_v_MAJOR}.${_tubedem_v_MINOR}.${_tubedem_v_PATCH}"
+  DESCRIPTION "Discrete element simulation of bendable tubes"
+  LANGUAGES C)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  set(TUBEDEM_IS_TOP_LEVEL ON)
+else()
+  set(TUBEDEM_IS_TOP_LEVEL OFF)
+endif()
+
+# Used by tests/, examples/ and bench/ (correct also when tubedem is a
+# subdirectory of a host project).
+set(TUBEDEM_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+set(TUBEDEM_BINARY_DIR "${CMAKE_CURRENT_BINARY_DIR}")
+
+option(TUBEDEM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(TUBEDEM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TUBEDEM_OPENMP "Use OpenMP inside the library when the compiler offers it" ON)
+option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/)" ${TUBEDEM_IS_TOP_LEVEL})
+option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
+option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
+
+# Single-config generators: Release unless told otherwise.
+get_property(_tubedem_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
+if(TUBEDEM_IS_TOP_LEVEL AND NOT _tubedem_multi_config AND NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (Debug, Release, RelWithDebInfo, MinSizeRel)" FORCE)
+endif()
+
+# Release carries DWARF (-g) so that abidw can read the ABI of the optimised
+# library (scripts/abi-check.sh). Only replaces CMake's own default, never a
+# value the user chose.
+if(TUBEDEM_IS_TOP_LEVEL AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang"
+   AND CMAKE_C_FLAGS_RELEASE STREQUAL "-O3 -DNDEBUG")
+  set(CMAKE_C_FLAGS_RELEASE "-O2 -g -DNDEBUG" CACHE STRING
+      "Flags used by the C compiler during Release builds (tubedem: -g for abidw)" FORCE)
+endif()
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(TUBEDEM_IS_TOP_LEVEL)
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# Sanitizers apply to every target in this tree (library, tests, examples,
+# bench, CLI), compile and link alike.
+if(TUBEDEM_SANITIZE)
+  set(_tubedem_san_flags -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  add_compile_options(${_tubedem_san_flags})
+  add_link_options(${_tubedem_san_flags})
+endif()
+
+# Warning flags for tubedem's own targets (the library, and the in-tree tests,
+# examples, bench and CLI call this too). Not exported: a user's project
+# chooses its own warnings.
+function(tubedem_target_warnings target)
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE
+      -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes)
+    if(TUBEDEM_WERROR)
+      target_compile_options(${target} PRIVATE -Werror)
+    endif()
+  elseif(MSVC)
+    target_compile_options(${target} PRIVATE /W4)
+    if(TUBEDEM_WERROR)
+      target_compile_options(${target} PRIVATE /WX)
+    endif()
+  endif()
+endfunction()
+
+# ---------------------------------------------------------------------------
+# The library
+# ---------------------------------------------------------------------------
+# Everything under src/ except src/cli/ (the command-line program).
+file(GLOB_RECURSE _tubedem_all_sources CONFIGURE_DEPENDS
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/*.c")
+set(TUBEDEM_LIB_SOURCES "")
+foreach(_src IN LISTS _tubedem_all_sources)
+  file(RELATIVE_PATH _rel "${CMAKE_CURRENT_SOURCE_DIR}/src" "${_src}")
+  if(NOT _rel MATCHES "^cli/")
+    list(APPEND TUBEDEM_LIB_SOURCES "${_src}")
+  endif()
+endforeach()
+if(NOT TUBEDEM_LIB_SOURCES)
+  message(FATAL_ERROR "tubedem: no library sources (src/**/*.c outside src/cli/)")
+endif()
+
+set(TUBEDEM_OPENMP_USED OFF)
+if(TUBEDEM_OPENMP)
+  find_package(OpenMP COMPONENTS C)
+  if(OpenMP_C_FOUND)
+    set(TUBEDEM_OPENMP_USED ON)
+  endif()
+endif()
+
+if(UNIX)
+  set(TUBEDEM_LIBM m)
+else()
+  set(TUBEDEM_LIBM "")
+endif()
+
+# SONAME: 0.MINOR while in 0.x, MAJOR from 1.0 on (see version.h).
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(TUBEDEM_SOVERSION "${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}")
+else()
+  set(TUBEDEM_SOVERSION "${PROJECT_VERSION_MAJOR}")
+endif()
+
+add_library(tubedem_shared SHARED ${TUBEDEM_LIB_SOURCES})
+add_library(tubedem_static STATIC ${TUBEDEM_LIB_SOURCES})
+add_library(tubedem::tubedem ALIAS tubedem_shared)
+add_library(tubedem::tubedem_static ALIAS tubedem_static)
+
+foreach(_t tubedem_shared tubedem_static)
+  target_include_directories(${_t}
+    PUBLIC
+      "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>"
+      "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>"
+    PRIVATE
+      "${CMAKE_CURRENT_SOURCE_DIR}/src")
+  target_compile_definitions(${_t} PRIVATE TUBEDEM_BUILDING)
+  set_target_properties(${_t} PROPERTIES
+    OUTPUT_NAME tubedem
+    C_STANDARD 11
+    C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF
+    C_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  tubedem_target_warnings(${_t})
+  if(TUBEDEM_OPENMP_USED)
+    target_link_libraries(${_t} PRIVATE OpenMP::OpenMP_C)
+  endif()
+endforeach()
+
+target_compile_definitions(tubedem_shared PUBLIC TUBEDEM_SHARED)
+set_target_properties(tubedem_shared PROPERTIES
+  EXPORT_NAME tubedem
+  VERSION "${PROJECT_VERSION}"
+  SOVERSION "${TUBEDEM_SOVERSION}")
+target_link_libraries(tubedem_shared PRIVATE ${TUBEDEM_LIBM})
+
+# PIC so that a host can link the static library into its own shared object
+# (a plug-in, a Python extension).
+set_target_properties(tubedem_static PROPERTIES
+  EXPORT_NAME tubedem_static
+  POSITION_INDEPENDENT_CODE ON)
+if(WIN32)
+  # tubedem.lib is the shared library's import library there.
+  set_target_properties(tubedem_static PROPERTIES OUTPUT_NAME tubedem_static)
+endif()
+target_link_libraries(tubedem_static PUBLIC ${TUBEDEM_LIBM})
+
+# ---------------------------------------------------------------------------
+# The command-line program (src/cli/*.c), if it exists
+# ---------------------------------------------------------------------------
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
+  file(GLOB _tubedem_cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.c")
+  if(_tubedem_cli_sources)
+    add_executable(tubedem_cli ${_tubedem_cli_sources})
+    set_target_properties(tubedem_cli PROPERTIES
+      OUTPUT_NAME tubedem
+      C_STANDARD 11
+      C_STANDARD_REQUIRED ON
+      C_EXTENSIONS OFF)
+    target_link_libraries(tubedem_cli PRIVATE tubedem::tubedem ${TUBEDEM_LIBM})
+    tubedem_target_warnings(tubedem_cli)
+    # The installed program finds the installed library wherever the prefix is.
+    file(RELATIVE_PATH _tubedem_bin_to_lib
+         "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
+    if(APPLE)
+      set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "@loader_path/${_tubedem_bin_to_lib}")
+    elseif(UNIX)
+      set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${_tubedem_bin_to_lib}")
+    endif()
+    install(TARGETS tubedem_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  endif()
+endif()
+
+# ---------------------------------------------------------------------------
+# Install: headers, libraries, CMake package, pkg-config file
+# ---------------------------------------------------------------------------
+set(TUBEDEM_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/tubedem")
+
+install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/include/tubedem"
+        DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}"
+        FILES_MATCHING PATTERN "*.h")
+
+install(TARGETS tubedem_shared tubedem_static
+  EXPORT tubedemTargets
+  RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}"
+  LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+
+install(EXPORT tubedemTargets
+  NAMESPACE tubedem::
+  FILE tubedemTargets.cmake
+  DESTINATION "${TUBEDEM_CMAKE_DIR}")
+
+configure_package_config_file(
+  "${CMAKE_CURRENT_SOURCE_DIR}/cmake/tubedemConfig.cmake.in"
+  "${CMAKE_CURRENT_BINARY_DIR}/tubedemConfig.cmake"
+  INSTALL_DESTINATION "${TUBEDEM_CMAKE_DIR}")
+write_basic_package_version_file(
+  "${CMAKE_CURRENT_BINARY_DIR}/tubedemConfigVersion.cmake"
+  VERSION "${PROJECT_VERSION}"
+  COMPATIBILITY SameMinorVersion)
+install(FILES
+  "${CMAKE_CURRENT_BINARY_DIR}/tubedemConfig.cmake"
+  "${CMAKE_CURRENT_BINARY_DIR}/tubedemConfigVersion.cmake"
+  DESTINATION "${TUBEDEM_CMAKE_DIR}")
+
+# tubedem.pc is relocatable: its prefix is found from the .pc file's own
+# location, so `cmake --install --prefix DIR` gives a correct file in DIR.
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(TUBEDEM_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+  set(TUBEDEM_PC_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
+else()
+  file(RELATIVE_PATH _tubedem_pc_up
+       "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "${CMAKE_INSTALL_PREFIX}")
+  string(REGEX REPLACE "/$" "" _tubedem_pc_up "${_tubedem_pc_up}")
+  set(TUBEDEM_PC_PREFIX "\${pcfiledir}/${_tubedem_pc_up}")
+  set(TUBEDEM_PC_LIBDIR "\${prefix}/${CMAKE_INSTALL_LIBDIR}")
+endif()
+if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+  set(TUBEDEM_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+else()
+  set(TUBEDEM_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+endif()
+# Static linking (pkg-config --static) also needs the OpenMP runtime.
+set(TUBEDEM_PC_LIBS_PRIVATE "-lm")
+if(TUBEDEM_OPENMP_USED AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  string(REPLACE ";" " " _tubedem_omp_flags "${OpenMP_C_FLAGS}")
+  set(TUBEDEM_PC_LIBS_PRIVATE "${TUBEDEM_PC_LIBS_PRIVATE} ${_tubedem_omp_flags}")
+endif()
+configure_file("${CMAKE_CURRENT_SOURCE_DIR}/tubedem.pc.in"
+               "${CMAKE_CURRENT_BINARY_DIR}/tubedem.pc" @ONLY)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/tubedem.pc"
+        DESTINATION "${CMAKE_INSTALL_LIBDIR}/pkgconfig")
+
+# ---------------------------------------------------------------------------
+# Tests, examples, benchmarks
+# ---------------------------------------------------------------------------
+if(TUBEDEM_BUILD_TESTS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt")
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(TUBEDEM_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")
+  add_subdirectory(examples)
+endif()
+
+if(TUBEDEM_BUILD_BENCH AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()
+
+if(TUBEDEM_IS_TOP_LEVEL)
+  message(STATUS "tubedem ${PROJECT_VERSION} (SONAME libtubedem.so.${TUBEDEM_SOVERSION}), "
+                 "build type '${CMAKE_BUILD_TYPE}', OpenMP ${TUBEDEM_OPENMP_USED}, "
+                 "sanitizers ${TUBEDEM_SANITIZE}, -Werror ${TUBEDEM_WERROR}")
+endif()
