@@ -1,0 +1,13 @@
+/* Internal: allocation through an optional user allocator. */
+#ifndef TUBEDEM_ALLOC_H
+#define TUBEDEM_ALLOC_H
+
+#include "tubedem/base.h"
+
+/* Copy *src (or the default allocator when src is NULL or has no alloc). */
+void td_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src);
+/* Zeroed, 64-byte aligned memory, or NULL. size 0 gives NULL. */
+void *td_alloc(const tubedem_allocator *a, size_t size);
+void td_free(const tubedem_allocator *a, void *p, size_t size);
+
+#endif

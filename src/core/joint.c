@@ -1,0 +1,336 @@
+/*
+ * The joint kernel: kinematics of two disks, the mapping of a generalised
+ * moment to torques, the def's own spring-dampers, and the law objects.
+ *
+ * Why a rotation-vector formulation: a law's energy is a function of the
+ * relative rotation phi = log(R_a^T R_b). A world rotation d(theta) of body B
+ * changes phi by J_l(phi)^-1 R_a^T d(theta) (left Jacobian of SO(3)), so the
+ * torque that derives exactly from E(phi) is -R_a J_l^-T dE/dphi on B and its
+ * opposite on A. Exact derivation is what lets an undamped tube conserve
+ * energy and an elastic law do zero work around a closed loop; the two equal
+ * and opposite couples balance angular momentum exactly.
+ */
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/check.h"
+#include "core/mathx.h"
+#include "tubedem/joint_law.h"
+
+/* Size of tubedem_joint_def in its first release; older callers are refused
+ * below this, newer (longer) ones are read up to what we know. */
+#define TD_JOINT_DEF_V1_SIZE sizeof(tubedem_joint_def)
+
+struct tubedem_joint_law {
+  const tubedem_joint_law_type *type;
+  tubedem_allocator alloc;
+  void *params; /* params_size bytes, 64-byte aligned */
+};
+
+tubedem_status tubedem_joint_def_init(tubedem_joint_def *def, size_t struct_size)
+{
+  if (!def || struct_size < TD_JOINT_DEF_V1_SIZE)
+    return TUBEDEM_E_INVALID;
+  tubedem_joint_def d;
+  memset(&d, 0, sizeof d);
+  d.struct_size = sizeof d;
+  d.outer_radius = 0.005;
+  d.wall = 0.0005;
+  d.segment_length = 0.03;
+  d.n_springs = 20;
+  memcpy(def, &d, sizeof d);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_joint_def_check(const tubedem_joint_def *def, tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "joint def", def));
+  if (def->struct_size < TD_JOINT_DEF_V1_SIZE)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "joint def struct_size = %zu: expected >= %zu (call tubedem_joint_def_init)",
+                             def->struct_size, TD_JOINT_DEF_V1_SIZE);
+  TD_TRY(td_check_pos(err, "outer_radius", def->outer_radius, "m"));
+  TD_TRY(td_check_pos(err, "wall", def->wall, "m"));
+  if (!(def->wall < def->outer_radius))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "wall = %g m: expected less than outer_radius = %g m (a wall thicker "
+                             "than the radius leaves no bore)",
+                             def->wall, def->outer_radius);
+  TD_TRY(td_check_pos(err, "segment_length", def->segment_length, "m"));
+  if (def->n_springs < 1)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "n_springs = %d: expected >= 1", def->n_springs);
+  TD_TRY(td_check_nonneg(err, "k_trans", def->k_trans, "N/m"));
+  TD_TRY(td_check_nonneg(err, "c_trans", def->c_trans, "N s/m"));
+  TD_TRY(td_check_nonneg(err, "k_twist", def->k_twist, "N m/rad"));
+  TD_TRY(td_check_nonneg(err, "c_twist", def->c_twist, "N m s/rad"));
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+/* [phi]x as a row-major matrix */
+static void skew(double *k, const double *p)
+{
+  k[0] = 0;     k[1] = -p[2]; k[2] = p[1];
+  k[3] = p[2];  k[4] = 0;     k[5] = -p[0];
+  k[6] = -p[1]; k[7] = p[0];  k[8] = 0;
+}
+
+void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joint_kinematics *kin)
+{
+  double qa_c[4], qrel[4], ra[9];
+  kin->input = in;
+  q_conj(qa_c, in->rot_a);
+  q_mul(qrel, qa_c, in->rot_b);
+  q_log(kin->rotvec, qrel);
+  q_to_mat(ra, in->rot_a);
+
+  /* c of J_l^-1 = I - K/2 + c K^2, c = (1 - (a/2) cot(a/2)) / a^2; its series
+   * below a = 1e-3 keeps c accurate where the closed form cancels. */
+  double a2 = v3_dot(kin->rotvec, kin->rotvec);
+  double c;
+  if (a2 < 1e-6) {
+    c = 1.0 / 12.0 + a2 / 720.0;
+  } else {
+    double a = sqrt(a2);
+    c = (1.0 - 0.5 * a / tan(0.5 * a)) / a2;
+  }
+  double k[9], k2[9];
+  skew(k, kin->rotvec);
+  m3_mul(k2, k, k);
+
+  double wrel[3], wrel_a[3];
+  v3_sub(wrel, in->omega_b, in->omega_a);
+  m3t_mul_v(wrel_a, ra, wrel);
+  /* d(phi)/dt = J_l^-1 R_a^T (omega_b - omega_a) */
+  double jinv[9], jinvt[9];
+  for (int i = 0; i < 9; i++) {
+    double id = (i % 4 == 0) ? 1.0 : 0.0;
+    jinv[i] = id - 0.5 * k[i] + c * k2[i];
+    jinvt[i] = id + 0.5 * k[i] + c * k2[i];
+  }
+  m3_mul_v(kin->rotvec_rate, jinv, wrel_a);
+  m3_mul(kin->torque_map, ra, jinvt);
+
+  kin->bend[0] = kin->rotvec[0];
+  kin->bend[1] = kin->rotvec[1];
+  kin->bend_rate[0] = kin->rotvec_rate[0];
+  kin->bend_rate[1] = kin->rotvec_rate[1];
+  kin->alpha = hypot(kin->bend[0], kin->bend[1]);
+  if (kin->alpha > 0) {
+    /* beta_hat x z = (beta_y, -beta_x) / alpha: where the springs close up */
+    kin->compress_dir[0] = kin->bend[1] / kin->alpha;
+    kin->compress_dir[1] = -kin->bend[0] / kin->alpha;
+  } else {
+    kin->compress_dir[0] = 1.0;
+    kin->compress_dir[1] = 0.0;
+  }
+}
+
+void tubedem_joint_apply_moment(const tubedem_joint_kinematics *kin, const double m[3],
+                                tubedem_joint_output *out)
+{
+  double t[3];
+  m3_mul_v(t, kin->torque_map, m);
+  v3_axpy(out->torque_b, -1.0, t);
+  v3_axpy(out->torque_a, 1.0, t);
+  v3_axpy(out->moment, 1.0, m);
+}
+
+/* The def's translational spring-damper acts at the midpoint m of the disk
+ * centres on the relative velocity of the two bodies' material points there:
+ * that keeps the pair's force central to one point (angular momentum balanced)
+ * and makes the damper's power -c|w|^2 exactly. */
+static void common_springs(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
+                           tubedem_joint_output *out)
+{
+  const tubedem_joint_input *in = kin->input;
+  if (def->k_trans > 0 || def->c_trans > 0) {
+    double u[3], mid[3], ra[3], rb[3], va[3], vb[3], w[3], f[3], t[3];
+    v3_sub(u, in->pos_b, in->pos_a);
+    v3_add(mid, in->pos_a, in->pos_b);
+    v3_scale(mid, mid, 0.5);
+    v3_sub(ra, mid, in->pos_a);
+    v3_sub(rb, mid, in->pos_b);
+    v3_cross(va, in->omega_a, ra);
+    v3_add(va, va, in->vel_a);
+    v3_cross(vb, in->omega_b, rb);
+    v3_add(vb, vb, in->vel_b);
+    v3_sub(w, vb, va);
+    for (int i = 0; i < 3; i++)
+      f[i] = -def->k_trans * u[i] - def->c_trans * w[i];
+    v3_axpy(out->force_b, 1.0, f);
+    v3_axpy(out->force_a, -1.0, f);
+    v3_cross(t, rb, f);
+    v3_axpy(out->torque_b, 1.0, t);
+    v3_cross(t, ra, f);
+    v3_axpy(out->torque_a, -1.0, t);
+    out->energy += 0.5 * def->k_trans * v3_dot(u, u);
+  }
+  if (def->k_twist > 0 || def->c_twist > 0) {
+    double m[3] = {0, 0, def->k_twist * kin->rotvec[2] + def->c_twist * kin->rotvec_rate[2]};
+    tubedem_joint_apply_moment(kin, m, out);
+    out->energy += 0.5 * def->k_twist * kin->rotvec[2] * kin->rotvec[2];
+  }
+}
+
+static int output_finite(const tubedem_joint_output *o)
+{
+  return v3_finite(o->force_a) && v3_finite(o->force_b) && v3_finite(o->torque_a) &&
+         v3_finite(o->torque_b) && isfinite(o->energy) && isfinite(o->delta);
+}
+
+/* Kinematics are computed in blocks on the stack so that the law sees many
+ * joints per call without the kernel allocating. */
+enum { TD_KIN_BLOCK = 32 };
+
+tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubedem_joint_def *def,
+                                      size_t count, const tubedem_joint_input *input,
+                                      const void *state_in, void *state_out,
+                                      tubedem_joint_output *out)
+{
+  if (!law || !def || (count > 0 && (!input || !out)))
+    return TUBEDEM_E_INVALID;
+  const tubedem_joint_law_type *type = law->type;
+  size_t ss = type->state_size;
+  if (ss > 0 && count > 0 && (!state_in || !state_out))
+    return TUBEDEM_E_INVALID;
+
+  int finite = 1;
+  tubedem_joint_kinematics kin[TD_KIN_BLOCK];
+  for (size_t start = 0; start < count; start += TD_KIN_BLOCK) {
+    size_t n = count - start < TD_KIN_BLOCK ? count - start : TD_KIN_BLOCK;
+    for (size_t i = 0; i < n; i++) {
+      tubedem_joint_kinematics_compute(&input[start + i], &kin[i]);
+      memset(&out[start + i], 0, sizeof out[0]);
+    }
+    const void *sin_ = ss ? (const char *)state_in + start * ss : NULL;
+    void *sout = ss ? (char *)state_out + start * ss : NULL;
+    type->evaluate(law->params, def, n, kin, sin_, sout, &out[start]);
+    for (size_t i = 0; i < n; i++) {
+      tubedem_joint_output *o = &out[start + i];
+      common_springs(def, &kin[i], o);
+      o->bend_moment = hypot(o->moment[0], o->moment[1]);
+      finite &= output_finite(o);
+    }
+  }
+  return finite ? TUBEDEM_OK : TUBEDEM_E_NUMERIC;
+}
+
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, const void *params,
+                                        const tubedem_allocator *alloc, tubedem_joint_law **out,
+                                        tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "type", type));
+  TD_TRY(td_check_null(err, "out", out));
+  if (type->struct_size < sizeof(tubedem_joint_law_type) || type->abi_version != TUBEDEM_JOINT_LAW_ABI)
+    return tubedem_error_set(err, TUBEDEM_E_ABI,
+                             "joint law type: struct_size = %zu, abi_version = %u: expected "
+                             "struct_size >= %zu and abi_version = %u",
+                             type->struct_size, (unsigned)type->abi_version,
+                             sizeof(tubedem_joint_law_type), (unsigned)TUBEDEM_JOINT_LAW_ABI);
+  if (!type->name || !type->check || !type->evaluate)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "joint law type '%s': name, check and evaluate are required",
+                             type->name ? type->name : "(no name)");
+  if (type->state_size > 0 && !type->init_state)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "joint law type '%s': state_size = %zu needs init_state", type->name,
+                             type->state_size);
+  if (type->params_size > 0)
+    TD_TRY(td_check_null(err, "params", params));
+  tubedem_status s = type->check(params, NULL, err);
+  if (s != TUBEDEM_OK)
+    return s;
+
+  tubedem_allocator a;
+  td_alloc_init(&a, alloc);
+  tubedem_joint_law *law = td_alloc(&a, sizeof *law);
+  if (!law)
+    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law: out of memory");
+  law->type = type;
+  law->alloc = a;
+  if (type->params_size > 0) {
+    law->params = td_alloc(&a, type->params_size);
+    if (!law->params) {
+      td_free(&a, law, sizeof *law);
+      return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law parameters: out of memory");
+    }
+    memcpy(law->params, params, type->params_size);
+  }
+  *out = law;
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+void tubedem_joint_law_destroy(tubedem_joint_law *law)
+{
+  if (!law)
+    return;
+  if (law->type->destroy && law->params)
+    law->type->destroy(law->params);
+  tubedem_allocator a = law->alloc;
+  td_free(&a, law->params, law->type->params_size);
+  td_free(&a, law, sizeof *law);
+}
+
+const tubedem_joint_law_type *tubedem_joint_law_get_type(const tubedem_joint_law *law)
+{
+  return law ? law->type : NULL;
+}
+
+const void *tubedem_joint_law_params(const tubedem_joint_law *law) { return law ? law->params : NULL; }
+
+size_t tubedem_joint_law_state_size(const tubedem_joint_law *law)
+{
+  return law ? law->type->state_size : 0;
+}
+
+const char *tubedem_joint_law_name(const tubedem_joint_law *law) { return law ? law->type->name : NULL; }
+
+tubedem_status tubedem_joint_law_check_def(const tubedem_joint_law *law, const tubedem_joint_def *def,
+                                           tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "law", law));
+  TD_TRY(tubedem_joint_def_check(def, err));
+  return law->type->check(law->params, def, err);
+}
+
+tubedem_status tubedem_joint_law_init_states(const tubedem_joint_law *law, const tubedem_joint_def *def,
+                                             size_t count, void *states)
+{
+  if (!law || !def)
+    return TUBEDEM_E_INVALID;
+  size_t ss = law->type->state_size;
+  if (ss == 0)
+    return TUBEDEM_OK;
+  if (!states)
+    return TUBEDEM_E_INVALID;
+  for (size_t i = 0; i < count; i++)
+    law->type->init_state(law->params, def, (char *)states + i * ss);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_joint_law_stiffness_bound(const tubedem_joint_law *law,
+                                                 const tubedem_joint_def *def, double *k_rot,
+                                                 double *c_rot)
+{
+  if (!law || !def || !k_rot || !c_rot)
+    return TUBEDEM_E_INVALID;
+  if (!law->type->stiffness_bound)
+    return TUBEDEM_E_UNSUPPORTED;
+  law->type->stiffness_bound(law->params, def, k_rot, c_rot);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_joint_law_springs(const tubedem_joint_law *law, const tubedem_joint_def *def,
+                                         const void *state, const double beta[2], double *xy)
+{
+  if (!law || !def || !beta || !xy || (law->type->state_size > 0 && !state))
+    return TUBEDEM_E_INVALID;
+  if (!law->type->springs)
+    return TUBEDEM_E_UNSUPPORTED;
+  law->type->springs(law->params, def, state, beta, xy);
+  return TUBEDEM_OK;
+}

@@ -1,0 +1,109 @@
+/* Internal 3-vector and quaternion helpers. Quaternions are (w, x, y, z). */
+#ifndef TUBEDEM_MATHX_H
+#define TUBEDEM_MATHX_H
+
+#include <math.h>
+
+#define TD_PI 3.14159265358979323846
+
+static inline void v3_set(double *r, double x, double y, double z) { r[0] = x; r[1] = y; r[2] = z; }
+static inline void v3_copy(double *r, const double *a) { r[0] = a[0]; r[1] = a[1]; r[2] = a[2]; }
+static inline double v3_dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static inline double v3_norm(const double *a) { return sqrt(v3_dot(a, a)); }
+static inline void v3_add(double *r, const double *a, const double *b)
+{
+  r[0] = a[0] + b[0]; r[1] = a[1] + b[1]; r[2] = a[2] + b[2];
+}
+static inline void v3_sub(double *r, const double *a, const double *b)
+{
+  r[0] = a[0] - b[0]; r[1] = a[1] - b[1]; r[2] = a[2] - b[2];
+}
+static inline void v3_scale(double *r, const double *a, double s) { r[0] = a[0] * s; r[1] = a[1] * s; r[2] = a[2] * s; }
+/* r += s * a */
+static inline void v3_axpy(double *r, double s, const double *a) { r[0] += s * a[0]; r[1] += s * a[1]; r[2] += s * a[2]; }
+static inline void v3_cross(double *r, const double *a, const double *b)
+{
+  double x = a[1] * b[2] - a[2] * b[1];
+  double y = a[2] * b[0] - a[0] * b[2];
+  double z = a[0] * b[1] - a[1] * b[0];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+static inline int v3_finite(const double *a) { return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]); }
+
+/* r = a * b (Hamilton product) */
+static inline void q_mul(double *r, const double *a, const double *b)
+{
+  double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+  double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+  double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+  r[0] = w; r[1] = x; r[2] = y; r[3] = z;
+}
+static inline void q_conj(double *r, const double *a) { r[0] = a[0]; r[1] = -a[1]; r[2] = -a[2]; r[3] = -a[3]; }
+static inline double q_norm(const double *q) { return sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]); }
+static inline void q_normalize(double *q)
+{
+  double n = q_norm(q);
+  q[0] /= n; q[1] /= n; q[2] /= n; q[3] /= n;
+}
+
+/* Row-major rotation matrix of a unit quaternion (body to world). */
+static inline void q_to_mat(double *m, const double *q)
+{
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  m[0] = 1 - 2 * (y * y + z * z); m[1] = 2 * (x * y - w * z);     m[2] = 2 * (x * z + w * y);
+  m[3] = 2 * (x * y + w * z);     m[4] = 1 - 2 * (x * x + z * z); m[5] = 2 * (y * z - w * x);
+  m[6] = 2 * (x * z - w * y);     m[7] = 2 * (y * z + w * x);     m[8] = 1 - 2 * (x * x + y * y);
+}
+static inline void m3_mul_v(double *r, const double *m, const double *v)
+{
+  double x = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
+  double y = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
+  double z = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+static inline void m3t_mul_v(double *r, const double *m, const double *v)
+{
+  double x = m[0] * v[0] + m[3] * v[1] + m[6] * v[2];
+  double y = m[1] * v[0] + m[4] * v[1] + m[7] * v[2];
+  double z = m[2] * v[0] + m[5] * v[1] + m[8] * v[2];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+static inline void m3_mul(double *r, const double *a, const double *b)
+{
+  double t[9];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+  for (int k = 0; k < 9; k++) r[k] = t[k];
+}
+/* Rotate v by unit quaternion q: r = q v q^* */
+static inline void q_rotate(double *r, const double *q, const double *v)
+{
+  double m[9];
+  q_to_mat(m, q);
+  m3_mul_v(r, m, v);
+}
+
+/* Rotation vector of a unit quaternion, taking the short way (|phi| <= pi). */
+static inline void q_log(double *phi, const double *q)
+{
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  if (w < 0) { w = -w; x = -x; y = -y; z = -z; }
+  double s = sqrt(x * x + y * y + z * z);
+  /* 2 atan2(s, w) / s, with its series near s = 0 so that tiny rotations keep
+   * full relative precision. */
+  double k = (s < 1e-8) ? 2.0 / w * (1.0 - s * s / (3.0 * w * w)) : 2.0 * atan2(s, w) / s;
+  phi[0] = k * x; phi[1] = k * y; phi[2] = k * z;
+}
+
+/* Unit quaternion of rotation vector phi. */
+static inline void q_exp(double *q, const double *phi)
+{
+  double a = v3_norm(phi);
+  double h = 0.5 * a;
+  double s = (a < 1e-8) ? 0.5 * (1.0 - h * h / 6.0) : sin(h) / a;
+  q[0] = cos(h); q[1] = s * phi[0]; q[2] = s * phi[1]; q[3] = s * phi[2];
+}
+
+#endif
