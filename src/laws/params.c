@@ -1,0 +1,120 @@
+/* Parameters of the built-in laws, their checks, and the closed forms of
+ * Eq. 6 (ovalisation) and Eqs. 10-14 (flattening by buckling). */
+#include <math.h>
+#include <string.h>
+
+#include "core/check.h"
+#include "core/mathx.h"
+#include "laws/section.h"
+
+#define TD_DEG (TD_PI / 180.0)
+
+tubedem_status tubedem_bending_params_init(tubedem_bending_params *p, size_t struct_size)
+{
+  if (!p || struct_size < sizeof *p)
+    return TUBEDEM_E_INVALID;
+  memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->kb = 0.945e6;
+  p->cb = 0.0;
+  p->p_ov = 0.0029;
+  p->theta_b = 1.21 * TD_DEG;
+  p->b = 112.4;
+  p->theta_b2 = 2.13 * TD_DEG;
+  p->b2 = 0.0176;
+  p->pivot = TUBEDEM_PIVOT_CENTROID;
+  return TUBEDEM_OK;
+}
+
+tubedem_status td_bending_check(const void *params, const tubedem_joint_def *def, int features,
+                                int min_springs, int spring_multiple, tubedem_error *err)
+{
+  const tubedem_bending_params *p = params;
+  TD_TRY(td_check_null(err, "params", p));
+  if (p->struct_size < sizeof *p)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "params struct_size = %zu: expected >= %zu (call "
+                             "tubedem_bending_params_init)",
+                             p->struct_size, sizeof *p);
+  TD_TRY(td_check_nonneg(err, "kb", p->kb, "N/m"));
+  TD_TRY(td_check_nonneg(err, "cb", p->cb, "N s/m"));
+  if (features & TD_SEC_OVAL)
+    TD_TRY(td_check_nonneg(err, "p_ov", p->p_ov, "1/m^2"));
+  if (features & TD_SEC_BUCKLE) {
+    TD_TRY(td_check_nonneg(err, "theta_b", p->theta_b, "rad"));
+    TD_TRY(td_check_pos(err, "b", p->b, "rad/rad"));
+    TD_TRY(td_check_pos(err, "theta_b2", p->theta_b2, "rad"));
+    TD_TRY(td_check_pos(err, "b2", p->b2, "rad"));
+    if (!(p->theta_b2 > p->theta_b))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "theta_b2 = %g rad: expected > theta_b = %g rad (Eq. 11 follows Eq. 10)",
+                               p->theta_b2, p->theta_b);
+    double span = p->b * (p->theta_b2 - p->theta_b);
+    if (!(span < TD_PI))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "b (theta_b2 - theta_b) = %g: expected < pi, where Eq. 10 still "
+                               "rises (b = %g, theta_b = %g rad, theta_b2 = %g rad)",
+                               span, p->b, p->theta_b, p->theta_b2);
+    if (p->pivot != TUBEDEM_PIVOT_CENTROID && p->pivot != TUBEDEM_PIVOT_CENTRE)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "pivot = %d: expected TUBEDEM_PIVOT_CENTROID (0) or "
+                               "TUBEDEM_PIVOT_CENTRE (1)",
+                               p->pivot);
+  }
+  if (def) {
+    TD_TRY(tubedem_joint_def_check(def, err));
+    if (def->n_springs < min_springs || def->n_springs % spring_multiple != 0 ||
+        def->n_springs > 4096)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "n_springs = %d: this law needs a multiple of %d between %d and 4096",
+                               def->n_springs, spring_multiple, min_springs);
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+double tubedem_ovalisation_xi(double p_ov, const tubedem_joint_def *def, double d_max)
+{
+  if (!def)
+    return NAN;
+  double r = def->outer_radius, s = def->segment_length;
+  double xi = p_ov * r * r * d_max * d_max / (s * s);
+  return xi < 1.0 ? xi : 1.0;
+}
+
+double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joint_def *def,
+                              double theta)
+{
+  if (!p || !def)
+    return NAN;
+  double r = def->outer_radius;
+  double cap = 2.0 * r - 2.0 * def->wall;
+  double d;
+  if (!(theta > p->theta_b)) {
+    d = 0.0;
+  } else if (theta <= p->theta_b2) {
+    d = r * (1.0 - cos(p->b * (theta - p->theta_b))); /* Eq. 10 */
+  } else {
+    double x = p->b * (p->theta_b2 - p->theta_b);
+    double d_b2 = r * (1.0 - cos(x));
+    double slope = r * p->b * sin(x);                                     /* d delta / d theta */
+    double a2 = (p->theta_b2 + p->b2) * (p->theta_b2 + p->b2) / p->b2 * slope; /* Eq. 13 */
+    double c2 = d_b2 - a2 * p->theta_b2 / (p->theta_b2 + p->b2);          /* Eq. 14 */
+    d = a2 * theta / (theta + p->b2) + c2;                                /* Eq. 11 */
+  }
+  return d < cap ? d : cap;
+}
+
+const tubedem_joint_law_type *tubedem_joint_law_type_find(const char *name)
+{
+  if (!name)
+    return NULL;
+  const tubedem_joint_law_type *all[] = {tubedem_joint_law_type_linear(),
+                                         tubedem_joint_law_type_ovalisation(),
+                                         tubedem_joint_law_type_buckling(),
+                                         tubedem_joint_law_type_combined()};
+  for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+    if (strcmp(all[i]->name, name) == 0)
+      return all[i];
+  return NULL;
+}

@@ -1,0 +1,241 @@
+/*
+ * The spring section of a joint, shared by the four built-in laws.
+ *
+ * N springs sit at radius r and body angles 2 pi i / N. Bent by beta, spring
+ * i at reconfigured position q_i (relative to the pivot) deforms by
+ * d_i = beta . (z x q_i) (compression positive) and pushes back with
+ * kb d_i + cb d_i'. The generalised moment is m = kb A beta + cb A beta',
+ * A = sum (z x q_i)(z x q_i)^T, the springs' second-moment tensor.
+ *
+ * Reconfiguration (Sec. 2.1-2.2): ovalisation (Eq. 6) moves spring (x, y),
+ * with y along the current most-compressed direction, to (x (1 + xi),
+ * y (1 - xi)); it is recomputed from the circle every call, so it is
+ * elastic. Buckling then moves every spring whose coordinate along the
+ * stored flattening direction exceeds r - delta down to the chord r - delta;
+ * delta is the largest flattening reached (plastic memory, never decreases).
+ *
+ * Without flattening the reconfigured section is symmetric about both axes
+ * and A has the closed form (N r^2 / 2) diag((1 - xi)^2, (1 + xi)^2) in the
+ * (bending axis, compressed direction) frame for any N >= 3; that path is
+ * exact, isotropic and cheaper than the sum.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "core/mathx.h"
+#include "laws/section.h"
+
+typedef struct sec {
+  double axx, axy, ayy; /* A in the body frame */
+  double xi, delta;
+  double dir[2];        /* flattening direction */
+} sec;
+
+/* Ovalisation energy E(alpha) / (kb N r^2 / 2) = int_0^alpha s (1 - xi(s))^2 ds,
+ * xi(s) = min(1, P sin^2(s/2)). Gauss-Legendre with 6 nodes is exact to
+ * round-off here for P sin^2 small and within 1e-12 relative otherwise; the
+ * kink where xi reaches 1 is integrated piecewise. */
+static double oval_energy_integral(double P, double alpha)
+{
+  static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831969,
+                              0.2386191860831969,  0.6612093864662645,  0.9324695142031521};
+  static const double w[6] = {0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
+                              0.4679139345726910, 0.3607615730481386, 0.1713244923791704};
+  double top = alpha;
+  if (P > 1.0) {
+    double s_cap = 2.0 * asin(1.0 / sqrt(P));
+    if (top > s_cap)
+      top = s_cap;
+  }
+  double sum = 0;
+  for (int k = 0; k < 6; k++) {
+    double s = 0.5 * top * (1.0 + x[k]);
+    double sn = sin(0.5 * s);
+    double o = 1.0 - P * sn * sn;
+    sum += w[k] * s * o * o;
+  }
+  return 0.5 * top * sum;
+}
+
+/* Build A (and, if xy is given, the spring positions) for a bending state. */
+static void section_build(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                          const double cdir[2], double alpha, double delta, const double fdir[2],
+                          double xi, sec *s, double *xy)
+{
+  const int n = def->n_springs;
+  const double r = def->outer_radius;
+  s->xi = xi;
+  s->delta = delta;
+  s->dir[0] = fdir[0];
+  s->dir[1] = fdir[1];
+  (void)alpha;
+  if (!((features & TD_SEC_BUCKLE) && delta > 0) && !xy) {
+    /* symmetric section: A = I_e e e^T + I_c c c^T, e the bending axis */
+    double half = 0.5 * n * r * r;
+    double ie = half * (1.0 - xi) * (1.0 - xi); /* about the bending axis: y shrinks */
+    double ic = half * (1.0 + xi) * (1.0 + xi); /* about the compressed direction */
+    double ex = -cdir[1], ey = cdir[0];          /* e = z x c */
+    s->axx = ie * ex * ex + ic * cdir[0] * cdir[0];
+    s->axy = ie * ex * ey + ic * cdir[0] * cdir[1];
+    s->ayy = ie * ey * ey + ic * cdir[1] * cdir[1];
+    return;
+  }
+  /* Walk the circle by rotation so that one sincos serves all N springs. */
+  const double step = 2.0 * TD_PI / n;
+  const double cs = cos(step), sn = sin(step);
+  const double chord = r - delta;
+  const int flatten = (features & TD_SEC_BUCKLE) && delta > 0;
+  double ux = 1.0, uy = 0.0;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (int i = 0; i < n; i++) {
+    double px = r * ux, py = r * uy;
+    /* ovalise along the current compressed direction c: (e, c) coordinates */
+    double yc = px * cdir[0] + py * cdir[1];
+    double xe = -px * cdir[1] + py * cdir[0];
+    yc *= (1.0 - xi);
+    xe *= (1.0 + xi);
+    px = yc * cdir[0] - xe * cdir[1];
+    py = yc * cdir[1] + xe * cdir[0];
+    if (flatten) {
+      double yf = px * fdir[0] + py * fdir[1];
+      if (yf > chord) {
+        px -= (yf - chord) * fdir[0];
+        py -= (yf - chord) * fdir[1];
+      }
+    }
+    if (xy) {
+      xy[2 * i] = px;
+      xy[2 * i + 1] = py;
+    }
+    sx += px;
+    sy += py;
+    sxx += px * px;
+    sxy += px * py;
+    syy += py * py;
+    double nx = ux * cs - uy * sn;
+    uy = ux * sn + uy * cs;
+    ux = nx;
+  }
+  if (p->pivot == TUBEDEM_PIVOT_CENTROID) {
+    double mx = sx / n, my = sy / n;
+    sxx -= n * mx * mx;
+    sxy -= n * mx * my;
+    syy -= n * my * my;
+  }
+  /* z x q = (-q_y, q_x) */
+  s->axx = syy;
+  s->axy = -sxy;
+  s->ayy = sxx;
+}
+
+/* xi and the flattening for this evaluation; updates the plastic memory. */
+static void section_state(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                          const tubedem_joint_kinematics *k, const tubedem_buckling_state *st_in,
+                          tubedem_buckling_state *st_out, double *xi, double *d_max)
+{
+  double theta = 0.5 * k->alpha;
+  *d_max = 2.0 * def->outer_radius * sin(theta); /* Eq. 2 */
+  *xi = (features & TD_SEC_OVAL) ? tubedem_ovalisation_xi(p->p_ov, def, *d_max) : 0.0;
+  if (features & TD_SEC_BUCKLE) {
+    tubedem_buckling_state s = *st_in;
+    double want = tubedem_buckling_delta(p, def, theta);
+    if (want > s.delta) {
+      s.delta = want;
+      s.dir[0] = k->compress_dir[0];
+      s.dir[1] = k->compress_dir[1];
+    }
+    *st_out = s;
+  }
+}
+
+void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                         size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                         void *state_out, tubedem_joint_output *out)
+{
+  const double half = 0.5 * def->n_springs * def->outer_radius * def->outer_radius;
+  const double P = p->p_ov * def->outer_radius * def->outer_radius * 4.0 * def->outer_radius *
+                   def->outer_radius / (def->segment_length * def->segment_length);
+  const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
+  for (size_t i = 0; i < count; i++) {
+    const tubedem_joint_kinematics *k = &kin[i];
+    tubedem_joint_output *o = &out[i];
+    const tubedem_buckling_state *si =
+        (features & TD_SEC_BUCKLE) ? &((const tubedem_buckling_state *)state_in)[i] : &none;
+    tubedem_buckling_state so = none;
+    double xi, d_max;
+    section_state(p, def, features, k, si, &so, &xi, &d_max);
+    if (features & TD_SEC_BUCKLE)
+      ((tubedem_buckling_state *)state_out)[i] = so;
+
+    sec s;
+    section_build(p, def, features, k->compress_dir, k->alpha, so.delta, so.dir, xi, &s, NULL);
+    const double *b = k->bend, *bd = k->bend_rate;
+    double ab0 = s.axx * b[0] + s.axy * b[1], ab1 = s.axy * b[0] + s.ayy * b[1];
+    double ad0 = s.axx * bd[0] + s.axy * bd[1], ad1 = s.axy * bd[0] + s.ayy * bd[1];
+    double m[3] = {p->kb * ab0 + p->cb * ad0, p->kb * ab1 + p->cb * ad1, 0.0};
+    tubedem_joint_apply_moment(k, m, o);
+
+    if ((features & TD_SEC_BUCKLE) && so.delta > 0)
+      o->energy += 0.5 * p->kb * (b[0] * ab0 + b[1] * ab1); /* secant: springs as they sit */
+    else if ((features & TD_SEC_OVAL) && P > 0)
+      o->energy += p->kb * half * oval_energy_integral(P, k->alpha);
+    else
+      o->energy += 0.5 * p->kb * half * k->alpha * k->alpha;
+    o->alpha = k->alpha;
+    o->theta = 0.5 * k->alpha;
+    o->d_max = d_max;
+    o->xi = xi;
+    o->delta = so.delta;
+  }
+}
+
+void td_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                        const void *state, const double beta[2], double *xy)
+{
+  tubedem_joint_kinematics k;
+  memset(&k, 0, sizeof k);
+  k.bend[0] = beta[0];
+  k.bend[1] = beta[1];
+  k.alpha = hypot(beta[0], beta[1]);
+  if (k.alpha > 0) {
+    k.compress_dir[0] = beta[1] / k.alpha;
+    k.compress_dir[1] = -beta[0] / k.alpha;
+  } else {
+    k.compress_dir[0] = 1.0;
+  }
+  const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
+  tubedem_buckling_state so = none;
+  const tubedem_buckling_state *si = (features & TD_SEC_BUCKLE) ? state : &none;
+  double xi, d_max;
+  /* positions as the joint would see them with the state given, not updated */
+  section_state(p, def, features & ~TD_SEC_BUCKLE, &k, si, &so, &xi, &d_max);
+  if (features & TD_SEC_BUCKLE)
+    so = *si;
+  sec s;
+  section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &s, xy);
+}
+
+void td_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
+                                int features, double *k_rot, double *c_rot)
+{
+  double r = def->outer_radius;
+  double half = 0.5 * def->n_springs * r * r;
+  double xi_max = 0.0;
+  if (features & TD_SEC_OVAL)
+    xi_max = tubedem_ovalisation_xi(p->p_ov, def, 2.0 * r);
+  double f = (1.0 + xi_max) * (1.0 + xi_max);
+  /* flattening only moves springs inwards, so the trace of A (2 * half * f)
+   * bounds its largest eigenvalue; without it the eigenvalues are half * f */
+  if (features & TD_SEC_BUCKLE)
+    f *= 2.0;
+  *k_rot = p->kb * half * f;
+  *c_rot = p->cb * half * f;
+}
+
+void td_buckling_init_state(const void *params, const tubedem_joint_def *def, void *state)
+{
+  (void)params;
+  (void)def;
+  tubedem_buckling_state s = {0.0, {1.0, 0.0}};
+  memcpy(state, &s, sizeof s);
+}
