@@ -12,5 +12,8 @@
 #include "tubedem/version.h"
 #include "tubedem/base.h"
 #include "tubedem/joint_law.h"
+#include "tubedem/contact_model.h"
+#include "tubedem/world.h"
+#include "tubedem/host.h"
 
 #endif /* TUBEDEM_TUBEDEM_H */

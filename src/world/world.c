@@ -1,0 +1,1359 @@
+/*
+ * The world: storage of tubes and machine elements, the step loop, and the
+ * critical time step.
+ *
+ * Storage. Segments of all tubes live in flat arrays (poses, forces, masses,
+ * contact properties), tube after tube, so that the step streams through
+ * memory and a segment has one world-wide index for contacts and output.
+ * Joint outputs and joint law states are flat too. Every per-step array is
+ * held twice ([0] committed, [1] trial): a step computes the trial copy from
+ * the committed one and swaps only when everything is finite, so a failed
+ * step leaves the world exactly as it was, and plastic joint memory is not
+ * advanced by a step that did not happen.
+ *
+ * The step is the sequence of public host kernels documented in host.h; a
+ * host that calls them in the same order reproduces it bit for bit.
+ *
+ * Broad phase (tube-tube): a uniform grid of cells as wide as the largest
+ * segment's bounding sphere, hashed into a table of buckets (counting sort by
+ * bucket). Each segment looks at the 27 cells around its own and keeps the
+ * pairs whose bounding spheres meet: O(N) for a pile of bounded density.
+ * Pairs are then sorted by (a, b), so the order of force summation, and so
+ * the result, does not depend on how the pairs were found.
+ */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/check.h"
+#include "core/mathx.h"
+#include "tubedem/host.h"
+#include "tubedem/world.h"
+
+typedef struct td_tube {
+  uint32_t generation; /* odd while alive */
+  tubedem_tube_def def;
+  tubedem_tube_info info;
+  tubedem_joint_law *own_law; /* when kb or cb were derived; else NULL */
+  size_t seg0, nseg;          /* into the segment arrays */
+  size_t joint0, njoint;      /* into the joint arrays */
+  size_t state0, state_size;  /* byte offset into the joint-state arrays, bytes per joint */
+} td_tube;
+
+typedef struct td_element {
+  uint32_t generation; /* odd while alive */
+  tubedem_element_def def;
+  tubedem_body_state state[2];
+  double force[2][3], torque[2][3];
+} td_element;
+
+typedef struct td_pair {
+  uint32_t a, b; /* segment indices, a < b */
+} td_pair;
+
+typedef struct td_contact {
+  tubedem_contact_record rec;
+  double energy;
+} td_contact;
+
+struct tubedem_world {
+  tubedem_world_def def;
+  tubedem_allocator alloc;
+  char message[TUBEDEM_ERROR_MESSAGE_SIZE];
+  int locked;
+  double warned_dt; /* the dt last warned about (STABILITY_WARN) */
+
+  double time;
+  uint64_t steps;
+  tubedem_step_callbacks cb;
+  int have_cb;
+
+  td_tube *tubes;
+  size_t n_tubes, cap_tubes; /* slots, including dead ones */
+
+  td_element *elements;
+  size_t n_elements, cap_elements;
+
+  /* segments */
+  size_t n_seg, cap_seg;
+  tubedem_body_state *seg[2];
+  tubedem_body_force *force[2];
+  tubedem_body_mass *mass;
+  double *radius, *kdent, *cdent, *gmass;
+  uint32_t *seg_tube; /* tube slot of each segment */
+
+  /* joints */
+  size_t n_joint, cap_joint;
+  tubedem_joint_output *jout[2];
+  tubedem_joint_input *jin;
+  size_t state_bytes, cap_state;
+  unsigned char *jstate[2];
+
+  /* contacts of the last committed step [0] and of the trial [1] */
+  td_contact *contacts[2];
+  size_t n_contacts[2], cap_contacts[2];
+
+  /* broad phase scratch */
+  td_pair *pairs;
+  size_t n_pairs, cap_pairs;
+  uint32_t *bucket_start, *bucket_items;
+  int32_t *cell; /* 3 per segment */
+  size_t cap_buckets, cap_items;
+
+  int dirty;      /* the stored forces are not those of the committed state */
+  double crit_dt; /* cached; NAN when stale */
+  tubedem_status crit_status;
+};
+
+/* ------------------------------------------------------------------------ */
+
+static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
+    TUBEDEM_PRINTF(3, 4);
+
+static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
+{
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(w->message, sizeof w->message, fmt, ap);
+  va_end(ap);
+  if (w->def.log)
+    w->def.log(TUBEDEM_LOG_ERROR, w->message, w->def.log_user_data);
+  return s;
+}
+
+static tubedem_status world_from_err(tubedem_world *w, const tubedem_error *e)
+{
+  return world_error(w, e->status, "%s", e->message);
+}
+
+/* Grow *p (elements of size sz) to hold at least need, doubling. */
+static int grow(const tubedem_allocator *a, void **p, size_t *cap, size_t need, size_t sz)
+{
+  if (need <= *cap)
+    return 1;
+  size_t n = *cap ? *cap : 16;
+  while (n < need)
+    n *= 2;
+  void *q = td_alloc(a, n * sz);
+  if (!q)
+    return 0;
+  if (*p && *cap)
+    memcpy(q, *p, *cap * sz);
+  td_free(a, *p, *cap * sz);
+  *p = q;
+  *cap = n;
+  return 1;
+}
+
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_world_def_init(tubedem_world_def *def, size_t struct_size)
+{
+  if (!def || struct_size < sizeof *def)
+    return TUBEDEM_E_INVALID;
+  memset(def, 0, sizeof *def);
+  def->struct_size = sizeof *def;
+  def->gravity[2] = -9.81;
+  def->dt = 1e-6;
+  def->stability = TUBEDEM_STABILITY_REFUSE;
+  def->stability_margin = 0.9;
+  def->self_contact = 1;
+  def->threads = 1;
+  return TUBEDEM_OK;
+}
+
+static tubedem_status check_world_def(const tubedem_world_def *d, tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "world def", d));
+  if (d->struct_size < sizeof *d)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "world def struct_size = %zu: expected >= %zu (call tubedem_world_def_init)",
+                             d->struct_size, sizeof *d);
+  for (int i = 0; i < 3; i++)
+    if (!isfinite(d->gravity[i]))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "gravity[%d] = %g m/s^2: expected finite", i,
+                               d->gravity[i]);
+  TD_TRY(td_check_pos(err, "dt", d->dt, "s"));
+  if (d->stability < TUBEDEM_STABILITY_REFUSE || d->stability > TUBEDEM_STABILITY_IGNORE)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "stability = %d: expected TUBEDEM_STABILITY_REFUSE, _WARN or _IGNORE",
+                             d->stability);
+  if (!(d->stability_margin > 0 && d->stability_margin <= 1))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "stability_margin = %g: expected 0 < margin <= 1", d->stability_margin);
+  if (d->self_contact != 0 && d->self_contact != 1)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "self_contact = %d: expected 0 or 1",
+                             d->self_contact);
+  TD_TRY(td_check_nonneg(err, "contact_margin", d->contact_margin, "m"));
+  if (d->threads < 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "threads = %d: expected >= 0", d->threads);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world **out,
+                                    tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "out", out));
+  TD_TRY(check_world_def(def, err));
+  tubedem_allocator a;
+  td_alloc_init(&a, &def->allocator);
+  tubedem_world *w = td_alloc(&a, sizeof *w);
+  if (!w)
+    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "world: out of memory");
+  w->def = *def;
+  w->def.struct_size = sizeof w->def;
+  w->alloc = a;
+  w->crit_dt = NAN;
+  w->warned_dt = NAN;
+  *out = w;
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+void tubedem_world_destroy(tubedem_world *w)
+{
+  if (!w || w->locked)
+    return;
+  const tubedem_allocator *a = &w->alloc;
+  for (size_t i = 0; i < w->n_tubes; i++)
+    tubedem_joint_law_destroy(w->tubes[i].own_law);
+  td_free(a, w->tubes, w->cap_tubes * sizeof *w->tubes);
+  td_free(a, w->elements, w->cap_elements * sizeof *w->elements);
+  for (int k = 0; k < 2; k++) {
+    td_free(a, w->seg[k], w->cap_seg * sizeof *w->seg[k]);
+    td_free(a, w->force[k], w->cap_seg * sizeof *w->force[k]);
+    td_free(a, w->jout[k], w->cap_joint * sizeof *w->jout[k]);
+    td_free(a, w->jstate[k], w->cap_state);
+    td_free(a, w->contacts[k], w->cap_contacts[k] * sizeof *w->contacts[k]);
+  }
+  td_free(a, w->mass, w->cap_seg * sizeof *w->mass);
+  td_free(a, w->radius, w->cap_seg * sizeof(double));
+  td_free(a, w->kdent, w->cap_seg * sizeof(double));
+  td_free(a, w->cdent, w->cap_seg * sizeof(double));
+  td_free(a, w->gmass, w->cap_seg * sizeof(double));
+  td_free(a, w->seg_tube, w->cap_seg * sizeof(uint32_t));
+  td_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
+  td_free(a, w->jin, w->cap_joint * sizeof *w->jin);
+  td_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
+  td_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
+  td_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
+  tubedem_allocator copy = w->alloc;
+  td_free(&copy, w, sizeof *w);
+}
+
+const char *tubedem_world_last_error(const tubedem_world *w) { return w ? w->message : ""; }
+
+#define LOCKED_CHECK(w)                                                                    \
+  do {                                                                                     \
+    if (!(w))                                                                              \
+      return TUBEDEM_E_INVALID;                                                            \
+    if ((w)->locked)                                                                       \
+      return world_error((w), TUBEDEM_E_LOCKED, "%s: the world is stepping (called from a " \
+                                                "step callback)", __func__);               \
+  } while (0)
+
+/* ------------------------------------------------------------------------ */
+/* Tubes                                                                    */
+/* ------------------------------------------------------------------------ */
+
+static td_tube *tube_get(const tubedem_world *w, tubedem_tube_id id)
+{
+  if (!w || id.index >= w->n_tubes)
+    return NULL;
+  td_tube *t = &w->tubes[id.index];
+  if (t->generation != id.generation || !(t->generation & 1u))
+    return NULL;
+  return t;
+}
+
+/* Grow a set of parallel arrays from cap to at least need elements, all or
+ * none: on failure every array keeps its memory and content. */
+typedef struct td_arr {
+  void **ptr;
+  size_t elem;
+} td_arr;
+
+static int grow_set(const tubedem_allocator *a, const td_arr *arr, int count, size_t *cap,
+                    size_t need, size_t first)
+{
+  if (need <= *cap)
+    return 1;
+  size_t n = *cap ? *cap : first;
+  while (n < need)
+    n *= 2;
+  void *fresh[16];
+  for (int i = 0; i < count; i++) {
+    fresh[i] = td_alloc(a, n * arr[i].elem);
+    if (!fresh[i]) {
+      for (int k = 0; k < i; k++)
+        td_free(a, fresh[k], n * arr[k].elem);
+      return 0;
+    }
+  }
+  for (int i = 0; i < count; i++) {
+    if (*arr[i].ptr && *cap)
+      memcpy(fresh[i], *arr[i].ptr, *cap * arr[i].elem);
+    td_free(a, *arr[i].ptr, *cap * arr[i].elem);
+    *arr[i].ptr = fresh[i];
+  }
+  *cap = n;
+  return 1;
+}
+
+/* Make room for ns more segments, nj more joints and sb more state bytes. */
+static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
+{
+  const td_arr segs[] = {
+      {(void **)&w->seg[0], sizeof *w->seg[0]},     {(void **)&w->seg[1], sizeof *w->seg[1]},
+      {(void **)&w->force[0], sizeof *w->force[0]}, {(void **)&w->force[1], sizeof *w->force[1]},
+      {(void **)&w->mass, sizeof *w->mass},         {(void **)&w->radius, sizeof(double)},
+      {(void **)&w->kdent, sizeof(double)},         {(void **)&w->cdent, sizeof(double)},
+      {(void **)&w->gmass, sizeof(double)},         {(void **)&w->seg_tube, sizeof(uint32_t)},
+      {(void **)&w->cell, 3 * sizeof(int32_t)},
+  };
+  const td_arr joints[] = {
+      {(void **)&w->jout[0], sizeof *w->jout[0]},
+      {(void **)&w->jout[1], sizeof *w->jout[1]},
+      {(void **)&w->jin, sizeof *w->jin},
+  };
+  const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
+  return grow_set(&w->alloc, segs, 11, &w->cap_seg, w->n_seg + ns, 64) &&
+         grow_set(&w->alloc, joints, 3, &w->cap_joint, w->n_joint + nj, 64) &&
+         grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
+}
+
+/* Joint states are 16-byte aligned per tube so that any law's struct fits. */
+static size_t align16(size_t n) { return (n + 15u) & ~(size_t)15u; }
+
+tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *def,
+                                      tubedem_tube_id *id)
+{
+  LOCKED_CHECK(w);
+  tubedem_error e;
+  tubedem_error_clear(&e);
+  if (!def)
+    return world_error(w, TUBEDEM_E_INVALID, "tubedem_world_add_tube: def is NULL");
+  if (!def->law)
+    return world_error(w, TUBEDEM_E_INVALID, "tubedem_world_add_tube: law is NULL (required)");
+  tubedem_tube_info info;
+  if (tubedem_tube_derive(def, &info, &e) != TUBEDEM_OK)
+    return world_from_err(w, &e);
+  /* a law of our own when kb or cb were derived */
+  tubedem_joint_law *own = NULL;
+  if (def->flags & (TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO)) {
+    if (!isfinite(info.kb))
+      return world_error(w, TUBEDEM_E_INVALID,
+                         "tube flags = %u: deriving kb or cb needs a built-in law, not '%s'",
+                         def->flags, tubedem_joint_law_name(def->law));
+    tubedem_bending_params p;
+    memcpy(&p, tubedem_joint_law_params(def->law), sizeof p);
+    p.kb = info.kb;
+    p.cb = info.cb;
+    if (tubedem_joint_law_create(tubedem_joint_law_get_type(def->law), &p, &w->alloc, &own, &e) !=
+        TUBEDEM_OK)
+      return world_from_err(w, &e);
+    info.law = own;
+  }
+  if (tubedem_joint_law_check_def(info.law, &info.joint, &e) != TUBEDEM_OK) {
+    tubedem_joint_law_destroy(own);
+    return world_from_err(w, &e);
+  }
+  size_t ns = (size_t)info.n_segments, nj = (size_t)info.n_joints;
+  size_t ss = tubedem_joint_law_state_size(info.law);
+  size_t sb = align16(ss * nj);
+  size_t slot = w->n_tubes;
+  for (size_t i = 0; i < w->n_tubes; i++)
+    if (!(w->tubes[i].generation & 1u)) {
+      slot = i;
+      break;
+    }
+  int ok = reserve_bodies(w, ns, nj, sb);
+  if (ok && slot == w->n_tubes)
+    ok = grow(&w->alloc, (void **)&w->tubes, &w->cap_tubes, w->n_tubes + 1, sizeof *w->tubes);
+  if (!ok) {
+    tubedem_joint_law_destroy(own);
+    return world_error(w, TUBEDEM_E_NOMEM, "tubedem_world_add_tube: out of memory");
+  }
+  /* segments are appended at the end, whatever the slot */
+  td_tube *t = &w->tubes[slot];
+  uint32_t gen = (slot == w->n_tubes) ? 1u : t->generation + 1u;
+  memset(t, 0, sizeof *t);
+  t->generation = gen;
+  t->def = *def;
+  t->def.struct_size = sizeof t->def;
+  t->info = info;
+  t->own_law = own;
+  t->seg0 = w->n_seg;
+  t->nseg = ns;
+  t->joint0 = w->n_joint;
+  t->njoint = nj;
+  t->state0 = w->state_bytes;
+  t->state_size = ss;
+  tubedem_tube_initial_states(def, &w->seg[0][t->seg0], ns);
+  tubedem_body_mass bm = {info.segment_mass, info.inertia_axial, info.inertia_transverse};
+  for (size_t i = 0; i < ns; i++) {
+    size_t k = t->seg0 + i;
+    w->mass[k] = bm;
+    w->radius[k] = info.outer_radius;
+    w->kdent[k] = info.k_radial;
+    w->cdent[k] = info.c_radial;
+    w->gmass[k] = info.gravity_mass;
+    w->seg_tube[k] = (uint32_t)slot;
+    memset(&w->force[0][k], 0, sizeof w->force[0][k]);
+  }
+  if (ss > 0)
+    tubedem_joint_law_init_states(info.law, &info.joint, nj, w->jstate[0] + t->state0);
+  memset(&w->jout[0][t->joint0], 0, nj * sizeof w->jout[0][0]);
+  w->n_seg += ns;
+  w->n_joint += nj;
+  w->state_bytes += sb;
+  if (slot == w->n_tubes)
+    w->n_tubes++;
+  w->crit_dt = NAN;
+  w->dirty = 1;
+  if (id) {
+    id->index = (uint32_t)slot;
+    id->generation = gen;
+  }
+  return TUBEDEM_OK;
+}
+
+/* Remove the segment range [s0, s0 + n) (and likewise joints, states) by
+ * moving the later ones down. */
+tubedem_status tubedem_world_remove_tube(tubedem_world *w, tubedem_tube_id id)
+{
+  LOCKED_CHECK(w);
+  td_tube *t = tube_get(w, id);
+  if (!t)
+    return world_error(w, TUBEDEM_E_STALE, "tubedem_world_remove_tube: tube {%u, %u} does not exist",
+                       id.index, id.generation);
+  size_t s0 = t->seg0, ns = t->nseg, j0 = t->joint0, nj = t->njoint, b0 = t->state0;
+  size_t sb = align16(t->state_size * nj);
+  size_t tail_s = w->n_seg - s0 - ns, tail_j = w->n_joint - j0 - nj, tail_b = w->state_bytes - b0 - sb;
+  memmove(&w->seg[0][s0], &w->seg[0][s0 + ns], tail_s * sizeof w->seg[0][0]);
+  memmove(&w->force[0][s0], &w->force[0][s0 + ns], tail_s * sizeof w->force[0][0]);
+  memmove(&w->mass[s0], &w->mass[s0 + ns], tail_s * sizeof w->mass[0]);
+  memmove(&w->radius[s0], &w->radius[s0 + ns], tail_s * sizeof(double));
+  memmove(&w->kdent[s0], &w->kdent[s0 + ns], tail_s * sizeof(double));
+  memmove(&w->cdent[s0], &w->cdent[s0 + ns], tail_s * sizeof(double));
+  memmove(&w->gmass[s0], &w->gmass[s0 + ns], tail_s * sizeof(double));
+  memmove(&w->seg_tube[s0], &w->seg_tube[s0 + ns], tail_s * sizeof(uint32_t));
+  memmove(&w->jout[0][j0], &w->jout[0][j0 + nj], tail_j * sizeof w->jout[0][0]);
+  if (tail_b)
+    memmove(w->jstate[0] + b0, w->jstate[0] + b0 + sb, tail_b);
+  w->n_seg -= ns;
+  w->n_joint -= nj;
+  w->state_bytes -= sb;
+  for (size_t i = 0; i < w->n_tubes; i++) {
+    td_tube *u = &w->tubes[i];
+    if (!(u->generation & 1u) || u == t)
+      continue;
+    if (u->seg0 > s0)
+      u->seg0 -= ns;
+    if (u->joint0 > j0)
+      u->joint0 -= nj;
+    if (u->state0 > b0)
+      u->state0 -= sb;
+  }
+  tubedem_joint_law_destroy(t->own_law);
+  t->own_law = NULL;
+  t->generation++; /* even: dead */
+  /* contacts of the last step refer to old indices: drop them */
+  w->n_contacts[0] = 0;
+  w->crit_dt = NAN;
+  w->dirty = 1;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_tube_get_info(const tubedem_world *w, tubedem_tube_id id,
+                                     tubedem_tube_info *info)
+{
+  const td_tube *t = tube_get(w, id);
+  if (!t || !info)
+    return t ? TUBEDEM_E_INVALID : TUBEDEM_E_STALE;
+  *info = t->info;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_tube_get_segments(const tubedem_world *w, tubedem_tube_id id,
+                                         tubedem_body_state *states, size_t n)
+{
+  const td_tube *t = tube_get(w, id);
+  if (!t)
+    return TUBEDEM_E_STALE;
+  if (!states || n != t->nseg)
+    return TUBEDEM_E_INVALID;
+  memcpy(states, &w->seg[0][t->seg0], n * sizeof *states);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_tube_set_segments(tubedem_world *w, tubedem_tube_id id,
+                                         const tubedem_body_state *states, size_t n)
+{
+  LOCKED_CHECK(w);
+  td_tube *t = tube_get(w, id);
+  if (!t)
+    return world_error(w, TUBEDEM_E_STALE, "tubedem_tube_set_segments: stale tube {%u, %u}",
+                       id.index, id.generation);
+  if (!states)
+    return world_error(w, TUBEDEM_E_INVALID, "tubedem_tube_set_segments: states is NULL");
+  if (n != t->nseg)
+    return world_error(w, TUBEDEM_E_INVALID, "tubedem_tube_set_segments: n = %zu: expected %zu",
+                       n, t->nseg);
+  for (size_t i = 0; i < n; i++) {
+    const tubedem_body_state *s = &states[i];
+    int ok = v3_finite(s->pos) && v3_finite(s->vel) && v3_finite(s->omega) && q_norm(s->rot) > 0.5 &&
+             isfinite(q_norm(s->rot));
+    if (!ok)
+      return world_error(w, TUBEDEM_E_INVALID,
+                         "tubedem_tube_set_segments: states[%zu] is not finite or its quaternion "
+                         "is far from unit (|q| = %g)",
+                         i, q_norm(s->rot));
+  }
+  for (size_t i = 0; i < n; i++) {
+    w->seg[0][t->seg0 + i] = states[i];
+    q_normalize(w->seg[0][t->seg0 + i].rot);
+  }
+  w->dirty = 1;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_tube_get_joints(const tubedem_world *w, tubedem_tube_id id,
+                                       tubedem_joint_output *joints, size_t n)
+{
+  const td_tube *t = tube_get(w, id);
+  if (!t)
+    return TUBEDEM_E_STALE;
+  if ((n > 0 && !joints) || n != t->njoint)
+    return TUBEDEM_E_INVALID;
+  memcpy(joints, &w->jout[0][t->joint0], n * sizeof *joints);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_tube_get_joint_states(const tubedem_world *w, tubedem_tube_id id,
+                                             void *states, size_t size)
+{
+  const td_tube *t = tube_get(w, id);
+  if (!t)
+    return TUBEDEM_E_STALE;
+  size_t need = t->state_size * t->njoint;
+  if (size != need || (need > 0 && !states))
+    return TUBEDEM_E_INVALID;
+  if (need)
+    memcpy(states, w->jstate[0] + t->state0, need);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_get_tubes(const tubedem_world *w, tubedem_tube_id *ids, size_t n,
+                                       size_t *count)
+{
+  if (!w || !count)
+    return TUBEDEM_E_INVALID;
+  size_t c = 0;
+  for (size_t i = 0; i < w->n_tubes; i++) {
+    if (!(w->tubes[i].generation & 1u))
+      continue;
+    if (ids && c < n) {
+      ids[c].index = (uint32_t)i;
+      ids[c].generation = w->tubes[i].generation;
+    }
+    c++;
+  }
+  *count = c;
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Elements                                                                 */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_element_def_init(tubedem_element_def *def, size_t struct_size)
+{
+  if (!def || struct_size < sizeof *def)
+    return TUBEDEM_E_INVALID;
+  memset(def, 0, sizeof *def);
+  def->struct_size = sizeof *def;
+  def->kind = TUBEDEM_ELEMENT_PLANE;
+  def->rotation[0] = 1.0;
+  def->radius = 0.01;
+  def->half_length = 0.05;
+  def->half_extents[0] = def->half_extents[1] = def->half_extents[2] = 0.05;
+  return TUBEDEM_OK;
+}
+
+static td_element *element_get(const tubedem_world *w, tubedem_element_id id)
+{
+  if (!w || id.index >= w->n_elements)
+    return NULL;
+  td_element *e = &w->elements[id.index];
+  if (e->generation != id.generation || !(e->generation & 1u))
+    return NULL;
+  return e;
+}
+
+static tubedem_status check_vec(tubedem_error *err, const char *what, const double *v)
+{
+  for (int i = 0; i < 3; i++)
+    if (!isfinite(v[i]))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "%s[%d] = %g: expected finite", what, i, v[i]);
+  return TUBEDEM_OK;
+}
+
+static tubedem_status check_element_def(const tubedem_element_def *d, tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "element def", d));
+  if (d->struct_size < sizeof *d)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "element def struct_size = %zu: expected >= %zu (call "
+                             "tubedem_element_def_init)",
+                             d->struct_size, sizeof *d);
+  if (d->kind < TUBEDEM_ELEMENT_PLANE || d->kind > TUBEDEM_ELEMENT_BOX)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "element kind = %d: expected PLANE (0), CYLINDER (1) or BOX (2)", d->kind);
+  TD_TRY(check_vec(err, "position", d->position));
+  TD_TRY(check_vec(err, "velocity", d->velocity));
+  TD_TRY(check_vec(err, "omega", d->omega));
+  double qn = q_norm(d->rotation);
+  if (!isfinite(qn) || fabs(qn - 1.0) > 1e-6)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "rotation = (%g, %g, %g, %g): expected a unit quaternion", d->rotation[0],
+                             d->rotation[1], d->rotation[2], d->rotation[3]);
+  if (d->kind == TUBEDEM_ELEMENT_CYLINDER) {
+    TD_TRY(td_check_pos(err, "radius", d->radius, "m"));
+    TD_TRY(td_check_nonneg(err, "half_length", d->half_length, "m"));
+  }
+  if (d->kind == TUBEDEM_ELEMENT_BOX)
+    for (int i = 0; i < 3; i++)
+      if (!isfinite(d->half_extents[i]) || d->half_extents[i] <= 0)
+        return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                                 "half_extents[%d] = %g m: expected a finite value > 0", i,
+                                 d->half_extents[i]);
+  TD_TRY(td_check_null(err, "contact", d->contact));
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_add_element(tubedem_world *w, const tubedem_element_def *def,
+                                         tubedem_element_id *id)
+{
+  LOCKED_CHECK(w);
+  tubedem_error e;
+  tubedem_error_clear(&e);
+  if (check_element_def(def, &e) != TUBEDEM_OK)
+    return world_from_err(w, &e);
+  size_t slot = w->n_elements;
+  for (size_t i = 0; i < w->n_elements; i++)
+    if (!(w->elements[i].generation & 1u)) {
+      slot = i;
+      break;
+    }
+  if (slot == w->n_elements &&
+      !grow(&w->alloc, (void **)&w->elements, &w->cap_elements, w->n_elements + 1, sizeof *w->elements))
+    return world_error(w, TUBEDEM_E_NOMEM, "tubedem_world_add_element: out of memory");
+  td_element *el = &w->elements[slot];
+  uint32_t gen = (slot == w->n_elements) ? 1u : el->generation + 1u;
+  memset(el, 0, sizeof *el);
+  el->generation = gen;
+  el->def = *def;
+  el->def.struct_size = sizeof el->def;
+  tubedem_body_state *s = &el->state[0];
+  v3_copy(s->pos, def->position);
+  memcpy(s->rot, def->rotation, sizeof s->rot);
+  q_normalize(s->rot);
+  v3_copy(s->vel, def->velocity);
+  v3_copy(s->omega, def->omega);
+  if (slot == w->n_elements)
+    w->n_elements++;
+  w->crit_dt = NAN;
+  w->dirty = 1;
+  if (id) {
+    id->index = (uint32_t)slot;
+    id->generation = gen;
+  }
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_remove_element(tubedem_world *w, tubedem_element_id id)
+{
+  LOCKED_CHECK(w);
+  td_element *e = element_get(w, id);
+  if (!e)
+    return world_error(w, TUBEDEM_E_STALE, "tubedem_world_remove_element: element {%u, %u} does not "
+                                           "exist", id.index, id.generation);
+  e->generation++;
+  w->n_contacts[0] = 0;
+  w->crit_dt = NAN;
+  w->dirty = 1;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_element_set_velocity(tubedem_world *w, tubedem_element_id id,
+                                            const double velocity[3], const double omega[3])
+{
+  LOCKED_CHECK(w);
+  td_element *e = element_get(w, id);
+  if (!e)
+    return world_error(w, TUBEDEM_E_STALE, "tubedem_element_set_velocity: stale element {%u, %u}",
+                       id.index, id.generation);
+  tubedem_error err;
+  static const double zero[3] = {0, 0, 0};
+  if (!velocity)
+    velocity = zero;
+  if (!omega)
+    omega = zero;
+  if (check_vec(&err, "velocity", velocity) != TUBEDEM_OK || check_vec(&err, "omega", omega) != TUBEDEM_OK)
+    return world_from_err(w, &err);
+  v3_copy(e->state[0].vel, velocity);
+  v3_copy(e->state[0].omega, omega);
+  w->dirty = 1;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_element_get_state(const tubedem_world *w, tubedem_element_id id,
+                                         tubedem_body_state *state)
+{
+  const td_element *e = element_get(w, id);
+  if (!e)
+    return TUBEDEM_E_STALE;
+  if (!state)
+    return TUBEDEM_E_INVALID;
+  *state = e->state[0];
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_element_get_force(const tubedem_world *w, tubedem_element_id id,
+                                         double force[3], double torque[3])
+{
+  const td_element *e = element_get(w, id);
+  if (!e)
+    return TUBEDEM_E_STALE;
+  if (force)
+    v3_copy(force, e->force[0]);
+  if (torque)
+    v3_copy(torque, e->torque[0]);
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Forces                                                                   */
+/* ------------------------------------------------------------------------ */
+
+static void axis_of(const double *q, double *n)
+{
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  n[0] = 2 * (x * z + w * y);
+  n[1] = 2 * (y * z - w * x);
+  n[2] = 1 - 2 * (x * x + y * y);
+}
+
+static void segment_ends(const tubedem_body_state *s, double half, double *p0, double *p1)
+{
+  double n[3];
+  axis_of(s->rot, n);
+  for (int i = 0; i < 3; i++) {
+    p0[i] = s->pos[i] - half * n[i];
+    p1[i] = s->pos[i] + half * n[i];
+  }
+}
+
+static int push_contact(tubedem_world *w, const td_contact *c)
+{
+  if (!grow(&w->alloc, (void **)&w->contacts[1], &w->cap_contacts[1], w->n_contacts[1] + 1,
+            sizeof *w->contacts[1]))
+    return 0;
+  w->contacts[1][w->n_contacts[1]++] = *c;
+  return 1;
+}
+
+static int pair_cmp(const void *x, const void *y)
+{
+  const td_pair *a = x, *b = y;
+  if (a->a != b->a)
+    return a->a < b->a ? -1 : 1;
+  if (a->b != b->b)
+    return a->b < b->b ? -1 : 1;
+  return 0;
+}
+
+static uint32_t cell_hash(int32_t x, int32_t y, int32_t z, uint32_t mask)
+{
+  uint32_t h = (uint32_t)x * 73856093u ^ (uint32_t)y * 19349663u ^ (uint32_t)z * 83492791u;
+  return h & mask;
+}
+
+/* Candidate tube-tube pairs whose bounding spheres (plus margin) meet. */
+static tubedem_status broad_phase(tubedem_world *w, const tubedem_body_state *seg)
+{
+  w->n_pairs = 0;
+  size_t n = w->n_seg;
+  if (n < 2 || !w->def.tube_contact)
+    return TUBEDEM_OK;
+  double rmax = 0;
+  for (size_t i = 0; i < n; i++) {
+    const td_tube *t = &w->tubes[w->seg_tube[i]];
+    double rb = 0.5 * t->info.segment_length + w->radius[i];
+    if (rb > rmax)
+      rmax = rb;
+  }
+  double h = 2.0 * rmax + w->def.contact_margin;
+  size_t nb = 1;
+  while (nb < 2 * n)
+    nb *= 2;
+  uint32_t mask = (uint32_t)(nb - 1);
+  if (nb > w->cap_buckets) {
+    uint32_t *p = td_alloc(&w->alloc, (nb + 1) * sizeof *p);
+    if (!p)
+      return TUBEDEM_E_NOMEM;
+    td_free(&w->alloc, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
+    w->bucket_start = p;
+    w->cap_buckets = nb;
+  }
+  if (!grow(&w->alloc, (void **)&w->bucket_items, &w->cap_items, n, sizeof(uint32_t)))
+    return TUBEDEM_E_NOMEM;
+  uint32_t *start = w->bucket_start, *items = w->bucket_items;
+  memset(start, 0, (nb + 1) * sizeof *start);
+  double inv = 1.0 / h;
+  for (size_t i = 0; i < n; i++) {
+    for (int k = 0; k < 3; k++) {
+      double c = floor(seg[i].pos[k] * inv);
+      if (c > 1e9) c = 1e9;
+      if (c < -1e9) c = -1e9;
+      w->cell[3 * i + k] = (int32_t)c;
+    }
+    start[cell_hash(w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2], mask) + 1]++;
+  }
+  for (size_t b = 0; b < nb; b++)
+    start[b + 1] += start[b];
+  /* fill: a second cursor per bucket, kept in items' order of segment index */
+  for (size_t i = 0; i < n; i++) {
+    uint32_t b = cell_hash(w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2], mask);
+    items[start[b]++] = (uint32_t)i;
+  }
+  for (size_t b = nb; b > 0; b--)
+    start[b] = start[b - 1];
+  start[0] = 0;
+
+  for (size_t i = 0; i < n; i++) {
+    const int32_t *ci = &w->cell[3 * i];
+    uint32_t ti = w->seg_tube[i];
+    double ri = 0.5 * w->tubes[ti].info.segment_length + w->radius[i];
+    for (int dx = -1; dx <= 1; dx++)
+      for (int dy = -1; dy <= 1; dy++)
+        for (int dz = -1; dz <= 1; dz++) {
+          int32_t cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
+          uint32_t b = cell_hash(cx, cy, cz, mask);
+          for (uint32_t k = start[b]; k < start[b + 1]; k++) {
+            uint32_t j = items[k];
+            if (j <= i)
+              continue;
+            const int32_t *cj = &w->cell[3 * j];
+            if (cj[0] != cx || cj[1] != cy || cj[2] != cz)
+              continue; /* another cell sharing the bucket */
+            uint32_t tj = w->seg_tube[j];
+            if (ti == tj) {
+              if (!w->def.self_contact || j - i <= 1)
+                continue;
+            }
+            double rj = 0.5 * w->tubes[tj].info.segment_length + w->radius[j];
+            double d[3];
+            v3_sub(d, seg[j].pos, seg[i].pos);
+            double reach = ri + rj + w->def.contact_margin;
+            if (v3_dot(d, d) > reach * reach)
+              continue;
+            if (!grow(&w->alloc, (void **)&w->pairs, &w->cap_pairs, w->n_pairs + 1, sizeof *w->pairs))
+              return TUBEDEM_E_NOMEM;
+            w->pairs[w->n_pairs].a = (uint32_t)i;
+            w->pairs[w->n_pairs].b = j;
+            w->n_pairs++;
+          }
+        }
+  }
+  qsort(w->pairs, w->n_pairs, sizeof *w->pairs, pair_cmp);
+  return TUBEDEM_OK;
+}
+
+/* Geometry of element e against segment k; 1 if they touch. */
+static int element_geometry(const td_element *el, const tubedem_body_state *es, const double *p0,
+                            const double *p1, double r, double margin, tubedem_contact_geometry *g)
+{
+  switch (el->def.kind) {
+  case TUBEDEM_ELEMENT_PLANE: {
+    double n[3];
+    axis_of(es->rot, n);
+    return tubedem_geometry_plane_capsule(es->pos, n, p0, p1, r, margin, g);
+  }
+  case TUBEDEM_ELEMENT_CYLINDER: {
+    double a0[3], a1[3];
+    segment_ends(es, el->def.half_length, a0, a1);
+    return tubedem_geometry_capsule_capsule(a0, a1, el->def.radius, p0, p1, r, margin, g);
+  }
+  default:
+    return tubedem_geometry_box_capsule(es->pos, es->rot, el->def.half_extents, p0, p1, r, margin, g);
+  }
+}
+
+/*
+ * All forces at the trial state seg[1]: gravity, joints (updating trial
+ * joint states), element contacts, tube-tube contacts. Fills force[1],
+ * jout[1], jstate[1], contacts[1] and elements' force[1].
+ */
+static tubedem_status compute_forces(tubedem_world *w)
+{
+  const tubedem_body_state *seg = w->seg[1];
+  tubedem_body_force *f = w->force[1];
+  const double *g = w->def.gravity;
+  tubedem_status status = TUBEDEM_OK;
+  for (size_t i = 0; i < w->n_seg; i++) {
+    v3_scale(f[i].force, g, w->gmass[i]);
+    v3_set(f[i].torque, 0, 0, 0);
+  }
+  for (size_t ti = 0; ti < w->n_tubes; ti++) {
+    const td_tube *t = &w->tubes[ti];
+    if (!(t->generation & 1u) || t->njoint == 0)
+      continue;
+    tubedem_status s = tubedem_tube_joint_forces(
+        &t->info, t->nseg, &seg[t->seg0], t->state_size ? w->jstate[0] + t->state0 : NULL,
+        t->state_size ? w->jstate[1] + t->state0 : NULL, &w->jin[t->joint0], &w->jout[1][t->joint0],
+        &f[t->seg0]);
+    if (s != TUBEDEM_OK)
+      status = s;
+  }
+  if (status != TUBEDEM_OK)
+    return status;
+
+  w->n_contacts[1] = 0;
+  double margin = 0.0;
+  for (size_t ei = 0; ei < w->n_elements; ei++) {
+    td_element *el = &w->elements[ei];
+    v3_set(el->force[1], 0, 0, 0);
+    v3_set(el->torque[1], 0, 0, 0);
+    if (!(el->generation & 1u))
+      continue;
+    const tubedem_body_state *es = &el->state[1];
+    double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
+    for (size_t k = 0; k < w->n_seg; k++) {
+      double p0[3], p1[3];
+      const td_tube *t = &w->tubes[w->seg_tube[k]];
+      segment_ends(&seg[k], 0.5 * t->info.segment_length, p0, p1);
+      tubedem_contact_geometry geo;
+      if (!element_geometry(el, es, p0, p1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
+        continue;
+      tubedem_contact_input in;
+      tubedem_contact_output out;
+      tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
+                                 w->mass[k].mass, w->kdent[k], w->cdent[k], &in);
+      tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
+      if (s != TUBEDEM_OK)
+        return s;
+      tubedem_body_force fe;
+      memset(&fe, 0, sizeof fe);
+      tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
+      v3_add(el->force[1], el->force[1], fe.force);
+      /* torque about the element's position */
+      v3_add(el->torque[1], el->torque[1], fe.torque);
+      td_contact c;
+      c.rec.body_a = -1 - (int32_t)ei;
+      c.rec.body_b = (int32_t)k;
+      v3_copy(c.rec.point, in.point);
+      v3_copy(c.rec.normal, in.normal);
+      v3_copy(c.rec.force, out.force);
+      c.rec.overlap = in.overlap;
+      c.energy = out.energy;
+      if (!push_contact(w, &c))
+        return TUBEDEM_E_NOMEM;
+    }
+  }
+
+  if (w->def.tube_contact) {
+    tubedem_status s = broad_phase(w, seg);
+    if (s != TUBEDEM_OK)
+      return s;
+    for (size_t p = 0; p < w->n_pairs; p++) {
+      uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
+      double a0[3], a1[3], b0[3], b1[3];
+      segment_ends(&seg[a], 0.5 * w->tubes[w->seg_tube[a]].info.segment_length, a0, a1);
+      segment_ends(&seg[b], 0.5 * w->tubes[w->seg_tube[b]].info.segment_length, b0, b1);
+      tubedem_contact_geometry geo;
+      if (!tubedem_geometry_capsule_capsule(a0, a1, w->radius[a], b0, b1, w->radius[b], margin, &geo) ||
+          !(geo.overlap > 0))
+        continue;
+      tubedem_contact_input in;
+      tubedem_contact_output out;
+      tubedem_contact_input_make(&geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
+                                 w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
+                                 w->cdent[b], &in);
+      s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
+      if (s != TUBEDEM_OK)
+        return s;
+      tubedem_contact_scatter(&in, &out, &seg[a], &seg[b], &f[a], &f[b]);
+      td_contact c;
+      c.rec.body_a = (int32_t)a;
+      c.rec.body_b = (int32_t)b;
+      v3_copy(c.rec.point, in.point);
+      v3_copy(c.rec.normal, in.normal);
+      v3_copy(c.rec.force, out.force);
+      c.rec.overlap = in.overlap;
+      c.energy = out.energy;
+      if (!push_contact(w, &c))
+        return TUBEDEM_E_NOMEM;
+    }
+  }
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Critical time step                                                       */
+/* ------------------------------------------------------------------------ */
+
+static double central_limit(double omega2, double z)
+{
+  if (!(omega2 > 0))
+    return INFINITY;
+  return 2.0 / sqrt(omega2) * (sqrt(1.0 + z * z) - z);
+}
+
+/* The stiffest contact a segment k may see: every element's model and the
+ * tube-tube model, judged at an overlap of 1% of the tube's radius. */
+static tubedem_status contact_bound(const tubedem_world *w, size_t k, double *kc, double *cc)
+{
+  *kc = 0;
+  *cc = 0;
+  double r = w->radius[k];
+  tubedem_contact_input in;
+  memset(&in, 0, sizeof in);
+  in.normal[2] = 1.0;
+  in.overlap = 0.01 * r;
+  in.radius_b = r;
+  in.k_dent_b = w->kdent[k];
+  in.c_dent_b = w->cdent[k];
+  in.mass_b = w->mass[k].mass;
+  for (size_t e = 0; e <= w->n_elements; e++) {
+    const tubedem_contact_model *m;
+    if (e < w->n_elements) {
+      const td_element *el = &w->elements[e];
+      if (!(el->generation & 1u))
+        continue;
+      m = el->def.contact;
+      in.radius_a = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
+      in.k_dent_a = INFINITY;
+      in.mass_a = INFINITY;
+    } else {
+      m = w->def.tube_contact;
+      if (!m)
+        continue;
+      in.radius_a = r;
+      in.k_dent_a = w->kdent[k];
+      in.mass_a = w->mass[k].mass;
+    }
+    double k1, c1;
+    tubedem_status s = tubedem_contact_stiffness_bound(m, &in, &k1, &c1);
+    if (s != TUBEDEM_OK)
+      return s;
+    if (k1 > *kc)
+      *kc = k1;
+    if (c1 > *cc)
+      *cc = c1;
+  }
+  return TUBEDEM_OK;
+}
+
+/*
+ * Gershgorin bound of omega^2 (eigenvalues of M^-1/2 K M^-1/2) row by row
+ * for a segment between two joints: the translational spring k_t couples
+ * both segments' translations and, through the arm S/2, their rotations;
+ * the law's k_rot and the twist spring couple rotations. Two contacts per
+ * segment at once (a support and a plunger, a neighbour on each side) are
+ * added, with the arm S/2 of a contact at a segment's end.
+ */
+static tubedem_status compute_critical_dt(const tubedem_world *w, double *out)
+{
+  double best = INFINITY;
+  for (size_t ti = 0; ti < w->n_tubes; ti++) {
+    const td_tube *t = &w->tubes[ti];
+    if (!(t->generation & 1u))
+      continue;
+    const tubedem_tube_info *inf = &t->info;
+    double m = inf->segment_mass, I1 = inf->inertia_transverse, I3 = inf->inertia_axial;
+    double S = inf->segment_length, arm = 0.5 * S;
+    double kt = inf->joint.k_trans, ct = inf->joint.c_trans;
+    double ktw = inf->joint.k_twist, ctw = inf->joint.c_twist;
+    double krot = 0, crot = 0;
+    if (t->njoint > 0) {
+      tubedem_status s = tubedem_joint_law_stiffness_bound(inf->law, &inf->joint, &krot, &crot);
+      if (s != TUBEDEM_OK)
+        return s;
+    }
+    double kc, cc;
+    TD_TRY(contact_bound(w, t->seg0, &kc, &cc));
+    double smi = sqrt(m * I1);
+    double nj = t->njoint > 0 ? 2.0 : 0.0; /* joints per segment, at most two */
+    double w_tr = (2.0 * nj * kt) / m + (2.0 * nj * kt * arm) / smi + 2.0 * (kc / m + kc * arm / smi);
+    double kr_rot = krot + kt * arm * arm;
+    double w_rot = (2.0 * nj * kr_rot) / I1 + (2.0 * nj * kt * arm) / smi +
+                   2.0 * (kc * arm * arm / I1 + kc * arm / smi);
+    double w_tw = 2.0 * nj * ktw / I3;
+    /* damping ratios of the same modes */
+    double z_tr = w_tr > 0 ? 0.5 * ((2.0 * nj * ct) / m + 2.0 * cc / m) / sqrt(w_tr) : 0;
+    double z_rot = w_rot > 0 ? 0.5 * ((2.0 * nj * (crot + ct * arm * arm)) / I1 + 2.0 * cc * arm * arm / I1) / sqrt(w_rot) : 0;
+    double z_tw = w_tw > 0 ? 0.5 * (2.0 * nj * ctw / I3) / sqrt(w_tw) : 0;
+    double d;
+    d = central_limit(w_tr, z_tr);
+    if (d < best) best = d;
+    d = central_limit(w_rot, z_rot);
+    if (d < best) best = d;
+    d = central_limit(w_tw, z_tw);
+    if (d < best) best = d;
+  }
+  *out = best;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_critical_dt(const tubedem_world *w, double *dt)
+{
+  if (!w || !dt)
+    return TUBEDEM_E_INVALID;
+  tubedem_world *mw = (tubedem_world *)w; /* cache only */
+  if (isnan(mw->crit_dt)) {
+    double d = INFINITY;
+    mw->crit_status = compute_critical_dt(w, &d);
+    mw->crit_dt = mw->crit_status == TUBEDEM_OK ? d : INFINITY;
+  }
+  if (mw->crit_status != TUBEDEM_OK)
+    return mw->crit_status;
+  *dt = mw->crit_dt;
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Stepping                                                                 */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_world_set_callbacks(tubedem_world *w, const tubedem_step_callbacks *cb)
+{
+  LOCKED_CHECK(w);
+  if (!cb) {
+    w->have_cb = 0;
+    memset(&w->cb, 0, sizeof w->cb);
+    return TUBEDEM_OK;
+  }
+  if (cb->struct_size < sizeof *cb)
+    return world_error(w, TUBEDEM_E_INVALID,
+                       "callbacks struct_size = %zu: expected >= %zu", cb->struct_size, sizeof *cb);
+  w->cb = *cb;
+  w->have_cb = 1;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_set_dt(tubedem_world *w, double dt)
+{
+  LOCKED_CHECK(w);
+  if (!isfinite(dt) || dt <= 0)
+    return world_error(w, TUBEDEM_E_INVALID, "dt = %g s: expected a finite value > 0", dt);
+  w->def.dt = dt;
+  return TUBEDEM_OK;
+}
+
+double tubedem_world_dt(const tubedem_world *w) { return w ? w->def.dt : NAN; }
+double tubedem_world_time(const tubedem_world *w) { return w ? w->time : NAN; }
+uint64_t tubedem_world_step_count(const tubedem_world *w) { return w ? w->steps : 0; }
+
+static tubedem_status stability_check(tubedem_world *w)
+{
+  if (w->def.stability == TUBEDEM_STABILITY_IGNORE)
+    return TUBEDEM_OK;
+  double crit;
+  tubedem_status s = tubedem_world_critical_dt(w, &crit);
+  if (s != TUBEDEM_OK) {
+    if (w->def.stability == TUBEDEM_STABILITY_WARN)
+      return TUBEDEM_OK;
+    return world_error(w, TUBEDEM_E_UNSTABLE,
+                       "step: cannot bound the stable time step (%s: a joint or contact law offers "
+                       "no stiffness bound); set stability to TUBEDEM_STABILITY_WARN or _IGNORE to "
+                       "step anyway",
+                       tubedem_status_string(s));
+  }
+  double limit = w->def.stability_margin * crit;
+  if (w->def.dt <= limit)
+    return TUBEDEM_OK;
+  if (w->def.stability == TUBEDEM_STABILITY_WARN) {
+    if (w->def.dt != w->warned_dt && w->def.log) {
+      char msg[256];
+      snprintf(msg, sizeof msg, "dt = %g s exceeds %g x the critical time step %g s", w->def.dt,
+               w->def.stability_margin, crit);
+      w->def.log(TUBEDEM_LOG_WARNING, msg, w->def.log_user_data);
+    }
+    w->warned_dt = w->def.dt;
+    return TUBEDEM_OK;
+  }
+  return world_error(w, TUBEDEM_E_UNSTABLE,
+                     "step: dt = %g s exceeds the stable limit %g s (margin %g x critical %g s); "
+                     "lower dt, raise inertia_scale, or set stability to WARN",
+                     w->def.dt, limit, w->def.stability_margin, crit);
+}
+
+static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
+{
+  return v3_finite(s->pos) && v3_finite(s->vel) && v3_finite(s->omega) && isfinite(q_norm(s->rot)) &&
+         v3_finite(f->force) && v3_finite(f->torque);
+}
+
+static void swap_ptr(void **a, void **b)
+{
+  void *t = *a;
+  *a = *b;
+  *b = t;
+}
+
+/* Make the trial buffers the committed ones. */
+static void commit(tubedem_world *w)
+{
+  swap_ptr((void **)&w->seg[0], (void **)&w->seg[1]);
+  swap_ptr((void **)&w->force[0], (void **)&w->force[1]);
+  swap_ptr((void **)&w->jout[0], (void **)&w->jout[1]);
+  swap_ptr((void **)&w->jstate[0], (void **)&w->jstate[1]);
+  swap_ptr((void **)&w->contacts[0], (void **)&w->contacts[1]);
+  size_t c = w->cap_contacts[0];
+  w->cap_contacts[0] = w->cap_contacts[1];
+  w->cap_contacts[1] = c;
+  w->n_contacts[0] = w->n_contacts[1];
+  for (size_t e = 0; e < w->n_elements; e++) {
+    td_element *el = &w->elements[e];
+    el->state[0] = el->state[1];
+    v3_copy(el->force[0], el->force[1]);
+    v3_copy(el->torque[0], el->torque[1]);
+  }
+}
+
+static tubedem_status force_error(tubedem_world *w, tubedem_status s)
+{
+  if (s == TUBEDEM_E_NOMEM)
+    return world_error(w, s, "step: out of memory (contacts or broad phase); the world is unchanged");
+  if (s == TUBEDEM_E_NUMERIC)
+    return world_error(w, s,
+                       "step %llu: a joint or contact force is not finite; the world is unchanged "
+                       "(is dt stable?)",
+                       (unsigned long long)w->steps);
+  return world_error(w, s, "step: force evaluation failed: %s", tubedem_status_string(s));
+}
+
+/* Forces of the committed state (after tubes, elements or poses changed), so
+ * that the first half kick of the next step uses them. */
+static tubedem_status refresh_forces(tubedem_world *w)
+{
+  memcpy(w->seg[1], w->seg[0], w->n_seg * sizeof *w->seg[1]);
+  for (size_t e = 0; e < w->n_elements; e++)
+    w->elements[e].state[1] = w->elements[e].state[0];
+  tubedem_status s = compute_forces(w);
+  if (s != TUBEDEM_OK)
+    return force_error(w, s);
+  for (size_t i = 0; i < w->n_seg; i++)
+    if (!body_finite(&w->seg[1][i], &w->force[1][i]))
+      return force_error(w, TUBEDEM_E_NUMERIC);
+  commit(w);
+  w->dirty = 0;
+  return TUBEDEM_OK;
+}
+
+/* One step on the trial buffers; commit by swapping on success. */
+static tubedem_status step_once(tubedem_world *w)
+{
+  const double dt = w->def.dt, h = 0.5 * dt;
+  const size_t n = w->n_seg;
+  memcpy(w->seg[1], w->seg[0], n * sizeof *w->seg[1]);
+  for (size_t i = 0; i < n; i++) {
+    tubedem_body_kick(&w->seg[1][i], &w->force[0][i], &w->mass[i], h);
+    tubedem_body_drift(&w->seg[1][i], &w->mass[i], dt);
+  }
+  static const tubedem_body_mass kinematic = {INFINITY, INFINITY, INFINITY};
+  for (size_t e = 0; e < w->n_elements; e++) {
+    td_element *el = &w->elements[e];
+    el->state[1] = el->state[0];
+    if (el->generation & 1u)
+      tubedem_body_drift(&el->state[1], &kinematic, dt);
+  }
+  tubedem_status s = compute_forces(w);
+  if (s != TUBEDEM_OK)
+    return force_error(w, s);
+  for (size_t i = 0; i < n; i++) {
+    tubedem_body_kick(&w->seg[1][i], &w->force[1][i], &w->mass[i], h);
+    if (!body_finite(&w->seg[1][i], &w->force[1][i]))
+      return world_error(w, TUBEDEM_E_NUMERIC,
+                         "step %llu: segment %zu left finite values; the world is unchanged (is dt "
+                         "stable?)",
+                         (unsigned long long)w->steps, i);
+  }
+  commit(w);
+  w->steps++;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_step(tubedem_world *w, uint64_t n_steps)
+{
+  LOCKED_CHECK(w);
+  TD_TRY(stability_check(w));
+  if (w->dirty)
+    TD_TRY(refresh_forces(w));
+  /* keep the time exact across dt changes */
+  double t0 = w->time;
+  uint64_t s0 = w->steps;
+  for (uint64_t k = 0; k < n_steps; k++) {
+    if (w->have_cb && w->cb.pre) {
+      w->locked = 1;
+      int stop = w->cb.pre(w, w->time, w->cb.user_data);
+      w->locked = 0;
+      if (stop)
+        return world_error(w, TUBEDEM_E_CALLBACK, "step: the pre-step callback asked to stop at t = %g s",
+                           w->time);
+    }
+    tubedem_status s = step_once(w);
+    if (s != TUBEDEM_OK)
+      return s;
+    w->time = t0 + (double)(w->steps - s0) * w->def.dt;
+    if (w->have_cb && w->cb.post) {
+      w->locked = 1;
+      int stop = w->cb.post(w, w->time, w->cb.user_data);
+      w->locked = 0;
+      if (stop)
+        return world_error(w, TUBEDEM_E_CALLBACK,
+                           "step: the post-step callback asked to stop at t = %g s", w->time);
+    }
+  }
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Read-back                                                                */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_world_get_energy(const tubedem_world *w, tubedem_world_energy *e)
+{
+  if (!w || !e)
+    return TUBEDEM_E_INVALID;
+  double kin = 0, el = 0, gr = 0;
+  for (size_t i = 0; i < w->n_seg; i++) {
+    kin += tubedem_body_kinetic_energy(&w->seg[0][i], &w->mass[i]);
+    gr -= w->gmass[i] * v3_dot(w->def.gravity, w->seg[0][i].pos);
+  }
+  for (size_t j = 0; j < w->n_joint; j++)
+    el += w->jout[0][j].energy;
+  for (size_t c = 0; c < w->n_contacts[0]; c++)
+    el += w->contacts[0][c].energy;
+  e->kinetic = kin;
+  e->elastic = el;
+  e->gravity = gr;
+  return TUBEDEM_OK;
+}
+
+size_t tubedem_world_contact_count(const tubedem_world *w) { return w ? w->n_contacts[0] : 0; }
+
+tubedem_status tubedem_world_get_contacts(const tubedem_world *w, tubedem_contact_record *out, size_t n)
+{
+  if (!w || (n > 0 && !out))
+    return TUBEDEM_E_INVALID;
+  if (n > w->n_contacts[0])
+    return TUBEDEM_E_INVALID;
+  for (size_t i = 0; i < n; i++)
+    out[i] = w->contacts[0][i].rec;
+  return TUBEDEM_OK;
+}
