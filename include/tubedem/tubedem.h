@@ -15,5 +15,6 @@
 #include "tubedem/contact_model.h"
 #include "tubedem/world.h"
 #include "tubedem/host.h"
+#include "tubedem/bend.h"
 
 #endif /* TUBEDEM_TUBEDEM_H */

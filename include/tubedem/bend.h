@@ -1,0 +1,110 @@
+/*
+ * tubedem/bend.h - the combined bending and denting test of Leblicq et al.
+ * 2015 (Sec. 2.3) as one library call, for examples and calibration.
+ *
+ * Scene: a straight tube along world x, centred on x = 0, resting on two
+ * support cylinders (axes along y) at x = -span/2 and +span/2; a plunger
+ * cylinder above x = 0 moves down at `rate` from first touch, to
+ * max_travel, and optionally back up to unload_travel. Gravity -z. The
+ * plunger force (what the tube pushes back with, positive when pressing)
+ * and its travel are recorded every sample_travel of travel, and the peak is
+ * tracked at every step.
+ *
+ * The run is the world's own stepping (world.h) of this scene; nothing of
+ * the physics is special to it.
+ *
+ * Thread rules: a call uses only its arguments; concurrent calls are safe.
+ */
+#ifndef TUBEDEM_BEND_H
+#define TUBEDEM_BEND_H
+
+#include "tubedem/base.h"
+#include "tubedem/joint_law.h"
+#include "tubedem/world.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+enum { TUBEDEM_BEND_MAX_JOINTS = 64 };
+
+typedef struct tubedem_bend_def {
+  size_t struct_size;    /* sizeof(tubedem_bend_def), set by _init */
+  double span;           /* distance between the support axes, m, > 0. Default 0.2 */
+  /* The tube: geometry, material, segments, springs, damping. tube.length 0
+   * means span + 2 outer_diameter (the measurement format's default);
+   * tube.law NULL means the combined law built from `bending`. Origin and
+   * axis are set by the scene. Defaults: copper 8.24 x 0.64 mm (Table 1),
+   * 7 segments, 20 springs, damping_ratio 0.2 with cb from it. */
+  tubedem_tube_def tube;
+  tubedem_bending_params bending; /* used when tube.law is NULL. Default Table 2, Cu200 12.9 */
+  double support_radius; /* m, > 0. Default 0.01 */
+  double plunger_radius; /* m, > 0. Default 0.01 */
+  double friction_support; /* Coulomb mu at the supports, >= 0. Default 0.4 (Sec. 2.4) */
+  double friction_plunger; /* at the plunger, >= 0. Default 0.4 */
+  double contact_stiffness;/* normal stiffness of the steel contacts, N/m, > 0, in series with
+                              the tube's radial (denting) springs. Default 1e8 */
+  double rate;           /* plunger speed, m/s, > 0. Default 1e-3 (the paper's 1 mm/s) */
+  double max_travel;     /* plunger travel at which loading stops, m, > 0. Default 0.01 */
+  double unload_travel;  /* travel to return to after max_travel, m; < 0: no unloading.
+                            Default -1 */
+  double sample_travel;  /* travel between recorded samples, m, > 0. Default 2e-5 */
+  double dt;             /* s; 0: dt_fraction of the critical time step. Default 0 */
+  double dt_fraction;    /* 0 < f <= 0.9. Default 0.5 */
+  /* Called every sample with the fraction done (0..1); non-zero return stops
+   * the run (TUBEDEM_E_CALLBACK, samples so far kept). May be NULL. */
+  int (*progress)(double fraction, void *user_data);
+  void *progress_user_data;
+} tubedem_bend_def;
+
+TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size);
+
+/* The ten configurations of Tables 1 and 2 (index 0..9: copper L=200 D/t
+ * 12.9, 13.4, 17.4; copper L=300 the same; PVC L=200 D/t 10.7, 12.3; PVC
+ * L=300 the same): span, tube geometry and material, and the fitted
+ * bending parameters (theta in radians, b in rad/rad, b2 in rad). */
+TUBEDEM_API tubedem_status tubedem_bend_def_table2(tubedem_bend_def *def, int index);
+/* "Cu200-12.9" etc., or NULL for an index out of range. */
+TUBEDEM_API const char *tubedem_bend_table2_label(int index);
+enum { TUBEDEM_BEND_TABLE2_COUNT = 10 };
+
+typedef struct tubedem_bend_sample {
+  double time;       /* s since first touch */
+  double travel;     /* plunger travel, m, positive down */
+  double force;      /* plunger force, N, positive pressing on the tube */
+  double deflection; /* mid-span drop of the tube's centreline, m */
+  double kinetic;    /* kinetic energy of the tube, J */
+  double work;       /* plunger work so far, J */
+} tubedem_bend_sample;
+
+typedef struct tubedem_bend_result {
+  size_t struct_size;
+  double peak_force;        /* N, over every step of loading */
+  double peak_travel;       /* plunger travel at the peak, m */
+  double max_kinetic_ratio; /* max of kinetic / plunger work over samples with work > 1% of the
+                               final work */
+  double dt;                /* time step used, s */
+  uint64_t steps;
+  int n_joints;
+  double delta[TUBEDEM_BEND_MAX_JOINTS]; /* final flattening per joint, m */
+  double alpha_max[TUBEDEM_BEND_MAX_JOINTS]; /* largest bending angle per joint, rad */
+  double support_reaction;  /* sum of the supports' vertical force at the peak, N */
+} tubedem_bend_result;
+
+/*
+ * Run the test. samples (capacity cap, may be NULL with cap 0) receives the
+ * curve; *count how many were written (it stops filling at cap, the run goes
+ * on). result may be NULL. On a bad def nothing runs and err names the
+ * field. A failing step (TUBEDEM_E_UNSTABLE, TUBEDEM_E_NUMERIC) ends the run
+ * with that status; what was recorded stays.
+ */
+TUBEDEM_API tubedem_status tubedem_bend_run(const tubedem_bend_def *def,
+                                            tubedem_bend_sample *samples, size_t cap,
+                                            size_t *count, tubedem_bend_result *result,
+                                            tubedem_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TUBEDEM_BEND_H */

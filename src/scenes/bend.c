@@ -1,0 +1,343 @@
+/*
+ * The three-point bending and denting test (Leblicq et al. 2015, Sec. 2.3)
+ * built from the public world API: a tube, two support cylinders and a
+ * plunger cylinder moved at a prescribed speed.
+ */
+#include <string.h>
+
+#include "core/check.h"
+#include "core/mathx.h"
+#include "tubedem/bend.h"
+#include "tubedem/contact_model.h"
+#include "tubedem/host.h"
+
+typedef struct table2_row {
+  const char *label;
+  int pvc;
+  double span, D, t;                        /* m */
+  double kb, p_ov, theta_b, b, theta_b2, b2; /* N/m, 1/m^2, deg, -, deg, rad */
+} table2_row;
+
+/* Tables 1 and 2 of the paper. */
+static const table2_row table2[TUBEDEM_BEND_TABLE2_COUNT] = {
+    {"Cu200-12.9", 0, 0.2, 8.24e-3, 0.64e-3, 0.945e6, 0.0029, 1.21, 112.4, 2.13, 0.0176},
+    {"Cu200-13.4", 0, 0.2, 10.16e-3, 0.76e-3, 1.34e6, 0.0025, 1.22, 117.9, 1.97, 0.0143},
+    {"Cu200-17.4", 0, 0.2, 15.05e-3, 0.86e-3, 1.592e6, 0.0024, 1.22, 144.3, 2.05, 0.0130},
+    {"Cu300-12.9", 0, 0.3, 8.24e-3, 0.64e-3, 0.666e6, 0.0031, 2.64, 82.4, 3.31, 0.0166},
+    {"Cu300-13.4", 0, 0.3, 10.16e-3, 0.76e-3, 1.20e6, 0.0022, 1.53, 123.8, 2.87, 0.0151},
+    {"Cu300-17.4", 0, 0.3, 15.05e-3, 0.86e-3, 1.34e6, 0.0023, 1.23, 144.8, 2.73, 0.0132},
+    {"PVC200-10.7", 1, 0.2, 16e-3, 1.49e-3, 0.242e6, 0.0032, 0.55, 107.3, 1.06, 0.0320},
+    {"PVC200-12.3", 1, 0.2, 20e-3, 1.62e-3, 0.295e6, 0.0028, 0.49, 119.8, 0.98, 0.0249},
+    {"PVC300-10.7", 1, 0.3, 16e-3, 1.49e-3, 0.241e6, 0.0031, 0.65, 123.8, 0.97, 0.0339},
+    {"PVC300-12.3", 1, 0.3, 20e-3, 1.62e-3, 0.249e6, 0.0030, 0.85, 130.4, 1.02, 0.0294},
+};
+
+tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size)
+{
+  if (!def || struct_size < sizeof *def)
+    return TUBEDEM_E_INVALID;
+  memset(def, 0, sizeof *def);
+  def->struct_size = sizeof *def;
+  def->span = 0.2;
+  tubedem_tube_def_init(&def->tube, sizeof def->tube);
+  def->tube.length = 0;
+  def->tube.damping_ratio = 0.2;
+  def->tube.flags = TUBEDEM_TUBE_CB_FROM_RATIO;
+  tubedem_bending_params_init(&def->bending, sizeof def->bending);
+  def->support_radius = 0.01;
+  def->plunger_radius = 0.01;
+  def->friction_support = 0.4;
+  def->friction_plunger = 0.4;
+  def->contact_stiffness = 1e8;
+  def->rate = 1e-3;
+  def->max_travel = 0.01;
+  def->unload_travel = -1;
+  def->sample_travel = 2e-5;
+  def->dt = 0;
+  def->dt_fraction = 0.5;
+  return TUBEDEM_OK;
+}
+
+const char *tubedem_bend_table2_label(int index)
+{
+  if (index < 0 || index >= TUBEDEM_BEND_TABLE2_COUNT)
+    return NULL;
+  return table2[index].label;
+}
+
+tubedem_status tubedem_bend_def_table2(tubedem_bend_def *def, int index)
+{
+  if (!def || def->struct_size < sizeof *def || index < 0 || index >= TUBEDEM_BEND_TABLE2_COUNT)
+    return TUBEDEM_E_INVALID;
+  const table2_row *r = &table2[index];
+  const double deg = TD_PI / 180.0;
+  def->span = r->span;
+  def->tube.outer_diameter = r->D;
+  def->tube.wall = r->t;
+  def->tube.length = 0;
+  def->tube.youngs_modulus = r->pvc ? 3.38e9 : 120e9; /* Table 1 */
+  def->tube.poisson = r->pvc ? 0.38 : 0.34;
+  def->tube.density = r->pvc ? 1400.0 : 8960.0;
+  def->tube.mass_per_length = 0;
+  def->bending.kb = r->kb;
+  def->bending.p_ov = r->p_ov;
+  def->bending.theta_b = r->theta_b * deg;
+  def->bending.b = r->b;
+  def->bending.theta_b2 = r->theta_b2 * deg;
+  def->bending.b2 = r->b2;
+  return TUBEDEM_OK;
+}
+
+static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "bend def", d));
+  if (d->struct_size < sizeof *d)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "bend def struct_size = %zu: expected >= %zu (call tubedem_bend_def_init)",
+                             d->struct_size, sizeof *d);
+  TD_TRY(td_check_pos(err, "span", d->span, "m"));
+  TD_TRY(td_check_pos(err, "support_radius", d->support_radius, "m"));
+  TD_TRY(td_check_pos(err, "plunger_radius", d->plunger_radius, "m"));
+  TD_TRY(td_check_nonneg(err, "friction_support", d->friction_support, ""));
+  TD_TRY(td_check_nonneg(err, "friction_plunger", d->friction_plunger, ""));
+  TD_TRY(td_check_pos(err, "contact_stiffness", d->contact_stiffness, "N/m"));
+  TD_TRY(td_check_pos(err, "rate", d->rate, "m/s"));
+  TD_TRY(td_check_pos(err, "max_travel", d->max_travel, "m"));
+  if (!isfinite(d->unload_travel) || d->unload_travel >= d->max_travel)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "unload_travel = %g m: expected < 0 (no unloading) or 0 <= value < "
+                             "max_travel = %g m",
+                             d->unload_travel, d->max_travel);
+  TD_TRY(td_check_pos(err, "sample_travel", d->sample_travel, "m"));
+  TD_TRY(td_check_nonneg(err, "dt", d->dt, "s"));
+  if (d->dt == 0 && !(d->dt_fraction > 0 && d->dt_fraction <= 0.9))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "dt_fraction = %g: expected 0 < value <= 0.9",
+                             d->dt_fraction);
+  double L = d->tube.length > 0 ? d->tube.length : d->span + 2.0 * d->tube.outer_diameter;
+  if (!(L > d->span))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "tube.length = %g m: expected longer than the span %g m", L, d->span);
+  if (d->tube.n_segments > TUBEDEM_BEND_MAX_JOINTS + 1)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "tube.n_segments = %d: expected at most %d",
+                             d->tube.n_segments, TUBEDEM_BEND_MAX_JOINTS + 1);
+  return TUBEDEM_OK;
+}
+
+/* Mid-span height of the tube's centreline. */
+static double mid_height(const tubedem_body_state *s, int n, double S)
+{
+  if (n % 2 == 1)
+    return s[n / 2].pos[2];
+  const double *a = s[n / 2 - 1].pos, *b = s[n / 2].pos;
+  (void)S;
+  return 0.5 * (a[2] + b[2]);
+}
+
+typedef struct bend_scene {
+  tubedem_world *world;
+  tubedem_joint_law *law;
+  tubedem_contact_model *support, *plunger;
+  tubedem_tube_id tube;
+  tubedem_element_id el_plunger, el_s1, el_s2;
+} bend_scene;
+
+static void scene_free(bend_scene *sc)
+{
+  tubedem_world_destroy(sc->world);
+  tubedem_contact_model_destroy(sc->support);
+  tubedem_contact_model_destroy(sc->plunger);
+  tubedem_joint_law_destroy(sc->law);
+}
+
+static tubedem_status make_contact(double k, double mu, tubedem_contact_model **out, tubedem_error *err)
+{
+  tubedem_contact_params cp;
+  tubedem_contact_params_init(&cp, sizeof cp);
+  cp.k_n = k;
+  cp.friction = mu;
+  return tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, out, err);
+}
+
+static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tubedem_tube_info *info,
+                                  tubedem_error *err)
+{
+  memset(sc, 0, sizeof *sc);
+  tubedem_tube_def td = d->tube;
+  if (!td.law) {
+    TD_TRY(tubedem_joint_law_create(tubedem_joint_law_type_combined(), &d->bending, NULL, &sc->law, err));
+    td.law = sc->law;
+  }
+  TD_TRY(make_contact(d->contact_stiffness, d->friction_support, &sc->support, err));
+  TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, &sc->plunger, err));
+  const double r = 0.5 * td.outer_diameter;
+  td.length = td.length > 0 ? td.length : d->span + 2.0 * td.outer_diameter;
+  v3_set(td.origin, -0.5 * td.length, 0, r);
+  v3_set(td.axis, 1, 0, 0);
+  TD_TRY(tubedem_tube_derive(&td, info, err));
+
+  tubedem_world_def wd;
+  tubedem_world_def_init(&wd, sizeof wd);
+  wd.dt = 1e-7; /* replaced below */
+  TD_TRY(tubedem_world_create(&wd, &sc->world, err));
+  tubedem_status st = tubedem_world_add_tube(sc->world, &td, &sc->tube);
+  if (st != TUBEDEM_OK)
+    return tubedem_error_set(err, st, "%s", tubedem_world_last_error(sc->world));
+  TD_TRY(tubedem_tube_get_info(sc->world, sc->tube, info));
+
+  tubedem_element_def ed;
+  tubedem_element_def_init(&ed, sizeof ed);
+  ed.kind = TUBEDEM_ELEMENT_CYLINDER;
+  /* body z (the cylinder's axis) along world y */
+  ed.rotation[0] = sqrt(0.5);
+  ed.rotation[1] = -sqrt(0.5);
+  ed.half_length = 2.0 * td.outer_diameter + 0.01;
+  ed.radius = d->support_radius;
+  ed.contact = sc->support;
+  v3_set(ed.position, -0.5 * d->span, 0, -d->support_radius);
+  tubedem_status s = tubedem_world_add_element(sc->world, &ed, &sc->el_s1);
+  v3_set(ed.position, 0.5 * d->span, 0, -d->support_radius);
+  if (s == TUBEDEM_OK)
+    s = tubedem_world_add_element(sc->world, &ed, &sc->el_s2);
+  ed.radius = d->plunger_radius;
+  ed.contact = sc->plunger;
+  v3_set(ed.position, 0, 0, 2.0 * r + d->plunger_radius);
+  if (s == TUBEDEM_OK)
+    s = tubedem_world_add_element(sc->world, &ed, &sc->el_plunger);
+  if (s != TUBEDEM_OK)
+    return tubedem_error_set(err, s, "%s", tubedem_world_last_error(sc->world));
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *samples, size_t cap,
+                                size_t *count, tubedem_bend_result *result, tubedem_error *err)
+{
+  TD_TRY(check_bend_def(d, err));
+  if (cap > 0 && !samples)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "samples is NULL with cap = %zu", cap);
+  if (count)
+    *count = 0;
+  bend_scene sc;
+  tubedem_tube_info info;
+  tubedem_status s = scene_build(d, &sc, &info, err);
+  if (s != TUBEDEM_OK) {
+    scene_free(&sc);
+    return s;
+  }
+  double dt = d->dt;
+  if (dt == 0) {
+    double crit;
+    s = tubedem_world_critical_dt(sc.world, &crit);
+    if (s != TUBEDEM_OK) {
+      scene_free(&sc);
+      return tubedem_error_set(err, s, "bend: the joint law offers no stiffness bound; give dt");
+    }
+    dt = d->dt_fraction * crit;
+  }
+  s = tubedem_world_set_dt(sc.world, dt);
+  if (s != TUBEDEM_OK) {
+    scene_free(&sc);
+    return tubedem_error_set(err, s, "%s", tubedem_world_last_error(sc.world));
+  }
+
+  const int nseg = info.n_segments, nj = info.n_joints;
+  tubedem_body_state seg[TUBEDEM_BEND_MAX_JOINTS + 1];
+  tubedem_joint_output jo[TUBEDEM_BEND_MAX_JOINTS];
+  tubedem_tube_get_segments(sc.world, sc.tube, seg, (size_t)nseg);
+  const double z0 = mid_height(seg, nseg, info.segment_length);
+
+  tubedem_bend_result res;
+  memset(&res, 0, sizeof res);
+  res.struct_size = sizeof res;
+  res.dt = dt;
+  res.n_joints = nj;
+
+  const double down[3] = {0, 0, -d->rate}, up[3] = {0, 0, d->rate};
+  tubedem_element_set_velocity(sc.world, sc.el_plunger, down, NULL);
+  const double unload = d->unload_travel;
+  const double total = d->max_travel + (unload >= 0 ? d->max_travel - unload : 0.0);
+  int loading = 1;
+  double travel = 0, path = 0, work = 0, last_force = 0, next_sample = 0;
+  size_t n = 0;
+  double max_ratio = 0;
+  tubedem_body_state pl0;
+  tubedem_element_get_state(sc.world, sc.el_plunger, &pl0);
+
+  for (;;) {
+    /* record */
+    if (path >= next_sample - 1e-15) {
+      tubedem_tube_get_segments(sc.world, sc.tube, seg, (size_t)nseg);
+      tubedem_world_energy en;
+      tubedem_world_get_energy(sc.world, &en);
+      tubedem_bend_sample sm = {tubedem_world_time(sc.world), travel, last_force,
+                                z0 - mid_height(seg, nseg, info.segment_length), en.kinetic, work};
+      if (n < cap)
+        samples[n] = sm;
+      n++;
+      if (count)
+        *count = n < cap ? n : cap;
+      next_sample += d->sample_travel;
+      if (d->progress && d->progress(path / total, d->progress_user_data)) {
+        s = tubedem_error_set(err, TUBEDEM_E_CALLBACK, "bend: stopped by the progress callback");
+        break;
+      }
+    }
+    if (path >= total - 1e-12 * total)
+      break;
+    s = tubedem_world_step(sc.world, 1);
+    if (s != TUBEDEM_OK) {
+      tubedem_error_set(err, s, "bend: %s", tubedem_world_last_error(sc.world));
+      break;
+    }
+    tubedem_body_state pl;
+    double f[3];
+    tubedem_element_get_state(sc.world, sc.el_plunger, &pl);
+    tubedem_element_get_force(sc.world, sc.el_plunger, f, NULL);
+    double new_travel = pl0.pos[2] - pl.pos[2];
+    double force = f[2];
+    work += 0.5 * (force + last_force) * (new_travel - travel);
+    path += fabs(new_travel - travel);
+    travel = new_travel;
+    last_force = force;
+    if (loading && force > res.peak_force) {
+      double f1[3], f2[3];
+      res.peak_force = force;
+      res.peak_travel = travel;
+      tubedem_element_get_force(sc.world, sc.el_s1, f1, NULL);
+      tubedem_element_get_force(sc.world, sc.el_s2, f2, NULL);
+      res.support_reaction = -(f1[2] + f2[2]);
+    }
+    tubedem_tube_get_joints(sc.world, sc.tube, jo, (size_t)nj);
+    for (int j = 0; j < nj; j++)
+      if (jo[j].alpha > res.alpha_max[j])
+        res.alpha_max[j] = jo[j].alpha;
+    if (loading && travel >= d->max_travel - 1e-12) {
+      loading = 0;
+      if (unload >= 0)
+        tubedem_element_set_velocity(sc.world, sc.el_plunger, up, NULL);
+      else
+        path = total;
+    }
+    if (!loading && unload >= 0 && travel <= unload)
+      path = total;
+  }
+  /* kinetic over work, on the recorded samples past the first 1% of the work */
+  size_t stored = n < cap ? n : cap;
+  double wfinal = stored ? samples[stored - 1].work : 0;
+  for (size_t i = 0; i < stored; i++)
+    if (samples[i].work > 0.01 * wfinal && samples[i].work > 0) {
+      double ratio = samples[i].kinetic / samples[i].work;
+      if (ratio > max_ratio)
+        max_ratio = ratio;
+    }
+  res.max_kinetic_ratio = max_ratio;
+  res.steps = tubedem_world_step_count(sc.world);
+  tubedem_tube_get_joints(sc.world, sc.tube, jo, (size_t)nj);
+  for (int j = 0; j < nj; j++)
+    res.delta[j] = jo[j].delta;
+  if (result)
+    *result = res;
+  scene_free(&sc);
+  if (s == TUBEDEM_OK)
+    tubedem_error_clear(err);
+  return s;
+}
