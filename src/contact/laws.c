@@ -155,9 +155,12 @@ static void normal_elastic(const tubedem_contact_params *p, enum td_normal_law l
     u = sqrt(d);
   else if (isinf(s))
     u = 0.0; /* a dent spring of stiffness 0 takes everything */
-  else
+  else if (s > 0.0)
     u = hertz_share_sqrt(d, s, kh);
-  double dc = u * u;
+  else
+    u = NAN; /* a NaN or negative dent stiffness: no meaning, reported as such */
+  /* rigid bodies: the contact takes the whole overlap, exactly */
+  double dc = s == 0.0 ? d : u * u;
   double f = kh * dc * u;
   double kc = 1.5 * kh * u; /* dF/dd_c */
   r->force = f;
