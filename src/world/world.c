@@ -932,9 +932,25 @@ static tubedem_status compute_forces(tubedem_world *w)
       continue;
     const tubedem_body_state *es = &el->state[1];
     double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
+    /* bounding spheres first: most segment-element pairs are far apart */
+    double ereach = 0, en[3] = {0, 0, 0};
+    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER)
+      ereach = el->def.half_length + el->def.radius;
+    else if (el->def.kind == TUBEDEM_ELEMENT_BOX)
+      ereach = v3_norm(el->def.half_extents);
+    else
+      axis_of(es->rot, en);
     for (size_t k = 0; k < w->n_seg; k++) {
-      double p0[3], p1[3];
+      double p0[3], p1[3], dc[3];
       const td_tube *t = &w->tubes[w->seg_tube[k]];
+      double sreach = 0.5 * t->info.segment_length + w->radius[k] + margin;
+      v3_sub(dc, seg[k].pos, es->pos);
+      if (el->def.kind == TUBEDEM_ELEMENT_PLANE) {
+        if (v3_dot(dc, en) > sreach)
+          continue;
+      } else if (v3_dot(dc, dc) > (ereach + sreach) * (ereach + sreach)) {
+        continue;
+      }
       segment_ends(&seg[k], 0.5 * t->info.segment_length, p0, p1);
       tubedem_contact_geometry geo;
       if (!element_geometry(el, es, p0, p1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
