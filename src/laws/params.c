@@ -79,14 +79,15 @@ double tubedem_ovalisation_xi(double p_ov, const tubedem_joint_def *def, double 
     return NAN;
   double r = def->outer_radius, s = def->segment_length;
   double xi = p_ov * r * r * d_max * d_max / (s * s);
-  return xi < 1.0 ? xi : 1.0;
+  /* the cap must not turn a NaN into 1: NaN fails every comparison */
+  return xi >= 1.0 ? 1.0 : xi;
 }
 
 double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joint_def *def,
                               double theta)
 {
-  if (!p || !def)
-    return NAN;
+  if (!p || !def || isnan(theta))
+    return NAN; /* a NaN angle would otherwise read as "below theta_b" */
   double r = def->outer_radius;
   double cap = 2.0 * r - 2.0 * def->wall;
   double d;
