@@ -71,6 +71,11 @@ TUBEDEM_API void tubedem_body_drift(tubedem_body_state *state, const tubedem_bod
 TUBEDEM_API double tubedem_body_kinetic_energy(const tubedem_body_state *state,
                                                const tubedem_body_mass *mass);
 
+/* End points of a segment's axis, centre -/+ half_length along body z: the
+ * capsule the world hands to the geometry functions. */
+TUBEDEM_API void tubedem_body_segment_ends(const tubedem_body_state *state, double half_length,
+                                           double p0[3], double p1[3]);
+
 /* Velocity of the body's material point at `point`, m/s. */
 TUBEDEM_API void tubedem_body_point_velocity(const tubedem_body_state *state, const double point[3],
                                              double velocity[3]);

@@ -199,6 +199,16 @@ static void axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
+void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double p0[3], double p1[3])
+{
+  double n[3];
+  axis_of(s->rot, n);
+  for (int i = 0; i < 3; i++) {
+    p0[i] = s->pos[i] - half * n[i];
+    p1[i] = s->pos[i] + half * n[i];
+  }
+}
+
 void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_state *b, double S,
                               tubedem_joint_input *in)
 {

@@ -747,16 +747,6 @@ static void axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
-static void segment_ends(const tubedem_body_state *s, double half, double *p0, double *p1)
-{
-  double n[3];
-  axis_of(s->rot, n);
-  for (int i = 0; i < 3; i++) {
-    p0[i] = s->pos[i] - half * n[i];
-    p1[i] = s->pos[i] + half * n[i];
-  }
-}
-
 static int push_contact(tubedem_world *w, const td_contact *c)
 {
   if (!grow(&w->alloc, (void **)&w->contacts[1], &w->cap_contacts[1], w->n_contacts[1] + 1,
@@ -885,7 +875,7 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
   }
   case TUBEDEM_ELEMENT_CYLINDER: {
     double a0[3], a1[3];
-    segment_ends(es, el->def.half_length, a0, a1);
+    tubedem_body_segment_ends(es, el->def.half_length, a0, a1);
     return tubedem_geometry_capsule_capsule(a0, a1, el->def.radius, p0, p1, r, margin, g);
   }
   default:
@@ -951,33 +941,46 @@ static tubedem_status compute_forces(tubedem_world *w)
       } else if (v3_dot(dc, dc) > (ereach + sreach) * (ereach + sreach)) {
         continue;
       }
-      segment_ends(&seg[k], 0.5 * t->info.segment_length, p0, p1);
-      tubedem_contact_geometry geo;
-      if (!element_geometry(el, es, p0, p1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
-        continue;
-      tubedem_contact_input in;
-      tubedem_contact_output out;
-      tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
-                                 w->mass[k].mass, w->kdent[k], w->cdent[k], &in);
-      tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
-      if (s != TUBEDEM_OK)
-        return s;
-      tubedem_body_force fe;
-      memset(&fe, 0, sizeof fe);
-      tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
-      v3_add(el->force[1], el->force[1], fe.force);
-      /* torque about the element's position */
-      v3_add(el->torque[1], el->torque[1], fe.torque);
-      td_contact c;
-      c.rec.body_a = -1 - (int32_t)ei;
-      c.rec.body_b = (int32_t)k;
-      v3_copy(c.rec.point, in.point);
-      v3_copy(c.rec.normal, in.normal);
-      v3_copy(c.rec.force, out.force);
-      c.rec.overlap = in.overlap;
-      c.energy = out.energy;
-      if (!push_contact(w, &c))
-        return TUBEDEM_E_NOMEM;
+      tubedem_body_segment_ends(&seg[k], 0.5 * t->info.segment_length, p0, p1);
+      /* A plane meets a capsule at its end spheres (the deepest points are
+       * ends unless the axis is parallel): one contact per end keeps a lying
+       * segment supported at both ends instead of see-sawing between them;
+       * each carries half the segment's denting stiffness, so a segment
+       * lying flat dents as one. */
+      int parts = el->def.kind == TUBEDEM_ELEMENT_PLANE ? 2 : 1;
+      double kd = parts == 2 ? 0.5 * w->kdent[k] : w->kdent[k];
+      double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
+      for (int part = 0; part < parts; part++) {
+        const double *q0 = p0, *q1 = p1;
+        if (parts == 2)
+          q0 = q1 = part == 0 ? p0 : p1;
+        tubedem_contact_geometry geo;
+        if (!element_geometry(el, es, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
+          continue;
+        tubedem_contact_input in;
+        tubedem_contact_output out;
+        tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
+                                   w->mass[k].mass, kd, cd, &in);
+        tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
+        if (s != TUBEDEM_OK)
+          return s;
+        tubedem_body_force fe;
+        memset(&fe, 0, sizeof fe);
+        tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
+        v3_add(el->force[1], el->force[1], fe.force);
+        /* torque about the element's position */
+        v3_add(el->torque[1], el->torque[1], fe.torque);
+        td_contact c;
+        c.rec.body_a = -1 - (int32_t)ei;
+        c.rec.body_b = (int32_t)k;
+        v3_copy(c.rec.point, in.point);
+        v3_copy(c.rec.normal, in.normal);
+        v3_copy(c.rec.force, out.force);
+        c.rec.overlap = in.overlap;
+        c.energy = out.energy;
+        if (!push_contact(w, &c))
+          return TUBEDEM_E_NOMEM;
+      }
     }
   }
 
@@ -988,8 +991,8 @@ static tubedem_status compute_forces(tubedem_world *w)
     for (size_t p = 0; p < w->n_pairs; p++) {
       uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
       double a0[3], a1[3], b0[3], b1[3];
-      segment_ends(&seg[a], 0.5 * w->tubes[w->seg_tube[a]].info.segment_length, a0, a1);
-      segment_ends(&seg[b], 0.5 * w->tubes[w->seg_tube[b]].info.segment_length, b0, b1);
+      tubedem_body_segment_ends(&seg[a], 0.5 * w->tubes[w->seg_tube[a]].info.segment_length, a0, a1);
+      tubedem_body_segment_ends(&seg[b], 0.5 * w->tubes[w->seg_tube[b]].info.segment_length, b0, b1);
       tubedem_contact_geometry geo;
       if (!tubedem_geometry_capsule_capsule(a0, a1, w->radius[a], b0, b1, w->radius[b], margin, &geo) ||
           !(geo.overlap > 0))
