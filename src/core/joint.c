@@ -232,8 +232,10 @@ tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, cons
                              sizeof(tubedem_joint_law_type), (unsigned)TUBEDEM_JOINT_LAW_ABI);
   if (!type->name || !type->check || !type->evaluate)
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
-                             "joint law type '%s': name, check and evaluate are required",
-                             type->name ? type->name : "(no name)");
+                             "joint law type '%s': %s is NULL (name, check and evaluate are "
+                             "required)",
+                             type->name ? type->name : "(no name)",
+                             !type->name ? "name" : !type->check ? "check" : "evaluate");
   if (type->state_size > 0 && !type->init_state)
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "joint law type '%s': state_size = %zu needs init_state", type->name,
