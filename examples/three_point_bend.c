@@ -31,6 +31,9 @@ static void usage(FILE *f)
           "  --rate MM_S       plunger speed in mm/s (default 1, the paper's)\n"
           "  --travel MM       plunger travel in mm (default 10)\n"
           "  --unload MM       after the travel, return to this travel (default: no unloading)\n"
+          "  --friction MU     Coulomb friction at supports and plunger (default 0.4)\n"
+          "  --gamma-t G       Werner-Haff coefficient, N s/m (default 200)\n"
+          "  --dt-fraction F   time step as a fraction of the critical one (default 0.5)\n"
           "  --pivot P         centroid (default) or centre: where the flattened springs act\n"
           "  --out PREFIX      output file prefix (default three_point_bend)\n"
           "  --quiet           no progress on stderr\n"
@@ -128,12 +131,17 @@ static void plot(const char *csv, const char *png, const char *label, double pea
     fprintf(stderr, "three_point_bend: gnuplot failed: no plot\n");
 }
 
+static double opt_friction = 0.4, opt_gamma_t = 200.0, opt_dt_fraction = 0.5;
+
 static int run_one(int config, double rate, double travel, double unload, int pivot, int quiet,
                    tubedem_bend_sample *samples, size_t *n, tubedem_bend_result *res)
 {
   tubedem_bend_def def;
   tubedem_bend_def_init(&def, sizeof def);
   tubedem_bend_def_table2(&def, config);
+  def.friction_support = def.friction_plunger = opt_friction;
+  def.gamma_t = opt_gamma_t;
+  def.dt_fraction = opt_dt_fraction;
   def.rate = rate;
   def.max_travel = travel;
   def.unload_travel = unload;
@@ -186,6 +194,18 @@ int main(int argc, char **argv)
       i++;
     } else if (v && !strcmp(a, "--unload")) {
       if (!parse_double(a, v, &unload))
+        return 2;
+      i++;
+    } else if (v && !strcmp(a, "--friction")) {
+      if (!parse_double(a, v, &opt_friction))
+        return 2;
+      i++;
+    } else if (v && !strcmp(a, "--gamma-t")) {
+      if (!parse_double(a, v, &opt_gamma_t))
+        return 2;
+      i++;
+    } else if (v && !strcmp(a, "--dt-fraction")) {
+      if (!parse_double(a, v, &opt_dt_fraction))
         return 2;
       i++;
     } else if (v && !strcmp(a, "--pivot")) {

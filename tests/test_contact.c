@@ -78,7 +78,7 @@ static void test_params_defaults(void **state)
   assert_true(p.youngs_modulus == 1e9);
   assert_true(p.damping_ratio == 0.3);
   assert_true(p.friction == 0.4);
-  assert_true(p.gamma_t == 1e4);
+  assert_true(p.gamma_t == 200.0);
   assert_int_equal(p.denting, 1);
   assert_int_equal(tubedem_contact_params_init(&p, sizeof p - 1), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_contact_params_init(NULL, sizeof p), TUBEDEM_E_INVALID);
@@ -250,6 +250,7 @@ static void test_stiffness_bound(void **state)
   tubedem_contact_params p = default_params();
   p.youngs_modulus = 60e9;
   p.damping_ratio = 0.2;
+  p.gamma_t = 0.0; /* the damping bound is then the dashpot's */
   const tubedem_contact_law_type *types[2] = {tubedem_contact_law_type_linear(),
                                               tubedem_contact_law_type_hertz()};
   for (int ti = 0; ti < 2; ti++) {
@@ -313,6 +314,17 @@ static void test_dashpot_value(void **state)
       TH_ASSERT_REL(k, ks, REL_FORMULA);
     }
   }
+  tubedem_contact_model_destroy(m);
+  /* a Werner-Haff coefficient above the dashpot is the damping bound: the
+   * explicit step must resolve it too */
+  p.gamma_t = 1e5;
+  m = make_model(tubedem_contact_law_type_linear(), &p);
+  tubedem_contact_input in = make_input(EZ, d, ka, kb);
+  in.mass_a = 0.01;
+  in.mass_b = 0.02;
+  double k, cb;
+  TH_ASSERT_OK(tubedem_contact_stiffness_bound(m, &in, &k, &cb));
+  assert_true(cb == p.gamma_t);
   tubedem_contact_model_destroy(m);
 }
 

@@ -242,7 +242,7 @@ static void test_rest_on_plane(void **st)
 {
   (void)st;
   tubedem_joint_law *law = linear_law();
-  tubedem_world *w = world_make(1e-6, NULL);
+  tubedem_world *w = world_make(4e-7, NULL); /* heavy damping lowers the stable step */
   tubedem_contact_params cp;
   tubedem_contact_params_init(&cp, sizeof cp);
   cp.k_n = 1e6;
@@ -260,7 +260,7 @@ static void test_rest_on_plane(void **st)
   td.flags = TUBEDEM_TUBE_CB_FROM_RATIO;
   tubedem_tube_id id;
   TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id));
-  TH_ASSERT_OK(tubedem_world_step(w, 100000));
+  TH_ASSERT_OK(tubedem_world_step(w, 250000));
   double f[3], tq[3];
   TH_ASSERT_OK(tubedem_element_get_force(w, el, f, tq));
   tubedem_tube_info info;

@@ -44,6 +44,8 @@ typedef struct tubedem_bend_def {
   double friction_plunger; /* at the plunger, >= 0. Default 0.4 */
   double contact_stiffness;/* normal stiffness of the steel contacts, N/m, > 0, in series with
                               the tube's radial (denting) springs. Default 1e8 */
+  double gamma_t;        /* Werner-Haff coefficient of the support and plunger contacts, N s/m,
+                            >= 0. Default 200 (see tubedem_contact_params) */
   double rate;           /* plunger speed, m/s, > 0. Default 1e-3 (the paper's 1 mm/s) */
   double max_travel;     /* plunger travel at which loading stops, m, > 0. Default 0.01 */
   double unload_travel;  /* travel to return to after max_travel, m; < 0: no unloading.

@@ -70,15 +70,17 @@ typedef struct tubedem_contact_law_type {
    * Pure, reentrant, no allocation. Required. */
   void (*evaluate)(const void *params, size_t count, const tubedem_contact_input *in,
                    tubedem_contact_output *out);
-  /* Upper bounds of the normal stiffness (N/m) and damping (N s/m) at the
-   * given overlap, for the critical time step. Required. */
+  /* Upper bounds of the normal stiffness (N/m) and of the damping (N s/m, the
+   * larger of the normal dashpot and any tangential viscous coefficient) at
+   * the given overlap, for the critical time step. Required. */
   void (*stiffness_bound)(const void *params, const tubedem_contact_input *in, double *k,
                           double *c);
   void (*destroy)(void *params); /* may be NULL */
 } tubedem_contact_law_type;
 
-/* Built-in types: "linear" (k_n, c_n) and "hertz" (youngs_modulus, poisson,
- * c_n). Both add denting in series and Werner-Haff friction. */
+/* Built-in types: "linear" (k_n) and "hertz" (youngs_modulus, the pair's E*).
+ * Both share tubedem_contact_params, add the bodies' denting in series, a
+ * normal dashpot from damping_ratio and Werner-Haff friction. */
 TUBEDEM_API const tubedem_contact_law_type *tubedem_contact_law_type_linear(void);
 TUBEDEM_API const tubedem_contact_law_type *tubedem_contact_law_type_hertz(void);
 TUBEDEM_API const tubedem_contact_law_type *tubedem_contact_law_type_find(const char *name);
@@ -90,8 +92,12 @@ typedef struct tubedem_contact_params {
   double damping_ratio;   /* normal dashpot as a ratio of critical damping of the pair's
                              reduced mass on the series stiffness, >= 0. Default 0.3 */
   double friction;        /* Coulomb's mu, >= 0. Default 0.4 (steel on copper/PVC, Sec. 2.4) */
-  double gamma_t;         /* Werner-Haff tangential coefficient, N s/m, >= 0.
-                             Default 1e4: slip of 0.1 mm/s already reaches mu Fn for Fn ~ 1 N */
+  double gamma_t;         /* Werner-Haff tangential coefficient, N s/m, >= 0. Default 200.
+                             Below a slip of mu Fn / gamma_t the friction is viscous, above
+                             it Coulomb's. An explicit step needs dt < 2 m_eff / gamma_t (m_eff
+                             about a quarter of a segment's mass at its end), which
+                             tubedem_world_critical_dt() counts: the default keeps the paper's
+                             dt = 1e-6 s stable for its copper tubes */
   int denting;            /* 1: the bodies' k_dent act in series with the normal law. Default 1 */
 } tubedem_contact_params;
 

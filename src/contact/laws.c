@@ -271,7 +271,10 @@ static void bound_law(const void *params, enum td_normal_law law, const tubedem_
   td_normal el;
   normal_elastic(p, law, in, d, &el);
   *k = el.k_eff;
-  *c = dashpot(p, in, el.k_eff);
+  /* Werner-Haff's tangential force is a damper too, and an explicit step
+   * must resolve it as well as the normal dashpot: report the larger. */
+  double cn = dashpot(p, in, el.k_eff);
+  *c = (cn > p->gamma_t || isnan(cn)) ? cn : p->gamma_t; /* NaN passes on */
 }
 
 static tubedem_status check_common(const tubedem_contact_params *p, enum td_normal_law law,

@@ -28,7 +28,7 @@ tubedem_status tubedem_contact_params_init(tubedem_contact_params *params, size_
   p.youngs_modulus = 1e9;
   p.damping_ratio = 0.3;
   p.friction = 0.4;
-  p.gamma_t = 1e4;
+  p.gamma_t = 200.0;
   p.denting = 1;
   memcpy(params, &p, sizeof p);
   return TUBEDEM_OK;

@@ -49,6 +49,7 @@ tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size)
   def->friction_support = 0.4;
   def->friction_plunger = 0.4;
   def->contact_stiffness = 1e8;
+  def->gamma_t = 200.0;
   def->rate = 1e-3;
   def->max_travel = 0.01;
   def->unload_travel = -1;
@@ -101,6 +102,7 @@ static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *e
   TD_TRY(td_check_nonneg(err, "friction_support", d->friction_support, ""));
   TD_TRY(td_check_nonneg(err, "friction_plunger", d->friction_plunger, ""));
   TD_TRY(td_check_pos(err, "contact_stiffness", d->contact_stiffness, "N/m"));
+  TD_TRY(td_check_nonneg(err, "gamma_t", d->gamma_t, "N s/m"));
   TD_TRY(td_check_pos(err, "rate", d->rate, "m/s"));
   TD_TRY(td_check_pos(err, "max_travel", d->max_travel, "m"));
   if (!isfinite(d->unload_travel) || d->unload_travel >= d->max_travel)
@@ -149,12 +151,14 @@ static void scene_free(bend_scene *sc)
   tubedem_joint_law_destroy(sc->law);
 }
 
-static tubedem_status make_contact(double k, double mu, tubedem_contact_model **out, tubedem_error *err)
+static tubedem_status make_contact(double k, double mu, double gamma_t, tubedem_contact_model **out,
+                                   tubedem_error *err)
 {
   tubedem_contact_params cp;
   tubedem_contact_params_init(&cp, sizeof cp);
   cp.k_n = k;
   cp.friction = mu;
+  cp.gamma_t = gamma_t;
   return tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, out, err);
 }
 
@@ -167,8 +171,8 @@ static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tub
     TD_TRY(tubedem_joint_law_create(tubedem_joint_law_type_combined(), &d->bending, NULL, &sc->law, err));
     td.law = sc->law;
   }
-  TD_TRY(make_contact(d->contact_stiffness, d->friction_support, &sc->support, err));
-  TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, &sc->plunger, err));
+  TD_TRY(make_contact(d->contact_stiffness, d->friction_support, d->gamma_t, &sc->support, err));
+  TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, d->gamma_t, &sc->plunger, err));
   const double r = 0.5 * td.outer_diameter;
   td.length = td.length > 0 ? td.length : d->span + 2.0 * td.outer_diameter;
   v3_set(td.origin, -0.5 * td.length, 0, r);

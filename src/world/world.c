@@ -1107,15 +1107,18 @@ static tubedem_status compute_critical_dt(const tubedem_world *w, double *out)
     TD_TRY(contact_bound(w, t->seg0, &kc, &cc));
     double smi = sqrt(m * I1);
     double nj = t->njoint > 0 ? 2.0 : 0.0; /* joints per segment, at most two */
+    /* Row sums of M^-1/2 K M^-1/2 (and of the same with dampers: a pure
+     * damper needs dt < 2 / (its row sum), which the limit below tends to) */
     double w_tr = (2.0 * nj * kt) / m + (2.0 * nj * kt * arm) / smi + 2.0 * (kc / m + kc * arm / smi);
-    double kr_rot = krot + kt * arm * arm;
-    double w_rot = (2.0 * nj * kr_rot) / I1 + (2.0 * nj * kt * arm) / smi +
+    double c_tr = (2.0 * nj * ct) / m + (2.0 * nj * ct * arm) / smi + 2.0 * (cc / m + cc * arm / smi);
+    double w_rot = (2.0 * nj * (krot + kt * arm * arm)) / I1 + (2.0 * nj * kt * arm) / smi +
                    2.0 * (kc * arm * arm / I1 + kc * arm / smi);
-    double w_tw = 2.0 * nj * ktw / I3;
-    /* damping ratios of the same modes */
-    double z_tr = w_tr > 0 ? 0.5 * ((2.0 * nj * ct) / m + 2.0 * cc / m) / sqrt(w_tr) : 0;
-    double z_rot = w_rot > 0 ? 0.5 * ((2.0 * nj * (crot + ct * arm * arm)) / I1 + 2.0 * cc * arm * arm / I1) / sqrt(w_rot) : 0;
-    double z_tw = w_tw > 0 ? 0.5 * (2.0 * nj * ctw / I3) / sqrt(w_tw) : 0;
+    double c_rot = (2.0 * nj * (crot + ct * arm * arm)) / I1 + (2.0 * nj * ct * arm) / smi +
+                   2.0 * (cc * arm * arm / I1 + cc * arm / smi);
+    double w_tw = 2.0 * nj * ktw / I3, c_tw = 2.0 * nj * ctw / I3;
+    double z_tr = w_tr > 0 ? 0.5 * c_tr / sqrt(w_tr) : 0;
+    double z_rot = w_rot > 0 ? 0.5 * c_rot / sqrt(w_rot) : 0;
+    double z_tw = w_tw > 0 ? 0.5 * c_tw / sqrt(w_tw) : 0;
     double d;
     d = central_limit(w_tr, z_tr);
     if (d < best) best = d;
