@@ -33,6 +33,8 @@ static void usage(FILE *f)
           "  --unload MM       after the travel, return to this travel (default: no unloading)\n"
           "  --friction MU     Coulomb friction at supports and plunger (default 0.4)\n"
           "  --gamma-t G       Werner-Haff coefficient, N s/m (default 200)\n"
+          "  --inertia-scale S mass and inertia multiplied by S >= 1 for the integrator only\n"
+          "                    (a larger stable step: the accelerated quasi-static mode)\n"
           "  --dt-fraction F   time step as a fraction of the critical one (default 0.5)\n"
           "  --pivot P         centroid (default) or centre: where the flattened springs act\n"
           "  --out PREFIX      output file prefix (default three_point_bend)\n"
@@ -131,7 +133,7 @@ static void plot(const char *csv, const char *png, const char *label, double pea
     fprintf(stderr, "three_point_bend: gnuplot failed: no plot\n");
 }
 
-static double opt_friction = 0.4, opt_gamma_t = 200.0, opt_dt_fraction = 0.5;
+static double opt_friction = 0.4, opt_gamma_t = 200.0, opt_dt_fraction = 0.5, opt_inertia = 1.0;
 
 static int run_one(int config, double rate, double travel, double unload, int pivot, int quiet,
                    tubedem_bend_sample *samples, size_t *n, tubedem_bend_result *res)
@@ -142,6 +144,7 @@ static int run_one(int config, double rate, double travel, double unload, int pi
   def.friction_support = def.friction_plunger = opt_friction;
   def.gamma_t = opt_gamma_t;
   def.dt_fraction = opt_dt_fraction;
+  def.tube.inertia_scale = opt_inertia;
   def.rate = rate;
   def.max_travel = travel;
   def.unload_travel = unload;
@@ -202,6 +205,10 @@ int main(int argc, char **argv)
       i++;
     } else if (v && !strcmp(a, "--gamma-t")) {
       if (!parse_double(a, v, &opt_gamma_t))
+        return 2;
+      i++;
+    } else if (v && !strcmp(a, "--inertia-scale")) {
+      if (!parse_double(a, v, &opt_inertia))
         return 2;
       i++;
     } else if (v && !strcmp(a, "--dt-fraction")) {

@@ -84,12 +84,14 @@ void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joi
   q_log(kin->rotvec, qrel);
   q_to_mat(ra, in->rot_a);
 
-  /* c of J_l^-1 = I - K/2 + c K^2, c = (1 - (a/2) cot(a/2)) / a^2; its series
-   * below a = 1e-3 keeps c accurate where the closed form cancels. */
+  /* c of J_l^-1 = I - K/2 + c K^2, c = (1 - (a/2) cot(a/2)) / a^2. Below
+   * a = 0.1 (most joints, most of the time) its series in the Bernoulli
+   * numbers, to a^8, is exact to round-off (the next term is below 1e-20)
+   * and avoids both tan() and the cancellation of the closed form. */
   double a2 = v3_dot(kin->rotvec, kin->rotvec);
   double c;
-  if (a2 < 1e-6) {
-    c = 1.0 / 12.0 + a2 / 720.0;
+  if (a2 < 1e-2) {
+    c = 1.0 / 12.0 + a2 * (1.0 / 720.0 + a2 * (1.0 / 30240.0 + a2 * (1.0 / 1209600.0 + a2 / 47900160.0)));
   } else {
     double a = sqrt(a2);
     c = (1.0 - 0.5 * a / tan(0.5 * a)) / a2;
@@ -115,7 +117,7 @@ void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joi
   kin->bend[1] = kin->rotvec[1];
   kin->bend_rate[0] = kin->rotvec_rate[0];
   kin->bend_rate[1] = kin->rotvec_rate[1];
-  kin->alpha = hypot(kin->bend[0], kin->bend[1]);
+  kin->alpha = sqrt(kin->bend[0] * kin->bend[0] + kin->bend[1] * kin->bend[1]);
   if (kin->alpha > 0) {
     /* beta_hat x z = (beta_y, -beta_x) / alpha: where the springs close up */
     kin->compress_dir[0] = kin->bend[1] / kin->alpha;
@@ -209,7 +211,7 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
     for (size_t i = 0; i < n; i++) {
       tubedem_joint_output *o = &out[start + i];
       common_springs(def, &kin[i], o);
-      o->bend_moment = hypot(o->moment[0], o->moment[1]);
+      o->bend_moment = sqrt(o->moment[0] * o->moment[0] + o->moment[1] * o->moment[1]);
       finite &= output_finite(o);
     }
   }

@@ -97,13 +97,39 @@ static inline void q_log(double *phi, const double *q)
   phi[0] = k * x; phi[1] = k * y; phi[2] = k * z;
 }
 
+/* sin and cos of x. Below |x| = 0.1 (bending angles, one step's rotation)
+ * Taylor series whose first omitted terms are below 1e-22 relative: exact
+ * to round-off and several times cheaper than the library's. */
+static inline void td_sincos(double x, double *s, double *c)
+{
+  if (fabs(x) < 0.1) {
+    double x2 = x * x;
+    *s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0 * (1.0 - x2 / 156.0))))));
+    *c = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0 * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
+  } else {
+    *s = sin(x);
+    *c = cos(x);
+  }
+}
+
 /* Unit quaternion of rotation vector phi. */
 static inline void q_exp(double *q, const double *phi)
 {
-  double a = v3_norm(phi);
-  double h = 0.5 * a;
-  double s = (a < 1e-8) ? 0.5 * (1.0 - h * h / 6.0) : sin(h) / a;
-  q[0] = cos(h); q[1] = s * phi[0]; q[2] = s * phi[1]; q[3] = s * phi[2];
+  double a2 = v3_dot(phi, phi);
+  double s, c;
+  if (a2 < 1e-4) {
+    /* a < 0.01, the usual size of one step's rotation: Taylor series whose
+     * first omitted terms are below 1e-23, i.e. exact to round-off, and much
+     * cheaper than sin and cos */
+    double h2 = 0.25 * a2;
+    s = 0.5 * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0)));
+    c = 1.0 - 0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0)));
+  } else {
+    double a = sqrt(a2), h = 0.5 * a;
+    s = sin(h) / a;
+    c = cos(h);
+  }
+  q[0] = c; q[1] = s * phi[0]; q[2] = s * phi[1]; q[3] = s * phi[2];
 }
 
 #endif

@@ -31,30 +31,41 @@ typedef struct sec {
   double dir[2];        /* flattening direction */
 } sec;
 
-/* Ovalisation energy E(alpha) / (kb N r^2 / 2) = int_0^alpha s (1 - xi(s))^2 ds,
- * xi(s) = min(1, P sin^2(s/2)). Gauss-Legendre with 6 nodes is exact to
- * round-off here for P sin^2 small and within 1e-12 relative otherwise; the
- * kink where xi reaches 1 is integrated piecewise. */
+/* Ovalisation energy E(alpha) / (kb N r^2 / 2) = int_0^alpha s (1 - xi(s))^2 ds
+ * with xi(s) = P sin^2(s/2). Expanding the square with sin^2(s/2) =
+ * (1 - cos s)/2 and sin^4(s/2) = (3 - 4 cos s + cos 2s)/8 and integrating
+ * s cos(k s) by parts gives a closed form in sin and cos of alpha. Its P
+ * terms cancel to O(alpha^4) for small alpha, but they are P times smaller
+ * than the leading alpha^2/2, so the absolute error stays at round-off of
+ * the energy. Where xi reaches its cap of 1 (P > 1 only) the integrand has a
+ * kink: Gauss-Legendre on the smooth part, and the capped part is 0. */
 static double oval_energy_integral(double P, double alpha)
 {
-  static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831969,
-                              0.2386191860831969,  0.6612093864662645,  0.9324695142031521};
-  static const double w[6] = {0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
-                              0.4679139345726910, 0.3607615730481386, 0.1713244923791704};
-  double top = alpha;
   if (P > 1.0) {
-    double s_cap = 2.0 * asin(1.0 / sqrt(P));
+    static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831969,
+                                0.2386191860831969,  0.6612093864662645,  0.9324695142031521};
+    static const double w[6] = {0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
+                                0.4679139345726910, 0.3607615730481386, 0.1713244923791704};
+    double top = alpha, s_cap = 2.0 * asin(1.0 / sqrt(P));
     if (top > s_cap)
       top = s_cap;
+    double sum = 0;
+    for (int k = 0; k < 6; k++) {
+      double s = 0.5 * top * (1.0 + x[k]);
+      double sn = sin(0.5 * s);
+      double o = 1.0 - P * sn * sn;
+      sum += w[k] * s * o * o;
+    }
+    return 0.5 * top * sum;
   }
-  double sum = 0;
-  for (int k = 0; k < 6; k++) {
-    double s = 0.5 * top * (1.0 + x[k]);
-    double sn = sin(0.5 * s);
-    double o = 1.0 - P * sn * sn;
-    sum += w[k] * s * o * o;
-  }
-  return 0.5 * top * sum;
+  double sa, ca;
+  td_sincos(alpha, &sa, &ca);
+  double s2a = 2.0 * sa * ca, c2a = 2.0 * ca * ca - 1.0;
+  double k1 = ca + alpha * sa - 1.0;                  /* int_0^a s cos s ds */
+  double k2 = 0.25 * c2a + 0.5 * alpha * s2a - 0.25;  /* int_0^a s cos 2s ds */
+  double j1 = 0.25 * alpha * alpha - 0.5 * k1;        /* int s sin^2(s/2) */
+  double j2 = (1.5 * alpha * alpha - 4.0 * k1 + k2) / 8.0; /* int s sin^4(s/2) */
+  return 0.5 * alpha * alpha - 2.0 * P * j1 + P * P * j2;
 }
 
 /* Build A (and, if xy is given, the spring positions) for a bending state. */
@@ -134,7 +145,9 @@ static void section_state(const tubedem_bending_params *p, const tubedem_joint_d
                           tubedem_buckling_state *st_out, double *xi, double *d_max)
 {
   double theta = 0.5 * k->alpha;
-  *d_max = 2.0 * def->outer_radius * sin(theta); /* Eq. 2 */
+  double st, ct;
+  td_sincos(theta, &st, &ct);
+  *d_max = 2.0 * def->outer_radius * st; /* Eq. 2 */
   *xi = (features & TD_SEC_OVAL) ? tubedem_ovalisation_xi(p->p_ov, def, *d_max) : 0.0;
   if (features & TD_SEC_BUCKLE) {
     tubedem_buckling_state s = *st_in;

@@ -1,0 +1,126 @@
+/*
+ * bend_speed: the cost of the three-point bending test.
+ *
+ *   bend_speed [--runs N] [--travel MM]
+ *
+ * 1. The paper's settings (Cu200-12.9, seven segments, 20 springs per joint,
+ *    dt = 1e-6 s, 1 mm/s): microseconds per step over --travel mm of
+ *    travel (default 1 mm = 1e6 steps), and the time the paper's 30 mm
+ *    (3e7 steps) would take at that rate.
+ * 2. The accelerated quasi-static mode (inertia_scale 1000, 10 mm/s, the
+ *    default dt fraction): wall time of the whole 10 mm curve, and its peak
+ *    force against a reference run at 10 mm/s with true inertia (which is
+ *    within 0.2% of the paper's 1 mm/s, see docs/validation.md).
+ *
+ * Each figure is the median of --runs runs (default 5). Prints CSV lines
+ * "name,value,unit" after a header naming the machine.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <tubedem/tubedem.h>
+
+static double now(void)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+  qsort(v, (size_t)n, sizeof *v, cmp);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static int run(const tubedem_bend_def *def, double *seconds, tubedem_bend_result *res)
+{
+  tubedem_error err;
+  double t0 = now();
+  tubedem_status s = tubedem_bend_run(def, NULL, 0, NULL, res, &err);
+  *seconds = now() - t0;
+  if (s != TUBEDEM_OK) {
+    fprintf(stderr, "bend_speed: %s\n", err.message);
+    return 0;
+  }
+  return 1;
+}
+
+int main(int argc, char **argv)
+{
+  int runs = 5;
+  double travel_mm = 1.0;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+      runs = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--travel") && i + 1 < argc)
+      travel_mm = atof(argv[++i]);
+    else {
+      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM]\n");
+      return 2;
+    }
+  }
+  if (runs < 1 || runs > 99 || !(travel_mm > 0)) {
+    fprintf(stderr, "bend_speed: --runs 1..99, --travel > 0\n");
+    return 2;
+  }
+  char host[256] = "unknown";
+  gethostname(host, sizeof host - 1);
+  printf("# bend_speed, tubedem %s, host %s, %ld cores online, median of %d runs\n",
+         tubedem_version(), host, sysconf(_SC_NPROCESSORS_ONLN), runs);
+  printf("name,value,unit\n");
+
+  double t[99];
+  tubedem_bend_result res;
+  tubedem_bend_def def;
+
+  /* 1. paper's settings */
+  tubedem_bend_def_init(&def, sizeof def);
+  tubedem_bend_def_table2(&def, 0);
+  def.dt = 1e-6;
+  def.rate = 1e-3;
+  def.max_travel = 1e-3 * travel_mm;
+  def.sample_travel = 1e-5;
+  uint64_t steps = 0;
+  for (int r = 0; r < runs; r++) {
+    if (!run(&def, &t[r], &res))
+      return 1;
+    steps = res.steps;
+  }
+  double tp = median(t, runs);
+  double us = 1e6 * tp / (double)steps;
+  printf("paper_settings_us_per_step,%.4f,us\n", us);
+  printf("paper_settings_30mm_estimate,%.2f,s\n", us * 3e7 * 1e-6);
+
+  /* 2. accelerated mode against a reference */
+  tubedem_bend_def_init(&def, sizeof def);
+  tubedem_bend_def_table2(&def, 0);
+  def.rate = 1e-2;
+  def.max_travel = 0.01;
+  double tref;
+  if (!run(&def, &tref, &res))
+    return 1;
+  double peak_ref = res.peak_force;
+  def.tube.inertia_scale = 1000.0;
+  for (int r = 0; r < runs; r++)
+    if (!run(&def, &t[r], &res))
+      return 1;
+  double ta = median(t, runs);
+  printf("reference_peak_force,%.4f,N\n", peak_ref);
+  printf("accelerated_peak_force,%.4f,N\n", res.peak_force);
+  printf("accelerated_peak_error,%.4f,%%\n", 100.0 * fabs(res.peak_force - peak_ref) / peak_ref);
+  printf("accelerated_curve_time,%.4f,s\n", ta);
+  printf("accelerated_steps,%llu,steps\n", (unsigned long long)res.steps);
+  return 0;
+}
