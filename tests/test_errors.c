@@ -110,8 +110,6 @@ static void b2_neg(tubedem_bending_params *p) { p->b2 = -0.01; }
 static void thb2_eq(tubedem_bending_params *p) { p->theta_b = p->theta_b2 = 0.03125; }
 static void thb2_lt(tubedem_bending_params *p) { p->theta_b = 0.04; p->theta_b2 = 0.0375; }
 static void thb2_inf(tubedem_bending_params *p) { p->theta_b2 = INFINITY; }
-/* b (theta_b2 - theta_b) = 200 * 0.0175 = 3.5 >= pi */
-static void span_pi(tubedem_bending_params *p) { p->b = 200; p->theta_b = 0.02; p->theta_b2 = 0.0375; }
 static void pivot_bad(tubedem_bending_params *p) { p->pivot = 7; }
 static void size_bad(tubedem_bending_params *p) { p->struct_size = 3; }
 
@@ -132,7 +130,6 @@ static const bad_param bad_params[] = {
     {"theta_b2", "0.03125", 0, 1, thb2_eq},
     {"theta_b2", "0.0375", 0, 1, thb2_lt},
     {"theta_b2", "inf", 0, 1, thb2_inf},
-    {"b (theta_b2 - theta_b)", "3.5", 0, 1, span_pi},
     {"pivot", "7", 0, 1, pivot_bad},
     {"struct_size", "3", 0, 0, size_bad},
 };

@@ -15,10 +15,11 @@ static const tubedem_joint_law_type *buckling(void) { return tubedem_joint_law_t
 
 /*
  * Table 2's set "Cu L=300 D/t=17.4" has b (theta_b2 - theta_b) = 3.79 > pi:
- * Eq. 10 would peak and fall again before theta_b2, and Eq. 13 would give a
- * negative a2 (a flattening that shrinks with bending). The library refuses
- * such sets (joint_law.h), so the tests below run on the other nine and
- * check that this one is refused for that reason.
+ * read literally, Eq. 10 would peak at b (theta - theta_b) = pi and fall
+ * before theta_b2. The library holds its argument at pi (delta = 2 r, beyond
+ * the cap D - 2t), which keeps delta monotone and C1 (the slope there is 0,
+ * so Eq. 13 gives a2 = 0 and the second phase stays at the cap). Every set
+ * of Table 2 is accepted.
  */
 static int usable_set(const th_table2 *s)
 {
@@ -27,12 +28,9 @@ static int usable_set(const th_table2 *s)
   tubedem_error err;
   tubedem_status st = tubedem_joint_law_create(buckling(), &p, NULL, &law, &err);
   tubedem_joint_law_destroy(law);
-  if (st == TUBEDEM_OK)
-    return 1;
-  assert_int_equal(st, TUBEDEM_E_INVALID);
-  assert_true(p.b * (p.theta_b2 - p.theta_b) >= TH_PI);
-  assert_non_null(strstr(err.message, "b (theta_b2 - theta_b)"));
-  return 0;
+  if (st != TUBEDEM_OK)
+    fail_msg("Table 2 set %s refused: %s", s->label, err.message);
+  return 1;
 }
 
 static void test_table2_sets_accepted(void **unused)
@@ -41,18 +39,20 @@ static void test_table2_sets_accepted(void **unused)
   int usable = 0;
   for (int si = 0; si < TH_TABLE2_COUNT; si++)
     usable += usable_set(&th_table2_sets()[si]);
-  assert_int_equal(usable, TH_TABLE2_COUNT - 1);
+  assert_int_equal(usable, TH_TABLE2_COUNT);
 }
 
 /* Eq. 10 and Eqs. 11-14 written out by the test. */
 static double eq10(const tubedem_bending_params *p, double r, double theta)
 {
-  return r * (1 - cos(p->b * (theta - p->theta_b)));
+  double x = p->b * (theta - p->theta_b);
+  return r * (1 - cos(x < TH_PI ? x : TH_PI));
 }
 static void eq13_14(const tubedem_bending_params *p, double r, double *a2, double *c2)
 {
   double x = p->theta_b2 - p->theta_b;
-  double slope = r * p->b * sin(p->b * x); /* delta'(theta_b2) of Eq. 10 */
+  double bx = p->b * x < TH_PI ? p->b * x : TH_PI;
+  double slope = r * p->b * sin(bx); /* delta'(theta_b2) of Eq. 10, 0 once held at pi */
   *a2 = (p->theta_b2 + p->b2) * (p->theta_b2 + p->b2) / p->b2 * slope;
   *c2 = eq10(p, r, p->theta_b2) - *a2 * p->theta_b2 / (p->theta_b2 + p->b2);
 }
@@ -182,7 +182,8 @@ static void test_continuity_at_theta_b2(void **unused)
     double a2, c2;
     eq13_14(&p, r, &a2, &c2);
     if (eq10(&p, r, x0) >= 2 * r - 2 * def.wall) {
-      /* capped on both sides of theta_b2 ("Cu L=300 D/t=13.4"): equal */
+      /* capped on both sides of theta_b2 ("Cu L=300 D/t=13.4" and, with
+       * Eq. 10's argument held at pi, "Cu L=300 D/t=17.4"): equal */
       TH_ASSERT_NEAR(delta_fn(x0, &ctx), 2 * r - 2 * def.wall, 0.0);
       TH_ASSERT_NEAR(delta_fn(nextafter(x0, INFINITY), &ctx), 2 * r - 2 * def.wall, 0.0);
       capped++;
@@ -209,7 +210,7 @@ static void test_continuity_at_theta_b2(void **unused)
     assert_true(tol < 1e-6 * slope); /* and they are sharp enough to mean it */
     checked++;
   }
-  assert_int_equal(capped, 1);
+  assert_int_equal(capped, 2);
   assert_int_equal(checked, TH_TABLE2_COUNT - 2);
 }
 

@@ -243,8 +243,9 @@ typedef struct tubedem_bending_params {
   double cb;          /* damper of each bending spring, N s/m, >= 0 */
   double p_ov;        /* ovalisation parameter of Eq. 6, 1/m^2, >= 0 */
   double theta_b;     /* buckling threshold (Eq. 10), rad, >= 0 */
-  double b;           /* buckling parameter (Eq. 7), rad/rad, > 0;
-                         b (theta_b2 - theta_b) must be < pi (Eq. 10 still rising) */
+  double b;           /* buckling parameter (Eq. 7), rad/rad, > 0. Eq. 10's argument
+                         b (theta - theta_b) is held at pi once reached, so that delta
+                         never decreases (Table 2's Cu300-17.4 set reaches it) */
   double theta_b2;    /* second-phase threshold (Eq. 11), rad, > theta_b */
   double b2;          /* second-phase parameter (Eq. 11), rad, > 0 */
   int pivot;          /* tubedem_pivot. Default TUBEDEM_PIVOT_CENTROID */
@@ -259,8 +260,8 @@ TUBEDEM_API tubedem_status tubedem_bending_params_init(tubedem_bending_params *p
 /*
  * Flattening by buckling as a function of theta (Eqs. 10-14), capped at
  * D - 2t: delta = 0 below theta_b; r (1 - cos(b (theta - theta_b))) up to
- * theta_b2; a2 theta / (theta + b2) + c2 beyond, a2 and c2 from value and
- * slope continuity at theta_b2. Pure; for tests, plots and user laws.
+ * theta_b2, the cosine's argument held at pi; a2 theta / (theta + b2) + c2
+ * beyond, a2 and c2 from value and slope continuity at theta_b2. Pure; for tests, plots and user laws.
  * Returns NaN if params or def is NULL.
  */
 TUBEDEM_API double tubedem_buckling_delta(const tubedem_bending_params *params,

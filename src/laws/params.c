@@ -49,12 +49,6 @@ tubedem_status td_bending_check(const void *params, const tubedem_joint_def *def
       return tubedem_error_set(err, TUBEDEM_E_INVALID,
                                "theta_b2 = %g rad: expected > theta_b = %g rad (Eq. 11 follows Eq. 10)",
                                p->theta_b2, p->theta_b);
-    double span = p->b * (p->theta_b2 - p->theta_b);
-    if (!(span < TD_PI))
-      return tubedem_error_set(err, TUBEDEM_E_INVALID,
-                               "b (theta_b2 - theta_b) = %g: expected < pi, where Eq. 10 still "
-                               "rises (b = %g, theta_b = %g rad, theta_b2 = %g rad)",
-                               span, p->b, p->theta_b, p->theta_b2);
     if (p->pivot != TUBEDEM_PIVOT_CENTROID && p->pivot != TUBEDEM_PIVOT_CENTRE)
       return tubedem_error_set(err, TUBEDEM_E_INVALID,
                                "pivot = %d: expected TUBEDEM_PIVOT_CENTROID (0) or "
@@ -94,9 +88,15 @@ double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joi
   if (!(theta > p->theta_b)) {
     d = 0.0;
   } else if (theta <= p->theta_b2) {
-    d = r * (1.0 - cos(p->b * (theta - p->theta_b))); /* Eq. 10 */
+    /* Eq. 10, its argument held at pi once reached (delta = 2 r > D - 2t):
+     * the flattening never shrinks with bending, and the slope is 0 there,
+     * so the curve stays C1 (docs/model.md) */
+    double x = p->b * (theta - p->theta_b);
+    d = r * (1.0 - cos(x < TD_PI ? x : TD_PI));
   } else {
     double x = p->b * (p->theta_b2 - p->theta_b);
+    if (x > TD_PI)
+      x = TD_PI; /* as above: then a2 = 0 and the second phase stays at 2 r */
     double d_b2 = r * (1.0 - cos(x));
     double slope = r * p->b * sin(x);                                     /* d delta / d theta */
     double a2 = (p->theta_b2 + p->b2) * (p->theta_b2 + p->b2) / p->b2 * slope; /* Eq. 13 */
