@@ -44,7 +44,8 @@ static inline double q_norm(const double *q) { return sqrt(q[0] * q[0] + q[1] * 
 static inline void q_normalize(double *q)
 {
   double n = q_norm(q);
-  q[0] /= n; q[1] /= n; q[2] /= n; q[3] /= n;
+  double inv = 1.0 / n;
+  q[0] *= inv; q[1] *= inv; q[2] *= inv; q[3] *= inv;
 }
 
 /* Row-major rotation matrix of a unit quaternion (body to world). */
@@ -90,10 +91,20 @@ static inline void q_log(double *phi, const double *q)
 {
   double w = q[0], x = q[1], y = q[2], z = q[3];
   if (w < 0) { w = -w; x = -x; y = -y; z = -z; }
-  double s = sqrt(x * x + y * y + z * z);
-  /* 2 atan2(s, w) / s, with its series near s = 0 so that tiny rotations keep
-   * full relative precision. */
-  double k = (s < 1e-8) ? 2.0 / w * (1.0 - s * s / (3.0 * w * w)) : 2.0 * atan2(s, w) / s;
+  double s2 = x * x + y * y + z * z;
+  /* k = 2 atan2(s, w) / s. For s < 0.05 w (angles below 0.1 rad, most
+   * joints and every step's rotation) the series of atan(u)/u in u^2 =
+   * s^2/w^2, to u^14: the first omitted term is below 1e-21, so it is exact
+   * to round-off, keeps full relative precision for tiny rotations, and
+   * costs one division instead of atan2. */
+  double k;
+  if (s2 < 2.5e-3 * w * w) {
+    double iw = 1.0 / w, u2 = s2 * iw * iw;
+    k = 2.0 * iw * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0 - u2 * (1.0 / 11.0 - u2 * (1.0 / 13.0 - u2 * (1.0 / 15.0))))))));
+  } else {
+    double s = sqrt(s2);
+    k = 2.0 * atan2(s, w) / s;
+  }
   phi[0] = k * x; phi[1] = k * y; phi[2] = k * z;
 }
 
@@ -104,8 +115,8 @@ static inline void td_sincos(double x, double *s, double *c)
 {
   if (fabs(x) < 0.1) {
     double x2 = x * x;
-    *s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0 * (1.0 - x2 / 156.0))))));
-    *c = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0 * (1.0 - x2 / 132.0 * (1.0 - x2 / 182.0))))));
+    *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0) * (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
+    *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0)))))));
   } else {
     *s = sin(x);
     *c = cos(x);
@@ -122,8 +133,8 @@ static inline void q_exp(double *q, const double *phi)
      * first omitted terms are below 1e-23, i.e. exact to round-off, and much
      * cheaper than sin and cos */
     double h2 = 0.25 * a2;
-    s = 0.5 * (1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0)));
-    c = 1.0 - 0.5 * h2 * (1.0 - h2 / 12.0 * (1.0 - h2 / 30.0 * (1.0 - h2 / 56.0)));
+    s = 0.5 * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0))));
+    c = 1.0 - 0.5 * h2 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0) * (1.0 - h2 * (1.0 / 56.0))));
   } else {
     double a = sqrt(a2), h = 0.5 * a;
     s = sin(h) / a;

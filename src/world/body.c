@@ -31,12 +31,14 @@ static void angular_momentum(const tubedem_body_state *s, const tubedem_body_mas
     L[i] = m->inertia_transverse * s->omega[i] + (m->inertia_axial - m->inertia_transverse) * wn * n[i];
 }
 
-static void omega_from_l(const double *L, const double *n, const tubedem_body_mass *m, double *w)
+/* omega from L given the inverse inertias (the step's hot path multiplies
+ * rather than divides). */
+static void omega_from_l(const double *L, const double *n, double inv_t, double inv_a, double *w)
 {
   double l3 = v3_dot(L, n);
-  double k = 1.0 / m->inertia_axial - 1.0 / m->inertia_transverse;
+  double k = (inv_a - inv_t) * l3;
   for (int i = 0; i < 3; i++)
-    w[i] = L[i] / m->inertia_transverse + k * l3 * n[i];
+    w[i] = L[i] * inv_t + k * n[i];
 }
 
 void tubedem_body_kick(tubedem_body_state *s, const tubedem_body_force *f, const tubedem_body_mass *m,
@@ -44,14 +46,14 @@ void tubedem_body_kick(tubedem_body_state *s, const tubedem_body_force *f, const
 {
   if (!isfinite(m->mass))
     return; /* kinematic: moved by prescription only */
-  double im = 1.0 / m->mass;
+  double hm = h / m->mass;
   for (int i = 0; i < 3; i++)
-    s->vel[i] += h * im * f->force[i];
+    s->vel[i] += hm * f->force[i];
   double L[3], n[3];
   angular_momentum(s, m, L);
   v3_axpy(L, h, f->torque);
   axis_of(s->rot, n);
-  omega_from_l(L, n, m, s->omega);
+  omega_from_l(L, n, 1.0 / m->inertia_transverse, 1.0 / m->inertia_axial, s->omega);
 }
 
 void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, double dt)
@@ -67,12 +69,13 @@ void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, doubl
     q_normalize(s->rot);
     return;
   }
+  const double inv_t = 1.0 / m->inertia_transverse, inv_a = 1.0 / m->inertia_axial;
   angular_momentum(s, m, L);
   axis_of(s->rot, n);
   double l3 = v3_dot(L, n);
-  double spin = l3 * (1.0 / m->inertia_axial - 1.0 / m->inertia_transverse);
+  double spin = l3 * (inv_a - inv_t);
   double phi[3], qa[4], qb[4], t[4];
-  v3_scale(phi, L, dt / m->inertia_transverse);
+  v3_scale(phi, L, dt * inv_t);
   q_exp(qa, phi);
   double ez[3] = {0, 0, dt * spin};
   q_exp(qb, ez);
@@ -80,7 +83,7 @@ void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, doubl
   q_mul(s->rot, t, qb);
   q_normalize(s->rot);
   axis_of(s->rot, n);
-  omega_from_l(L, n, m, s->omega);
+  omega_from_l(L, n, inv_t, inv_a, s->omega);
 }
 
 double tubedem_body_kinetic_energy(const tubedem_body_state *s, const tubedem_body_mass *m)
