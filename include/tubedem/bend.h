@@ -57,6 +57,23 @@ typedef struct tubedem_bend_def {
    * the run (TUBEDEM_E_CALLBACK, samples so far kept). May be NULL. */
   int (*progress)(double fraction, void *user_data);
   void *progress_user_data;
+  /* Contact models of the two supports and of the plunger (a user law, or a
+   * built-in one with other parameters; see contact_model.h). NULL: the
+   * built-in linear law from contact_stiffness, friction_* and gamma_t.
+   * Referenced, not copied: they must outlive the call. Default NULL. */
+  const tubedem_contact_model *support_contact;
+  const tubedem_contact_model *plunger_contact;
+  /* 1: unloading ends as soon as the plunger has lost the tube (force <= 0
+   * after the plunger started moving up), before unload_travel is reached;
+   * the rest of the curve would be zeros. 0: unload to unload_travel.
+   * Default 0. */
+  int unload_stop_at_zero;
+  /* Travel, m, >= 0, over which the upward speed rises from 0 to rate after
+   * the turn at max_travel. With tube.inertia_scale >> 1 an instant reversal
+   * leaves the heavy tube behind for a while (a brief loss of contact that a
+   * real tube does not show); a ramp of some tenths of a millimetre lets it
+   * follow. 0: instant reversal. Default 0. */
+  double unload_ramp;
 } tubedem_bend_def;
 
 TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size);

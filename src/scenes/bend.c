@@ -111,6 +111,7 @@ static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *e
                              "max_travel = %g m",
                              d->unload_travel, d->max_travel);
   TD_TRY(td_check_pos(err, "sample_travel", d->sample_travel, "m"));
+  TD_TRY(td_check_nonneg(err, "unload_ramp", d->unload_ramp, "m"));
   TD_TRY(td_check_nonneg(err, "dt", d->dt, "s"));
   if (d->dt == 0 && !(d->dt_fraction > 0 && d->dt_fraction <= 0.9))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "dt_fraction = %g: expected 0 < value <= 0.9",
@@ -171,8 +172,16 @@ static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tub
     TD_TRY(tubedem_joint_law_create(tubedem_joint_law_type_combined(), &d->bending, NULL, &sc->law, err));
     td.law = sc->law;
   }
-  TD_TRY(make_contact(d->contact_stiffness, d->friction_support, d->gamma_t, &sc->support, err));
-  TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, d->gamma_t, &sc->plunger, err));
+  /* A caller's models are used as they are; only the built-in ones are owned here. */
+  const tubedem_contact_model *support = d->support_contact, *plunger = d->plunger_contact;
+  if (!support) {
+    TD_TRY(make_contact(d->contact_stiffness, d->friction_support, d->gamma_t, &sc->support, err));
+    support = sc->support;
+  }
+  if (!plunger) {
+    TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, d->gamma_t, &sc->plunger, err));
+    plunger = sc->plunger;
+  }
   const double r = 0.5 * td.outer_diameter;
   td.length = td.length > 0 ? td.length : d->span + 2.0 * td.outer_diameter;
   v3_set(td.origin, -0.5 * td.length, 0, r);
@@ -196,14 +205,14 @@ static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tub
   ed.rotation[1] = -sqrt(0.5);
   ed.half_length = 2.0 * td.outer_diameter + 0.01;
   ed.radius = d->support_radius;
-  ed.contact = sc->support;
+  ed.contact = support;
   v3_set(ed.position, -0.5 * d->span, 0, -d->support_radius);
   tubedem_status s = tubedem_world_add_element(sc->world, &ed, &sc->el_s1);
   v3_set(ed.position, 0.5 * d->span, 0, -d->support_radius);
   if (s == TUBEDEM_OK)
     s = tubedem_world_add_element(sc->world, &ed, &sc->el_s2);
   ed.radius = d->plunger_radius;
-  ed.contact = sc->plunger;
+  ed.contact = plunger;
   v3_set(ed.position, 0, 0, 2.0 * r + d->plunger_radius);
   if (s == TUBEDEM_OK)
     s = tubedem_world_add_element(sc->world, &ed, &sc->el_plunger);
@@ -260,6 +269,8 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
   const double unload = d->unload_travel;
   const double total = d->max_travel + (unload >= 0 ? d->max_travel - unload : 0.0);
   int loading = 1;
+  double t_turn = 0;   /* time of the turn at max_travel */
+  double zero_from = -1; /* travel where the force last became 0 while unloading */
   double travel = 0, path = 0, work = 0, last_force = 0, next_sample = 0;
   size_t n = 0;
   double max_ratio = 0;
@@ -316,13 +327,35 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
         res.alpha_max[j] = jo[j].alpha;
     if (loading && travel >= d->max_travel - 1e-12) {
       loading = 0;
-      if (unload >= 0)
+      t_turn = tubedem_world_time(sc.world);
+      if (unload >= 0 && d->unload_ramp > 0) {
+        const double still[3] = {0, 0, 0};
+        tubedem_element_set_velocity(sc.world, sc.el_plunger, still, NULL);
+      } else if (unload >= 0)
         tubedem_element_set_velocity(sc.world, sc.el_plunger, up, NULL);
       else
         path = total;
+    } else if (!loading && unload >= 0 && d->unload_ramp > 0) {
+      /* linear rise of the speed over unload_ramp of travel: it takes
+       * 2 ramp / rate of time */
+      double up_time = 2.0 * d->unload_ramp / d->rate;
+      double frac = (tubedem_world_time(sc.world) - t_turn) / up_time;
+      double v[3] = {0, 0, d->rate * (frac < 1 ? frac : 1)};
+      tubedem_element_set_velocity(sc.world, sc.el_plunger, v, NULL);
     }
     if (!loading && unload >= 0 && travel <= unload)
       path = total;
+    /* Once the plunger has left the tube for good the rest of the curve is
+     * zeros: stop after 0.1 mm of travel without force (a shorter loss of
+     * contact, a bounce, is not the end). */
+    if (!loading && unload >= 0 && d->unload_stop_at_zero) {
+      if (force > 0.0)
+        zero_from = -1;
+      else if (zero_from < 0)
+        zero_from = travel;
+      else if (zero_from - travel >= 1e-4)
+        path = total;
+    }
   }
   /* kinetic over work, on the recorded samples past the first 1% of the work */
   size_t stored = n < cap ? n : cap;
