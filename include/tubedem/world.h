@@ -87,9 +87,19 @@ typedef struct tubedem_world_def {
   tubedem_log_fn log;  /* may be NULL */
   void *log_user_data;
   tubedem_allocator allocator; /* alloc NULL: the C library */
-  int threads;         /* worker threads for the step, >= 0; 0: as OpenMP decides. Results do
-                          not depend on it. Default 1 */
+  int threads;         /* worker threads for the step, 0 to TUBEDEM_MAX_THREADS; 0: as OpenMP
+                          decides (OMP_NUM_THREADS, else the cores). Results do not depend on
+                          it: every body's forces are summed in the documented order by one
+                          thread (see tubedem_world_step). Without OpenMP the step runs on the
+                          calling thread whatever this says. Default 1 */
+  double contact_skin; /* m, >= 0: the tube-tube pair list (Verlet list) keeps every pair
+                          within contact_margin + skin when built, and is rebuilt once some
+                          segment's axis has moved by 0.45 skin; 0: a quarter of the smallest
+                          tube radius. Only speed depends on it, never results. Default 0 */
 } tubedem_world_def;
+
+/* The most worker threads a world accepts. */
+#define TUBEDEM_MAX_THREADS 256
 
 TUBEDEM_API tubedem_status tubedem_world_def_init(tubedem_world_def *def, size_t struct_size);
 
@@ -265,12 +275,30 @@ typedef struct tubedem_step_callbacks {
 TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
                                                        const tubedem_step_callbacks *callbacks);
 
+/*
+ * Parallel step. With threads > 1 (and OpenMP) the step splits its work by
+ * bodies: kick and drift by segment, gravity, joints and element contacts
+ * by tube (each tube's own segments), tube-tube contact geometry and laws by
+ * slices of the pair list into per-thread lists. The sums that several
+ * bodies share (both ends of a tube-tube contact, an element's total, the
+ * contact list) are then formed by one thread in the order of host.h, so
+ * every force is the same sum in the same order as with one thread: results
+ * are bit-identical for any thread count. Callbacks still run on the calling
+ * thread. The allocator may be called from the worker threads, one call at
+ * a time (they are serialised).
+ */
+
 /* Advance n_steps steps of the world's dt. Stops at the first failing step,
  * which leaves the world as it was before that step; the steps before it
  * stay done (read tubedem_world_step_count()). */
 TUBEDEM_API tubedem_status tubedem_world_step(tubedem_world *world, uint64_t n_steps);
 
 TUBEDEM_API tubedem_status tubedem_world_set_dt(tubedem_world *world, double dt);
+
+/* Change the worker thread count (as world def `threads`); results do not
+ * change. tubedem_world_threads() is the count in use (1 without OpenMP). */
+TUBEDEM_API tubedem_status tubedem_world_set_threads(tubedem_world *world, int threads);
+TUBEDEM_API int tubedem_world_threads(const tubedem_world *world);
 TUBEDEM_API double tubedem_world_dt(const tubedem_world *world);
 TUBEDEM_API double tubedem_world_time(const tubedem_world *world);
 TUBEDEM_API uint64_t tubedem_world_step_count(const tubedem_world *world);
@@ -308,6 +336,57 @@ typedef struct tubedem_contact_record {
 TUBEDEM_API size_t tubedem_world_contact_count(const tubedem_world *world);
 TUBEDEM_API tubedem_status tubedem_world_get_contacts(const tubedem_world *world,
                                                       tubedem_contact_record *out, size_t n);
+
+/* The highest point of any tube (a segment's centre plus the vertical reach
+ * of its half axis plus its radius), m; -INFINITY for a world without tubes,
+ * NaN for NULL. */
+TUBEDEM_API double tubedem_world_top(const tubedem_world *world);
+
+/* The fastest segment: max of |v| + |omega| S/2 (a bound of its material
+ * points' speed along the axis), m/s; 0 without tubes, NaN for NULL. */
+TUBEDEM_API double tubedem_world_max_speed(const tubedem_world *world);
+
+/* Counters for benchmarks and tuning. */
+typedef struct tubedem_world_stats {
+  size_t struct_size;   /* set by the callee */
+  int threads;          /* in use */
+  size_t segments, joints;
+  size_t pairs;         /* tube-tube pairs in the current Verlet list */
+  size_t contacts;      /* contacts of the last step */
+  uint64_t pair_builds; /* Verlet list builds so far */
+  double skin;          /* m, of the last build */
+  size_t bytes;         /* memory the world holds (its arrays' capacities), bytes */
+} tubedem_world_stats;
+TUBEDEM_API tubedem_status tubedem_world_get_stats(const tubedem_world *world,
+                                                   tubedem_world_stats *stats);
+
+/*
+ * The world's dynamic state as a self-describing blob (native byte order):
+ * time, step count, dt, every segment's state and stored force (the forces
+ * the next step's first half kick uses), the joints' last outputs and law
+ * states (plastic memory included), the elements' poses, prescribed
+ * velocities and last forces, the contacts of the last step, and whether
+ * the stored forces are stale. What the defs determine (tubes, laws,
+ * elements' shapes, contact models, callbacks) is not in it: restore into a
+ * world built by the same calls (same defs, same order). Contacts carry no
+ * history (Werner-Haff friction), so nothing else defines the next step,
+ * and a restored world steps bit-identically to the one that was saved.
+ * checkpoint.h puts this blob in a versioned, checksummed file.
+ *
+ * tubedem_world_state_size: bytes the blob takes now.
+ * tubedem_world_save_state: write it into buf (size >= that), *written
+ *   (may be NULL) its length. TUBEDEM_E_INVALID if buf is too small.
+ * tubedem_world_load_state: check everything (sizes, tube and element
+ *   tables, a fingerprint of the masses, radii, springs and shapes, finite
+ *   bodies) and only then replace the state; on any failure the world is
+ *   unchanged and err / tubedem_world_last_error() say what differed
+ *   (TUBEDEM_E_PARSE), or TUBEDEM_E_LOCKED from a callback.
+ */
+TUBEDEM_API tubedem_status tubedem_world_state_size(const tubedem_world *world, size_t *size);
+TUBEDEM_API tubedem_status tubedem_world_save_state(const tubedem_world *world, void *buf,
+                                                    size_t size, size_t *written);
+TUBEDEM_API tubedem_status tubedem_world_load_state(tubedem_world *world, const void *buf,
+                                                    size_t size, tubedem_error *err);
 
 /* Iterate over live tubes: *count receives how many; ids (if not NULL) up to n. */
 TUBEDEM_API tubedem_status tubedem_world_get_tubes(const tubedem_world *world, tubedem_tube_id *ids,

@@ -26,6 +26,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "core/alloc.h"
 #include "core/check.h"
 #include "core/mathx.h"
@@ -105,6 +109,24 @@ struct tubedem_world {
   int dirty;      /* the stored forces are not those of the committed state */
   double crit_dt; /* cached; NAN when stale */
   tubedem_status crit_status;
+
+  /* parallel step */
+  int nthreads;           /* resolved from def.threads */
+  struct td_tl *tl;       /* per-thread scratch, cap_tl entries */
+  int cap_tl;
+  double *elem_cache;     /* 4 per element: plane normal, bounding radius */
+  size_t cap_elem_cache;
+
+  /* Verlet list of tube-tube pairs (pairs[], n_pairs): every pair whose
+   * capsules were within skin + contact_margin when it was built at
+   * positions ref; valid while no segment moved more than half the skin. */
+  double skin;
+  int pairs_valid;
+  int rebuild_now;
+  uint64_t n_builds;
+  size_t n_buckets;
+  double *ref;  /* 6 per segment: centre and axis at the last build */
+  double *ends; /* 6 per segment: capsule ends of the trial state */
 };
 
 /* ------------------------------------------------------------------------ */
@@ -161,6 +183,7 @@ tubedem_status tubedem_world_def_init(tubedem_world_def *def, size_t struct_size
   def->stability_margin = 0.9;
   def->self_contact = 1;
   def->threads = 1;
+  def->contact_skin = 0.0;
   return TUBEDEM_OK;
 }
 
@@ -187,9 +210,27 @@ static tubedem_status check_world_def(const tubedem_world_def *d, tubedem_error 
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "self_contact = %d: expected 0 or 1",
                              d->self_contact);
   TD_TRY(td_check_nonneg(err, "contact_margin", d->contact_margin, "m"));
-  if (d->threads < 0)
-    return tubedem_error_set(err, TUBEDEM_E_INVALID, "threads = %d: expected >= 0", d->threads);
+  if (d->threads < 0 || d->threads > TUBEDEM_MAX_THREADS)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "threads = %d: expected 0 to %d", d->threads,
+                             TUBEDEM_MAX_THREADS);
+  TD_TRY(td_check_nonneg(err, "contact_skin", d->contact_skin, "m"));
   return TUBEDEM_OK;
+}
+
+/* 0: what OpenMP would use; without OpenMP every count runs on one thread. */
+static int resolve_threads(int threads)
+{
+#ifdef _OPENMP
+  if (threads == 0)
+    threads = omp_get_max_threads();
+#else
+  threads = 1;
+#endif
+  if (threads < 1)
+    threads = 1;
+  if (threads > TUBEDEM_MAX_THREADS)
+    threads = TUBEDEM_MAX_THREADS;
+  return threads;
 }
 
 tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world **out,
@@ -207,10 +248,13 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->alloc = a;
   w->crit_dt = NAN;
   w->warned_dt = NAN;
+  w->nthreads = resolve_threads(def->threads);
   *out = w;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
 }
+
+static void tl_free(tubedem_world *w);
 
 void tubedem_world_destroy(tubedem_world *w)
 {
@@ -239,6 +283,10 @@ void tubedem_world_destroy(tubedem_world *w)
   td_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
   td_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
   td_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
+  td_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
+  td_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
+  td_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
+  tl_free(w);
   tubedem_allocator copy = w->alloc;
   td_free(&copy, w, sizeof *w);
 }
@@ -311,7 +359,8 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->mass, sizeof *w->mass},         {(void **)&w->radius, sizeof(double)},
       {(void **)&w->kdent, sizeof(double)},         {(void **)&w->cdent, sizeof(double)},
       {(void **)&w->gmass, sizeof(double)},         {(void **)&w->seg_tube, sizeof(uint32_t)},
-      {(void **)&w->cell, 3 * sizeof(int32_t)},
+      {(void **)&w->cell, 3 * sizeof(int32_t)},     {(void **)&w->ref, 6 * sizeof(double)},
+      {(void **)&w->ends, 6 * sizeof(double)},
   };
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
@@ -319,7 +368,7 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->jin, sizeof *w->jin},
   };
   const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
-  return grow_set(&w->alloc, segs, 11, &w->cap_seg, w->n_seg + ns, 64) &&
+  return grow_set(&w->alloc, segs, 13, &w->cap_seg, w->n_seg + ns, 64) &&
          grow_set(&w->alloc, joints, 3, &w->cap_joint, w->n_joint + nj, 64) &&
          grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
 }
@@ -413,6 +462,7 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
     w->n_tubes++;
   w->crit_dt = NAN;
   w->dirty = 1;
+  w->pairs_valid = 0;
   if (id) {
     id->index = (uint32_t)slot;
     id->generation = gen;
@@ -464,6 +514,7 @@ tubedem_status tubedem_world_remove_tube(tubedem_world *w, tubedem_tube_id id)
   w->n_contacts[0] = 0;
   w->crit_dt = NAN;
   w->dirty = 1;
+  w->pairs_valid = 0;
   return TUBEDEM_OK;
 }
 
@@ -517,6 +568,7 @@ tubedem_status tubedem_tube_set_segments(tubedem_world *w, tubedem_tube_id id,
     q_normalize(w->seg[0][t->seg0 + i].rot);
   }
   w->dirty = 1;
+  w->pairs_valid = 0;
   return TUBEDEM_OK;
 }
 
@@ -739,6 +791,86 @@ tubedem_status tubedem_element_get_force(const tubedem_world *w, tubedem_element
 /* Forces                                                                   */
 /* ------------------------------------------------------------------------ */
 
+/*
+ * Per-thread scratch of the step. Each worker writes only its own entry and
+ * the force rows of the bodies it owns; what several bodies share (element
+ * totals, both ends of a tube-tube contact, the contact list) is summed
+ * afterwards by one thread in the documented order, so that every sum is
+ * formed in the same order whatever the thread count.
+ */
+typedef struct td_hit {
+  td_contact c;       /* record of an element contact */
+  double fe[6];       /* force and torque the element received */
+  uint32_t elem;
+} td_hit;
+
+typedef struct td_tl {
+  td_hit *hits; /* element contacts of the segments this thread owns, segment by segment */
+  size_t n_hits, cap_hits;
+  td_contact *pc; /* tube-tube contacts of this thread's share of the pair list, in order */
+  size_t n_pc, cap_pc;
+  td_pair *pairs; /* pair-list build: pairs (i, j) of this thread's i range, sorted */
+  size_t n_pairs, cap_pairs;
+  uint32_t *cand; /* candidates of one segment during the build */
+  size_t cap_cand;
+  tubedem_status status;
+  size_t bad;       /* first segment that left finite values (SIZE_MAX: none) */
+  double moved;     /* largest displacement measure since the last build */
+  char pad[64];     /* keeps neighbouring threads' counters off one cache line */
+} td_tl;
+
+#ifdef _OPENMP
+#define TD_THREAD() omp_get_thread_num()
+#define TD_NTHREADS() omp_get_num_threads()
+#define TD_BARRIER() _Pragma("omp barrier")
+#else
+#define TD_THREAD() 0
+#define TD_NTHREADS() 1
+#define TD_BARRIER() ((void)0)
+#endif
+
+/* Run fn(w, thread, threads) on the world's threads; with one thread, no
+ * OpenMP region at all (nothing to start, and the same code path). fn may
+ * use TD_BARRIER(), a no-op for a team of one. */
+typedef void (*td_par_fn)(tubedem_world *w, int t, int nt);
+static void run_parallel(tubedem_world *w, td_par_fn fn)
+{
+  int nt = w->nthreads;
+  if (nt <= 1) {
+    fn(w, 0, 1);
+    return;
+  }
+#ifdef _OPENMP
+#pragma omp parallel num_threads(nt)
+  fn(w, TD_THREAD(), TD_NTHREADS());
+#else
+  fn(w, 0, 1);
+#endif
+}
+
+/* Contiguous share [*lo, *hi) of n items for thread t of nt: thread order is
+ * item order, which the serial gathers rely on. */
+static void share(size_t n, int t, int nt, size_t *lo, size_t *hi)
+{
+  *lo = n * (size_t)t / (size_t)nt;
+  *hi = n * (size_t)(t + 1) / (size_t)nt;
+}
+
+/* Grow a per-thread buffer. The world's allocator is called one thread at a
+ * time (world.h says so); buffers persist, so this is rare after the first
+ * steps. */
+static int tl_grow(tubedem_world *w, void **p, size_t *cap, size_t need, size_t sz)
+{
+  if (need <= *cap)
+    return 1;
+  int ok;
+#ifdef _OPENMP
+#pragma omp critical(tubedem_alloc)
+#endif
+  ok = grow(&w->alloc, p, cap, need, sz);
+  return ok;
+}
+
 static void axis_of(const double *q, double *n)
 {
   double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -747,46 +879,130 @@ static void axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
-static int push_contact(tubedem_world *w, const td_contact *c)
-{
-  if (!grow(&w->alloc, (void **)&w->contacts[1], &w->cap_contacts[1], w->n_contacts[1] + 1,
-            sizeof *w->contacts[1]))
-    return 0;
-  w->contacts[1][w->n_contacts[1]++] = *c;
-  return 1;
-}
-
-static int pair_cmp(const void *x, const void *y)
-{
-  const td_pair *a = x, *b = y;
-  if (a->a != b->a)
-    return a->a < b->a ? -1 : 1;
-  if (a->b != b->b)
-    return a->b < b->b ? -1 : 1;
-  return 0;
-}
-
 static uint32_t cell_hash(int32_t x, int32_t y, int32_t z, uint32_t mask)
 {
   uint32_t h = (uint32_t)x * 73856093u ^ (uint32_t)y * 19349663u ^ (uint32_t)z * 83492791u;
   return h & mask;
 }
 
-/* Candidate tube-tube pairs whose bounding spheres (plus margin) meet. */
-static tubedem_status broad_phase(tubedem_world *w, const tubedem_body_state *seg)
+/* Make sure there are scratch entries for the world's threads. */
+static int tl_reserve(tubedem_world *w)
 {
-  w->n_pairs = 0;
+  int nt = w->nthreads < 1 ? 1 : w->nthreads;
+  if (nt <= w->cap_tl)
+    return 1;
+  td_tl *p = td_alloc(&w->alloc, (size_t)nt * sizeof *p);
+  if (!p)
+    return 0;
+  if (w->tl)
+    memcpy(p, w->tl, (size_t)w->cap_tl * sizeof *p);
+  td_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *p);
+  w->tl = p;
+  w->cap_tl = nt;
+  return 1;
+}
+
+static double bounding_radius(const tubedem_world *w, size_t i)
+{
+  return 0.5 * w->tubes[w->seg_tube[i]].info.segment_length + w->radius[i];
+}
+
+/*
+ * Pair list build, thread t's share of segments i: every j > i whose
+ * capsule comes within skin + contact_margin of i's (after the
+ * bounding-sphere test against the hashed grid), sorted by j, so that the
+ * concatenation over threads is sorted by (i, j).
+ */
+static void build_pairs_part(tubedem_world *w, int t, int nt)
+{
+  td_tl *tl = &w->tl[t];
+  tl->n_pairs = 0;
+  const tubedem_body_state *seg = w->seg[1];
+  const uint32_t *start = w->bucket_start, *items = w->bucket_items;
+  const uint32_t mask = (uint32_t)(w->n_buckets - 1);
+  const double reach_pad = w->def.contact_margin + w->skin;
+  size_t lo, hi;
+  share(w->n_seg, t, nt, &lo, &hi);
+  for (size_t i = lo; i < hi && tl->status == TUBEDEM_OK; i++) {
+    const int32_t *ci = &w->cell[3 * i];
+    uint32_t ti = w->seg_tube[i];
+    double ri = bounding_radius(w, i);
+    size_t nc = 0;
+    for (int dx = -1; dx <= 1; dx++)
+      for (int dy = -1; dy <= 1; dy++)
+        for (int dz = -1; dz <= 1; dz++) {
+          int32_t cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
+          uint32_t b = cell_hash(cx, cy, cz, mask);
+          for (uint32_t k = start[b]; k < start[b + 1]; k++) {
+            uint32_t j = items[k];
+            if (j <= i)
+              continue;
+            const int32_t *cj = &w->cell[3 * j];
+            if (cj[0] != cx || cj[1] != cy || cj[2] != cz)
+              continue; /* another cell sharing the bucket */
+            if (w->seg_tube[j] == ti && (!w->def.self_contact || j - i <= 1))
+              continue; /* neighbours are joined, not in contact */
+            double d[3];
+            v3_sub(d, seg[j].pos, seg[i].pos);
+            double reach = ri + bounding_radius(w, j) + reach_pad;
+            if (v3_dot(d, d) > reach * reach)
+              continue;
+            if (!tl_grow(w, (void **)&tl->cand, &tl->cap_cand, nc + 1, sizeof *tl->cand)) {
+              tl->status = TUBEDEM_E_NOMEM;
+              return;
+            }
+            tl->cand[nc++] = j;
+          }
+        }
+    /* a few dozen candidates: insertion sort */
+    for (size_t a = 1; a < nc; a++) {
+      uint32_t v = tl->cand[a];
+      size_t b = a;
+      while (b > 0 && tl->cand[b - 1] > v) {
+        tl->cand[b] = tl->cand[b - 1];
+        b--;
+      }
+      tl->cand[b] = v;
+    }
+    for (size_t a = 0; a < nc; a++) {
+      uint32_t j = tl->cand[a];
+      tubedem_contact_geometry geo;
+      if (!tubedem_geometry_capsule_capsule(&w->ends[6 * i], &w->ends[6 * i + 3], w->radius[i],
+                                            &w->ends[6 * j], &w->ends[6 * j + 3], w->radius[j],
+                                            reach_pad, &geo))
+        continue;
+      if (!tl_grow(w, (void **)&tl->pairs, &tl->cap_pairs, tl->n_pairs + 1, sizeof *tl->pairs)) {
+        tl->status = TUBEDEM_E_NOMEM;
+        return;
+      }
+      tl->pairs[tl->n_pairs].a = (uint32_t)i;
+      tl->pairs[tl->n_pairs].b = j;
+      tl->n_pairs++;
+    }
+  }
+}
+
+/*
+ * Rebuild the Verlet list of tube-tube pairs at the trial state: a uniform
+ * grid of cells as wide as the largest bounding sphere plus the skin, hashed
+ * into buckets by a counting sort (O(N), items within a bucket in segment
+ * order), then each segment's 27 neighbour cells. Needs w->ends current.
+ */
+static tubedem_status rebuild_pairs(tubedem_world *w)
+{
   size_t n = w->n_seg;
-  if (n < 2 || !w->def.tube_contact)
-    return TUBEDEM_OK;
-  double rmax = 0;
+  const tubedem_body_state *seg = w->seg[1];
+  w->n_pairs = 0;
+  double rmax = 0, rmin = INFINITY;
   for (size_t i = 0; i < n; i++) {
-    const td_tube *t = &w->tubes[w->seg_tube[i]];
-    double rb = 0.5 * t->info.segment_length + w->radius[i];
+    double rb = bounding_radius(w, i);
     if (rb > rmax)
       rmax = rb;
+    if (w->radius[i] < rmin)
+      rmin = w->radius[i];
   }
-  double h = 2.0 * rmax + w->def.contact_margin;
+  w->skin = w->def.contact_skin > 0 ? w->def.contact_skin : 0.25 * rmin;
+  double h = 2.0 * rmax + w->def.contact_margin + w->skin;
   size_t nb = 1;
   while (nb < 2 * n)
     nb *= 2;
@@ -801,6 +1017,7 @@ static tubedem_status broad_phase(tubedem_world *w, const tubedem_body_state *se
   }
   if (!grow(&w->alloc, (void **)&w->bucket_items, &w->cap_items, n, sizeof(uint32_t)))
     return TUBEDEM_E_NOMEM;
+  w->n_buckets = nb;
   uint32_t *start = w->bucket_start, *items = w->bucket_items;
   memset(start, 0, (nb + 1) * sizeof *start);
   double inv = 1.0 / h;
@@ -815,7 +1032,6 @@ static tubedem_status broad_phase(tubedem_world *w, const tubedem_body_state *se
   }
   for (size_t b = 0; b < nb; b++)
     start[b + 1] += start[b];
-  /* fill: a second cursor per bucket, kept in items' order of segment index */
   for (size_t i = 0; i < n; i++) {
     uint32_t b = cell_hash(w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2], mask);
     items[start[b]++] = (uint32_t)i;
@@ -824,43 +1040,55 @@ static tubedem_status broad_phase(tubedem_world *w, const tubedem_body_state *se
     start[b] = start[b - 1];
   start[0] = 0;
 
-  for (size_t i = 0; i < n; i++) {
-    const int32_t *ci = &w->cell[3 * i];
-    uint32_t ti = w->seg_tube[i];
-    double ri = 0.5 * w->tubes[ti].info.segment_length + w->radius[i];
-    for (int dx = -1; dx <= 1; dx++)
-      for (int dy = -1; dy <= 1; dy++)
-        for (int dz = -1; dz <= 1; dz++) {
-          int32_t cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
-          uint32_t b = cell_hash(cx, cy, cz, mask);
-          for (uint32_t k = start[b]; k < start[b + 1]; k++) {
-            uint32_t j = items[k];
-            if (j <= i)
-              continue;
-            const int32_t *cj = &w->cell[3 * j];
-            if (cj[0] != cx || cj[1] != cy || cj[2] != cz)
-              continue; /* another cell sharing the bucket */
-            uint32_t tj = w->seg_tube[j];
-            if (ti == tj) {
-              if (!w->def.self_contact || j - i <= 1)
-                continue;
-            }
-            double rj = 0.5 * w->tubes[tj].info.segment_length + w->radius[j];
-            double d[3];
-            v3_sub(d, seg[j].pos, seg[i].pos);
-            double reach = ri + rj + w->def.contact_margin;
-            if (v3_dot(d, d) > reach * reach)
-              continue;
-            if (!grow(&w->alloc, (void **)&w->pairs, &w->cap_pairs, w->n_pairs + 1, sizeof *w->pairs))
-              return TUBEDEM_E_NOMEM;
-            w->pairs[w->n_pairs].a = (uint32_t)i;
-            w->pairs[w->n_pairs].b = j;
-            w->n_pairs++;
-          }
-        }
+  int nt = w->nthreads;
+  for (int t = 0; t < nt; t++)
+    w->tl[t].status = TUBEDEM_OK;
+  run_parallel(w, build_pairs_part);
+  size_t total = 0;
+  for (int t = 0; t < nt; t++) {
+    if (w->tl[t].status != TUBEDEM_OK)
+      return w->tl[t].status;
+    total += w->tl[t].n_pairs;
   }
-  qsort(w->pairs, w->n_pairs, sizeof *w->pairs, pair_cmp);
+  if (!grow(&w->alloc, (void **)&w->pairs, &w->cap_pairs, total, sizeof *w->pairs))
+    return TUBEDEM_E_NOMEM;
+  for (int t = 0; t < nt; t++) {
+    if (w->tl[t].n_pairs)
+      memcpy(&w->pairs[w->n_pairs], w->tl[t].pairs, w->tl[t].n_pairs * sizeof *w->pairs);
+    w->n_pairs += w->tl[t].n_pairs;
+  }
+  /* where every segment was, to tell when the list may miss a contact */
+  for (size_t i = 0; i < n; i++) {
+    v3_copy(&w->ref[6 * i], seg[i].pos);
+    axis_of(seg[i].rot, &w->ref[6 * i + 3]);
+  }
+  w->pairs_valid = 1;
+  w->n_builds++;
   return TUBEDEM_OK;
+}
+
+/*
+ * How far segment i's axis (the core of its capsule) may have moved since
+ * the list was built, squared and doubled: every point of the core moved by
+ * at most |dpos| + S/2 |daxis|, and (a + b)^2 <= 2 (a^2 + b^2).
+ */
+static double moved_measure(const tubedem_world *w, size_t i, const tubedem_body_state *s)
+{
+  double n[3], dp[3], dn[3];
+  axis_of(s->rot, n);
+  v3_sub(dp, s->pos, &w->ref[6 * i]);
+  v3_sub(dn, n, &w->ref[6 * i + 3]);
+  double hs = 0.5 * w->tubes[w->seg_tube[i]].info.segment_length;
+  return 2.0 * (v3_dot(dp, dp) + hs * hs * v3_dot(dn, dn));
+}
+
+/* The list stays valid while no core point moved more than half the skin:
+ * two capsules that were farther apart than the skin then still do not
+ * touch. 0.45 instead of 0.5 leaves room for rounding. */
+static int pairs_stale(const tubedem_world *w, double moved)
+{
+  double lim = 0.45 * w->skin;
+  return !w->pairs_valid || !(moved <= lim * lim);
 }
 
 /* Geometry of element e against segment k; 1 if they touch. */
@@ -883,139 +1111,278 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
   }
 }
 
-/*
- * All forces at the trial state seg[1]: gravity, joints (updating trial
- * joint states), element contacts, tube-tube contacts. Fills force[1],
- * jout[1], jstate[1], contacts[1] and elements' force[1].
- */
-static tubedem_status compute_forces(tubedem_world *w)
+/* Contacts of every element with segment k (its ends in w->ends), scattered
+ * onto f[k] in element order and recorded for the element totals. */
+static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
 {
   const tubedem_body_state *seg = w->seg[1];
   tubedem_body_force *f = w->force[1];
-  const double *g = w->def.gravity;
-  tubedem_status status = TUBEDEM_OK;
-  for (size_t i = 0; i < w->n_seg; i++) {
-    v3_scale(f[i].force, g, w->gmass[i]);
-    v3_set(f[i].torque, 0, 0, 0);
-  }
-  for (size_t ti = 0; ti < w->n_tubes; ti++) {
-    const td_tube *t = &w->tubes[ti];
-    if (!(t->generation & 1u) || t->njoint == 0)
+  const double margin = 0.0;
+  const td_tube *t = &w->tubes[w->seg_tube[k]];
+  const double *p0 = &w->ends[6 * k], *p1 = &w->ends[6 * k + 3];
+  const double sreach = 0.5 * t->info.segment_length + w->radius[k] + margin;
+  for (size_t ei = 0; ei < w->n_elements; ei++) {
+    const td_element *el = &w->elements[ei];
+    if (!(el->generation & 1u))
       continue;
-    tubedem_status s = tubedem_tube_joint_forces(
-        &t->info, t->nseg, &seg[t->seg0], t->state_size ? w->jstate[0] + t->state0 : NULL,
-        t->state_size ? w->jstate[1] + t->state0 : NULL, &w->jin[t->joint0], &w->jout[1][t->joint0],
-        &f[t->seg0]);
-    if (s != TUBEDEM_OK)
-      status = s;
+    const tubedem_body_state *es = &el->state[1];
+    const double *ec = &w->elem_cache[4 * ei];
+    double dc[3];
+    v3_sub(dc, seg[k].pos, es->pos);
+    /* bounding spheres first: most segment-element pairs are far apart */
+    if (el->def.kind == TUBEDEM_ELEMENT_PLANE) {
+      if (v3_dot(dc, ec) > sreach)
+        continue;
+    } else if (v3_dot(dc, dc) > (ec[3] + sreach) * (ec[3] + sreach)) {
+      continue;
+    }
+    double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
+    /* A plane meets a capsule at its end spheres (the deepest points are
+     * ends unless the axis is parallel): one contact per end keeps a lying
+     * segment supported at both ends instead of see-sawing between them;
+     * each carries half the segment's denting stiffness, so a segment
+     * lying flat dents as one. */
+    int parts = el->def.kind == TUBEDEM_ELEMENT_PLANE ? 2 : 1;
+    double kd = parts == 2 ? 0.5 * w->kdent[k] : w->kdent[k];
+    double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
+    for (int part = 0; part < parts; part++) {
+      const double *q0 = p0, *q1 = p1;
+      if (parts == 2)
+        q0 = q1 = part == 0 ? p0 : p1;
+      tubedem_contact_geometry geo;
+      if (!element_geometry(el, es, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
+        continue;
+      tubedem_contact_input in;
+      tubedem_contact_output out;
+      tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
+                                 w->mass[k].mass, kd, cd, &in);
+      tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
+      if (s != TUBEDEM_OK)
+        return s;
+      tubedem_body_force fe;
+      memset(&fe, 0, sizeof fe);
+      tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
+      if (!tl_grow(w, (void **)&tl->hits, &tl->cap_hits, tl->n_hits + 1, sizeof *tl->hits))
+        return TUBEDEM_E_NOMEM;
+      td_hit *h = &tl->hits[tl->n_hits++];
+      h->elem = (uint32_t)ei;
+      v3_copy(h->fe, fe.force);
+      v3_copy(h->fe + 3, fe.torque);
+      h->c.rec.body_a = -1 - (int32_t)ei;
+      h->c.rec.body_b = (int32_t)k;
+      v3_copy(h->c.rec.point, in.point);
+      v3_copy(h->c.rec.normal, in.normal);
+      v3_copy(h->c.rec.force, out.force);
+      h->c.rec.overlap = in.overlap;
+      h->c.energy = out.energy;
+    }
   }
-  if (status != TUBEDEM_OK)
-    return status;
+  return TUBEDEM_OK;
+}
 
+/*
+ * Thread t's share of the bodies' own forces: for each of its tubes,
+ * gravity, the joints (tubedem_tube_joint_forces, which scatters onto the
+ * tube's own segments only), the segment ends, and the element contacts of
+ * its segments. Tubes own disjoint segments, so no two threads write one
+ * force row.
+ */
+static void own_forces_part(tubedem_world *w, int t, int nt)
+{
+  td_tl *tl = &w->tl[t];
+  tl->n_hits = 0;
+  tl->status = TUBEDEM_OK;
+  const tubedem_body_state *seg = w->seg[1];
+  tubedem_body_force *f = w->force[1];
+  const double *g = w->def.gravity;
+  size_t lo, hi;
+  share(w->n_tubes, t, nt, &lo, &hi);
+  tubedem_status joint_status = TUBEDEM_OK;
+  for (size_t ti = lo; ti < hi; ti++) {
+    const td_tube *tb = &w->tubes[ti];
+    if (!(tb->generation & 1u))
+      continue;
+    for (size_t i = tb->seg0; i < tb->seg0 + tb->nseg; i++) {
+      v3_scale(f[i].force, g, w->gmass[i]);
+      v3_set(f[i].torque, 0, 0, 0);
+      tubedem_body_segment_ends(&seg[i], 0.5 * tb->info.segment_length, &w->ends[6 * i],
+                                &w->ends[6 * i + 3]);
+    }
+    if (tb->njoint > 0) {
+      tubedem_status s = tubedem_tube_joint_forces(
+          &tb->info, tb->nseg, &seg[tb->seg0], tb->state_size ? w->jstate[0] + tb->state0 : NULL,
+          tb->state_size ? w->jstate[1] + tb->state0 : NULL, &w->jin[tb->joint0],
+          &w->jout[1][tb->joint0], &f[tb->seg0]);
+      if (s != TUBEDEM_OK)
+        joint_status = s; /* the last failing tube's, as a serial loop reports */
+    }
+  }
+  if (joint_status != TUBEDEM_OK) {
+    tl->status = joint_status;
+    return;
+  }
+  for (size_t ti = lo; ti < hi && w->n_elements > 0; ti++) {
+    const td_tube *tb = &w->tubes[ti];
+    if (!(tb->generation & 1u))
+      continue;
+    for (size_t k = tb->seg0; k < tb->seg0 + tb->nseg; k++) {
+      tubedem_status s = element_contacts_of(w, tl, k);
+      if (s != TUBEDEM_OK) {
+        tl->status = s;
+        return;
+      }
+    }
+  }
+}
+
+/* Thread t's share of the pair list: geometry and contact law, into its
+ * own list of contacts (in pair order). Reads w->ends of any segment. */
+static void pair_contacts_part(tubedem_world *w, int t, int nt)
+{
+  td_tl *tl = &w->tl[t];
+  tl->n_pc = 0;
+  if (!w->def.tube_contact)
+    return;
+  const tubedem_body_state *seg = w->seg[1];
+  const double margin = 0.0;
+  size_t lo, hi;
+  share(w->n_pairs, t, nt, &lo, &hi);
+  for (size_t p = lo; p < hi; p++) {
+    uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
+    tubedem_contact_geometry geo;
+    if (!tubedem_geometry_capsule_capsule(&w->ends[6 * a], &w->ends[6 * a + 3], w->radius[a],
+                                          &w->ends[6 * b], &w->ends[6 * b + 3], w->radius[b],
+                                          margin, &geo) ||
+        !(geo.overlap > 0))
+      continue;
+    tubedem_contact_input in;
+    tubedem_contact_output out;
+    tubedem_contact_input_make(&geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
+                               w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
+                               w->cdent[b], &in);
+    tubedem_status s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
+    if (s != TUBEDEM_OK) {
+      tl->status = s;
+      return;
+    }
+    if (!tl_grow(w, (void **)&tl->pc, &tl->cap_pc, tl->n_pc + 1, sizeof *tl->pc)) {
+      tl->status = TUBEDEM_E_NOMEM;
+      return;
+    }
+    td_contact *c = &tl->pc[tl->n_pc++];
+    c->rec.body_a = (int32_t)a;
+    c->rec.body_b = (int32_t)b;
+    v3_copy(c->rec.point, in.point);
+    v3_copy(c->rec.normal, in.normal);
+    v3_copy(c->rec.force, out.force);
+    c->rec.overlap = in.overlap;
+    c->energy = out.energy;
+  }
+}
+
+static void forces_part(tubedem_world *w, int t, int nt)
+{
+  own_forces_part(w, t, nt);
+  TD_BARRIER(); /* every segment's ends are written before the pairs read them */
+  if (w->tl[t].status == TUBEDEM_OK && !w->rebuild_now)
+    pair_contacts_part(w, t, nt);
+}
+
+static void pairs_part(tubedem_world *w, int t, int nt)
+{
+  w->tl[t].status = TUBEDEM_OK;
+  pair_contacts_part(w, t, nt);
+}
+
+/*
+ * All forces at the trial state seg[1]: gravity, joints (updating trial
+ * joint states), element contacts, tube-tube contacts, added onto each body
+ * in that order. Fills force[1], jout[1], jstate[1], contacts[1] and
+ * elements' force[1]. `moved` is the largest displacement measure of the
+ * trial state since the pair list was built (INFINITY: unknown).
+ */
+static tubedem_status compute_forces(tubedem_world *w, double moved)
+{
+  if (!tl_reserve(w))
+    return TUBEDEM_E_NOMEM;
+  const int nt = w->nthreads;
+  /* element normals (planes) and bounding radii, once per step */
+  if (!grow(&w->alloc, (void **)&w->elem_cache, &w->cap_elem_cache, 4 * w->n_elements + 4,
+            sizeof(double)))
+    return TUBEDEM_E_NOMEM;
+  for (size_t ei = 0; ei < w->n_elements; ei++) {
+    const td_element *el = &w->elements[ei];
+    double *ec = &w->elem_cache[4 * ei];
+    v3_set(ec, 0, 0, 0);
+    ec[3] = 0;
+    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER)
+      ec[3] = el->def.half_length + el->def.radius;
+    else if (el->def.kind == TUBEDEM_ELEMENT_BOX)
+      ec[3] = v3_norm(el->def.half_extents);
+    else
+      axis_of(el->state[1].rot, ec);
+  }
+  int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
+  w->rebuild_now = tube_contacts && pairs_stale(w, moved);
+  if (!tube_contacts)
+    w->n_pairs = 0;
+  for (int t = 0; t < nt; t++)
+    w->tl[t].n_pc = 0;
+  run_parallel(w, forces_part);
+  for (int t = 0; t < nt; t++)
+    if (w->tl[t].status != TUBEDEM_OK)
+      return w->tl[t].status;
+  if (w->rebuild_now) {
+    /* the ends are current now: build, then evaluate the pairs */
+    TD_TRY(rebuild_pairs(w));
+    run_parallel(w, pairs_part);
+    for (int t = 0; t < nt; t++)
+      if (w->tl[t].status != TUBEDEM_OK)
+        return w->tl[t].status;
+  }
+
+  /* One thread from here: the shared sums in the documented order. */
+  size_t total = 0;
+  for (int t = 0; t < nt; t++)
+    total += w->tl[t].n_hits + w->tl[t].n_pc;
+  if (!grow(&w->alloc, (void **)&w->contacts[1], &w->cap_contacts[1], total, sizeof *w->contacts[1]))
+    return TUBEDEM_E_NOMEM;
   w->n_contacts[1] = 0;
-  double margin = 0.0;
+  td_contact *rec = w->contacts[1];
+  /* element by element, each in segment order (the threads' shares are in
+   * segment order) */
   for (size_t ei = 0; ei < w->n_elements; ei++) {
     td_element *el = &w->elements[ei];
     v3_set(el->force[1], 0, 0, 0);
     v3_set(el->torque[1], 0, 0, 0);
-    if (!(el->generation & 1u))
-      continue;
-    const tubedem_body_state *es = &el->state[1];
-    double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
-    /* bounding spheres first: most segment-element pairs are far apart */
-    double ereach = 0, en[3] = {0, 0, 0};
-    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER)
-      ereach = el->def.half_length + el->def.radius;
-    else if (el->def.kind == TUBEDEM_ELEMENT_BOX)
-      ereach = v3_norm(el->def.half_extents);
-    else
-      axis_of(es->rot, en);
-    for (size_t k = 0; k < w->n_seg; k++) {
-      double p0[3], p1[3], dc[3];
-      const td_tube *t = &w->tubes[w->seg_tube[k]];
-      double sreach = 0.5 * t->info.segment_length + w->radius[k] + margin;
-      v3_sub(dc, seg[k].pos, es->pos);
-      if (el->def.kind == TUBEDEM_ELEMENT_PLANE) {
-        if (v3_dot(dc, en) > sreach)
+    for (int t = 0; t < nt; t++) {
+      const td_tl *tl = &w->tl[t];
+      for (size_t h = 0; h < tl->n_hits; h++) {
+        const td_hit *x = &tl->hits[h];
+        if (x->elem != ei)
           continue;
-      } else if (v3_dot(dc, dc) > (ereach + sreach) * (ereach + sreach)) {
-        continue;
-      }
-      tubedem_body_segment_ends(&seg[k], 0.5 * t->info.segment_length, p0, p1);
-      /* A plane meets a capsule at its end spheres (the deepest points are
-       * ends unless the axis is parallel): one contact per end keeps a lying
-       * segment supported at both ends instead of see-sawing between them;
-       * each carries half the segment's denting stiffness, so a segment
-       * lying flat dents as one. */
-      int parts = el->def.kind == TUBEDEM_ELEMENT_PLANE ? 2 : 1;
-      double kd = parts == 2 ? 0.5 * w->kdent[k] : w->kdent[k];
-      double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
-      for (int part = 0; part < parts; part++) {
-        const double *q0 = p0, *q1 = p1;
-        if (parts == 2)
-          q0 = q1 = part == 0 ? p0 : p1;
-        tubedem_contact_geometry geo;
-        if (!element_geometry(el, es, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
-          continue;
-        tubedem_contact_input in;
-        tubedem_contact_output out;
-        tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
-                                   w->mass[k].mass, kd, cd, &in);
-        tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
-        if (s != TUBEDEM_OK)
-          return s;
-        tubedem_body_force fe;
-        memset(&fe, 0, sizeof fe);
-        tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
-        v3_add(el->force[1], el->force[1], fe.force);
+        v3_add(el->force[1], el->force[1], x->fe);
         /* torque about the element's position */
-        v3_add(el->torque[1], el->torque[1], fe.torque);
-        td_contact c;
-        c.rec.body_a = -1 - (int32_t)ei;
-        c.rec.body_b = (int32_t)k;
-        v3_copy(c.rec.point, in.point);
-        v3_copy(c.rec.normal, in.normal);
-        v3_copy(c.rec.force, out.force);
-        c.rec.overlap = in.overlap;
-        c.energy = out.energy;
-        if (!push_contact(w, &c))
-          return TUBEDEM_E_NOMEM;
+        v3_add(el->torque[1], el->torque[1], x->fe + 3);
+        rec[w->n_contacts[1]++] = x->c;
       }
     }
   }
-
-  if (w->def.tube_contact) {
-    tubedem_status s = broad_phase(w, seg);
-    if (s != TUBEDEM_OK)
-      return s;
-    for (size_t p = 0; p < w->n_pairs; p++) {
-      uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
-      double a0[3], a1[3], b0[3], b1[3];
-      tubedem_body_segment_ends(&seg[a], 0.5 * w->tubes[w->seg_tube[a]].info.segment_length, a0, a1);
-      tubedem_body_segment_ends(&seg[b], 0.5 * w->tubes[w->seg_tube[b]].info.segment_length, b0, b1);
-      tubedem_contact_geometry geo;
-      if (!tubedem_geometry_capsule_capsule(a0, a1, w->radius[a], b0, b1, w->radius[b], margin, &geo) ||
-          !(geo.overlap > 0))
-        continue;
+  /* tube-tube contacts in pair order, onto both segments */
+  const tubedem_body_state *seg = w->seg[1];
+  tubedem_body_force *f = w->force[1];
+  for (int t = 0; t < nt; t++) {
+    const td_tl *tl = &w->tl[t];
+    for (size_t c = 0; c < tl->n_pc; c++) {
+      const td_contact *x = &tl->pc[c];
+      uint32_t a = (uint32_t)x->rec.body_a, b = (uint32_t)x->rec.body_b;
+      /* the scatter kernel reads the contact point and the force only */
       tubedem_contact_input in;
       tubedem_contact_output out;
-      tubedem_contact_input_make(&geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
-                                 w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
-                                 w->cdent[b], &in);
-      s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
-      if (s != TUBEDEM_OK)
-        return s;
+      v3_copy(in.point, x->rec.point);
+      v3_copy(out.force, x->rec.force);
       tubedem_contact_scatter(&in, &out, &seg[a], &seg[b], &f[a], &f[b]);
-      td_contact c;
-      c.rec.body_a = (int32_t)a;
-      c.rec.body_b = (int32_t)b;
-      v3_copy(c.rec.point, in.point);
-      v3_copy(c.rec.normal, in.normal);
-      v3_copy(c.rec.force, out.force);
-      c.rec.overlap = in.overlap;
-      c.energy = out.energy;
-      if (!push_contact(w, &c))
-        return TUBEDEM_E_NOMEM;
+      rec[w->n_contacts[1]++] = *x;
     }
   }
   return TUBEDEM_OK;
@@ -1266,7 +1633,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
   memcpy(w->seg[1], w->seg[0], w->n_seg * sizeof *w->seg[1]);
   for (size_t e = 0; e < w->n_elements; e++)
     w->elements[e].state[1] = w->elements[e].state[0];
-  tubedem_status s = compute_forces(w);
+  tubedem_status s = compute_forces(w, INFINITY);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   for (size_t i = 0; i < w->n_seg; i++)
@@ -1277,16 +1644,60 @@ static tubedem_status refresh_forces(tubedem_world *w)
   return TUBEDEM_OK;
 }
 
+/* Thread t's share of the first half kick and the drift (trial copy made
+ * on the way), and the largest displacement since the pair list was built. */
+static void drift_part(tubedem_world *w, int t, int nt)
+{
+  const double dt = w->def.dt, h = 0.5 * dt;
+  const tubedem_body_state *s0 = w->seg[0];
+  tubedem_body_state *s1 = w->seg[1];
+  const tubedem_body_force *f0 = w->force[0];
+  const int track = w->pairs_valid && w->def.tube_contact != NULL;
+  double moved = 0;
+  size_t lo, hi;
+  share(w->n_seg, t, nt, &lo, &hi);
+  for (size_t i = lo; i < hi; i++) {
+    s1[i] = s0[i];
+    tubedem_body_kick(&s1[i], &f0[i], &w->mass[i], h);
+    tubedem_body_drift(&s1[i], &w->mass[i], dt);
+    if (track) {
+      double m = moved_measure(w, i, &s1[i]);
+      if (!(m <= moved))
+        moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
+    }
+  }
+  w->tl[t].moved = moved;
+}
+
+/* Thread t's share of the second half kick, and the first segment (if any)
+ * that left finite values. */
+static void kick_part(tubedem_world *w, int t, int nt)
+{
+  const double h = 0.5 * w->def.dt;
+  tubedem_body_state *s1 = w->seg[1];
+  const tubedem_body_force *f1 = w->force[1];
+  size_t lo, hi;
+  share(w->n_seg, t, nt, &lo, &hi);
+  w->tl[t].bad = SIZE_MAX;
+  for (size_t i = lo; i < hi; i++) {
+    tubedem_body_kick(&s1[i], &f1[i], &w->mass[i], h);
+    if (w->tl[t].bad == SIZE_MAX && !body_finite(&s1[i], &f1[i]))
+      w->tl[t].bad = i;
+  }
+}
+
 /* One step on the trial buffers; commit by swapping on success. */
 static tubedem_status step_once(tubedem_world *w)
 {
-  const double dt = w->def.dt, h = 0.5 * dt;
-  const size_t n = w->n_seg;
-  memcpy(w->seg[1], w->seg[0], n * sizeof *w->seg[1]);
-  for (size_t i = 0; i < n; i++) {
-    tubedem_body_kick(&w->seg[1][i], &w->force[0][i], &w->mass[i], h);
-    tubedem_body_drift(&w->seg[1][i], &w->mass[i], dt);
-  }
+  const double dt = w->def.dt;
+  if (!tl_reserve(w))
+    return force_error(w, TUBEDEM_E_NOMEM);
+  const int nt = w->nthreads;
+  run_parallel(w, drift_part);
+  double moved = w->pairs_valid ? 0.0 : INFINITY;
+  for (int t = 0; t < nt; t++)
+    if (!(w->tl[t].moved <= moved))
+      moved = w->tl[t].moved;
   static const tubedem_body_mass kinematic = {INFINITY, INFINITY, INFINITY};
   for (size_t e = 0; e < w->n_elements; e++) {
     td_element *el = &w->elements[e];
@@ -1294,17 +1705,19 @@ static tubedem_status step_once(tubedem_world *w)
     if (el->generation & 1u)
       tubedem_body_drift(&el->state[1], &kinematic, dt);
   }
-  tubedem_status s = compute_forces(w);
+  tubedem_status s = compute_forces(w, moved);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
-  for (size_t i = 0; i < n; i++) {
-    tubedem_body_kick(&w->seg[1][i], &w->force[1][i], &w->mass[i], h);
-    if (!body_finite(&w->seg[1][i], &w->force[1][i]))
-      return world_error(w, TUBEDEM_E_NUMERIC,
-                         "step %llu: segment %zu left finite values; the world is unchanged (is dt "
-                         "stable?)",
-                         (unsigned long long)w->steps, i);
-  }
+  run_parallel(w, kick_part);
+  size_t bad = SIZE_MAX;
+  for (int t = 0; t < nt; t++)
+    if (w->tl[t].bad < bad)
+      bad = w->tl[t].bad;
+  if (bad != SIZE_MAX)
+    return world_error(w, TUBEDEM_E_NUMERIC,
+                       "step %llu: segment %zu left finite values; the world is unchanged (is dt "
+                       "stable?)",
+                       (unsigned long long)w->steps, bad);
   commit(w);
   w->steps++;
   return TUBEDEM_OK;
@@ -1377,5 +1790,422 @@ tubedem_status tubedem_world_get_contacts(const tubedem_world *w, tubedem_contac
     return TUBEDEM_E_INVALID;
   for (size_t i = 0; i < n; i++)
     out[i] = w->contacts[0][i].rec;
+  return TUBEDEM_OK;
+}
+
+static void tl_free(tubedem_world *w)
+{
+  for (int t = 0; t < w->cap_tl; t++) {
+    td_tl *tl = &w->tl[t];
+    td_free(&w->alloc, tl->hits, tl->cap_hits * sizeof *tl->hits);
+    td_free(&w->alloc, tl->pc, tl->cap_pc * sizeof *tl->pc);
+    td_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
+    td_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
+  }
+  td_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
+  w->tl = NULL;
+  w->cap_tl = 0;
+}
+
+tubedem_status tubedem_world_set_threads(tubedem_world *w, int threads)
+{
+  LOCKED_CHECK(w);
+  if (threads < 0 || threads > TUBEDEM_MAX_THREADS)
+    return world_error(w, TUBEDEM_E_INVALID, "threads = %d: expected 0 to %d", threads,
+                       TUBEDEM_MAX_THREADS);
+  w->def.threads = threads;
+  w->nthreads = resolve_threads(threads);
+  return TUBEDEM_OK;
+}
+
+int tubedem_world_threads(const tubedem_world *w) { return w ? w->nthreads : 0; }
+
+double tubedem_world_top(const tubedem_world *w)
+{
+  double top = -INFINITY;
+  if (!w)
+    return NAN;
+  for (size_t i = 0; i < w->n_seg; i++) {
+    const tubedem_body_state *s = &w->seg[0][i];
+    double n[3];
+    axis_of(s->rot, n);
+    double z = s->pos[2] + 0.5 * w->tubes[w->seg_tube[i]].info.segment_length * fabs(n[2]) +
+               w->radius[i];
+    if (z > top)
+      top = z;
+  }
+  return top;
+}
+
+double tubedem_world_max_speed(const tubedem_world *w)
+{
+  double vmax = 0;
+  if (!w)
+    return NAN;
+  for (size_t i = 0; i < w->n_seg; i++) {
+    const tubedem_body_state *s = &w->seg[0][i];
+    double v = v3_norm(s->vel) + v3_norm(s->omega) * 0.5 * w->tubes[w->seg_tube[i]].info.segment_length;
+    if (!(v <= vmax))
+      vmax = v;
+  }
+  return vmax;
+}
+
+tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_stats *st)
+{
+  if (!w || !st)
+    return TUBEDEM_E_INVALID;
+  memset(st, 0, sizeof *st);
+  st->struct_size = sizeof *st;
+  st->threads = w->nthreads;
+  st->segments = w->n_seg;
+  st->joints = w->n_joint;
+  st->pairs = w->pairs_valid ? w->n_pairs : 0;
+  st->contacts = w->n_contacts[0];
+  st->pair_builds = w->n_builds;
+  st->skin = w->skin;
+  size_t bytes = sizeof *w;
+  bytes += w->cap_tubes * sizeof *w->tubes + w->cap_elements * sizeof *w->elements;
+  bytes += w->cap_seg * (2 * sizeof(tubedem_body_state) + 2 * sizeof(tubedem_body_force) +
+                         sizeof(tubedem_body_mass) + 5 * sizeof(double) + sizeof(uint32_t) +
+                         3 * sizeof(int32_t) + 12 * sizeof(double));
+  bytes += w->cap_joint * (2 * sizeof(tubedem_joint_output) + sizeof(tubedem_joint_input));
+  bytes += 2 * w->cap_state;
+  bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
+  bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1 + w->cap_items) * sizeof(uint32_t);
+  bytes += w->cap_elem_cache * sizeof(double);
+  for (int t = 0; t < w->cap_tl; t++) {
+    const td_tl *tl = &w->tl[t];
+    bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
+             tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand;
+  }
+  for (size_t i = 0; i < w->n_tubes; i++)
+    if (w->tubes[i].own_law)
+      bytes += 128; /* a derived law: its object and parameter copy, rounded up */
+  st->bytes = bytes;
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* State save and restore (the payload of checkpoint.h's files)             */
+/* ------------------------------------------------------------------------ */
+
+/* Layout version of the state blob; bumped when what it holds changes. */
+#define TD_STATE_LAYOUT 1u
+static const char td_state_magic[8] = {'T', 'D', 'W', 'S', 'T', 'A', 'T', 'E'};
+
+typedef struct td_writer {
+  unsigned char *p; /* NULL: only count */
+  size_t n;
+} td_writer;
+
+static void put(td_writer *wr, const void *src, size_t n)
+{
+  if (wr->p && n)
+    memcpy(wr->p + wr->n, src, n);
+  wr->n += n;
+}
+static void put_u32(td_writer *wr, uint32_t v) { put(wr, &v, sizeof v); }
+static void put_u64(td_writer *wr, uint64_t v) { put(wr, &v, sizeof v); }
+static void put_f64(td_writer *wr, double v) { put(wr, &v, sizeof v); }
+
+/* FNV-1a over the arrays that the defs determine (masses, radii, dent
+ * springs, the tubes' joint defs and laws' kb, cb, the elements' kinds and
+ * shapes): a state is only restored into a world built the same way. */
+static uint64_t structure_fingerprint(const tubedem_world *w)
+{
+  uint64_t h = 0xcbf29ce484222325ull;
+#define TD_FP(ptr, len)                                               \
+  do {                                                                \
+    const unsigned char *q_ = (const unsigned char *)(ptr);           \
+    for (size_t k_ = 0; k_ < (len); k_++)                             \
+      h = (h ^ q_[k_]) * 0x100000001b3ull;                            \
+  } while (0)
+  TD_FP(w->mass, w->n_seg * sizeof *w->mass);
+  TD_FP(w->radius, w->n_seg * sizeof(double));
+  TD_FP(w->kdent, w->n_seg * sizeof(double));
+  TD_FP(w->cdent, w->n_seg * sizeof(double));
+  TD_FP(w->gmass, w->n_seg * sizeof(double));
+  TD_FP(w->seg_tube, w->n_seg * sizeof(uint32_t));
+  for (size_t i = 0; i < w->n_tubes; i++) {
+    const td_tube *t = &w->tubes[i];
+    if (!(t->generation & 1u))
+      continue;
+    const tubedem_joint_def *j = &t->info.joint;
+    double v[8] = {j->outer_radius, j->wall, j->segment_length, j->k_trans,
+                   j->c_trans,      j->k_twist, t->info.kb, t->info.cb};
+    TD_FP(v, sizeof v);
+    int32_t ns = j->n_springs;
+    TD_FP(&ns, sizeof ns);
+  }
+  for (size_t e = 0; e < w->n_elements; e++) {
+    const td_element *el = &w->elements[e];
+    if (!(el->generation & 1u))
+      continue;
+    double v[5] = {el->def.radius, el->def.half_length, el->def.half_extents[0],
+                   el->def.half_extents[1], el->def.half_extents[2]};
+    int32_t kind = el->def.kind;
+    TD_FP(&kind, sizeof kind);
+    TD_FP(v, sizeof v);
+  }
+#undef TD_FP
+  return h;
+}
+
+static void write_state(const tubedem_world *w, td_writer *wr)
+{
+  put(wr, td_state_magic, sizeof td_state_magic);
+  put_u32(wr, TD_STATE_LAYOUT);
+  /* record sizes: a blob from a build with other struct layouts is refused */
+  put_u32(wr, (uint32_t)sizeof(tubedem_body_state));
+  put_u32(wr, (uint32_t)sizeof(tubedem_body_force));
+  put_u32(wr, (uint32_t)sizeof(tubedem_joint_output));
+  put_u32(wr, (uint32_t)sizeof(td_contact));
+  put_u32(wr, 0u); /* reserved */
+  put_u64(wr, w->n_tubes);
+  put_u64(wr, w->n_elements);
+  put_u64(wr, w->n_seg);
+  put_u64(wr, w->n_joint);
+  put_u64(wr, w->state_bytes);
+  for (size_t i = 0; i < w->n_tubes; i++) {
+    put_u32(wr, w->tubes[i].generation);
+    put_u64(wr, w->tubes[i].nseg);
+    put_u64(wr, w->tubes[i].state_size);
+  }
+  for (size_t e = 0; e < w->n_elements; e++) {
+    put_u32(wr, w->elements[e].generation);
+    put_u32(wr, (uint32_t)w->elements[e].def.kind);
+  }
+  put_u64(wr, structure_fingerprint(w));
+  put_f64(wr, w->time);
+  put_u64(wr, w->steps);
+  put_f64(wr, w->def.dt);
+  put_u32(wr, (uint32_t)w->dirty);
+  put_f64(wr, w->warned_dt);
+  put(wr, w->seg[0], w->n_seg * sizeof *w->seg[0]);
+  put(wr, w->force[0], w->n_seg * sizeof *w->force[0]);
+  put(wr, w->jout[0], w->n_joint * sizeof *w->jout[0]);
+  put(wr, w->jstate[0], w->state_bytes);
+  for (size_t e = 0; e < w->n_elements; e++) {
+    const td_element *el = &w->elements[e];
+    put(wr, &el->state[0], sizeof el->state[0]);
+    put(wr, el->force[0], sizeof el->force[0]);
+    put(wr, el->torque[0], sizeof el->torque[0]);
+  }
+  put_u64(wr, w->n_contacts[0]);
+  put(wr, w->contacts[0], w->n_contacts[0] * sizeof *w->contacts[0]);
+}
+
+tubedem_status tubedem_world_state_size(const tubedem_world *w, size_t *size)
+{
+  if (!w || !size)
+    return TUBEDEM_E_INVALID;
+  td_writer wr = {NULL, 0};
+  write_state(w, &wr);
+  *size = wr.n;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_world_save_state(const tubedem_world *w, void *buf, size_t size,
+                                        size_t *written)
+{
+  if (!w || !buf)
+    return TUBEDEM_E_INVALID;
+  size_t need;
+  tubedem_world_state_size(w, &need);
+  if (size < need)
+    return TUBEDEM_E_INVALID;
+  td_writer wr = {buf, 0};
+  write_state(w, &wr);
+  if (written)
+    *written = wr.n;
+  return TUBEDEM_OK;
+}
+
+typedef struct td_reader {
+  const unsigned char *p;
+  size_t n, at;
+} td_reader;
+
+static int get(td_reader *rd, void *dst, size_t n)
+{
+  if (n > rd->n - rd->at)
+    return 0;
+  if (n)
+    memcpy(dst, rd->p + rd->at, n);
+  rd->at += n;
+  return 1;
+}
+
+/* Skip n bytes, checking they are there; *at receives where they start. */
+static int skip(td_reader *rd, size_t n, size_t *at)
+{
+  if (n > rd->n - rd->at)
+    return 0;
+  *at = rd->at;
+  rd->at += n;
+  return 1;
+}
+
+static tubedem_status state_error(tubedem_world *w, tubedem_error *err, const char *fmt, ...)
+    TUBEDEM_PRINTF(3, 4);
+static tubedem_status state_error(tubedem_world *w, tubedem_error *err, const char *fmt, ...)
+{
+  char msg[TUBEDEM_ERROR_MESSAGE_SIZE];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  tubedem_error_set(err, TUBEDEM_E_PARSE, "%s", msg);
+  return world_error(w, TUBEDEM_E_PARSE, "%s", msg);
+}
+
+tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_t size,
+                                        tubedem_error *err)
+{
+  if (!w) {
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "tubedem_world_load_state: world is NULL");
+  }
+  if (w->locked) {
+    tubedem_error_set(err, TUBEDEM_E_LOCKED, "tubedem_world_load_state: the world is stepping");
+    return world_error(w, TUBEDEM_E_LOCKED, "tubedem_world_load_state: the world is stepping");
+  }
+  if (!buf) {
+    tubedem_error_set(err, TUBEDEM_E_INVALID, "tubedem_world_load_state: buffer is NULL");
+    return world_error(w, TUBEDEM_E_INVALID, "tubedem_world_load_state: buffer is NULL");
+  }
+  /* Everything is checked before anything is written. */
+  td_reader rd = {buf, size, 0};
+  char magic[8];
+  uint32_t layout = 0, sizes[5];
+  uint64_t counts[5];
+  if (!get(&rd, magic, sizeof magic) || memcmp(magic, td_state_magic, sizeof magic) != 0)
+    return state_error(w, err, "world state: not a tubedem world state (bad magic)");
+  if (!get(&rd, &layout, sizeof layout) || layout != TD_STATE_LAYOUT)
+    return state_error(w, err, "world state: layout version %u, this library reads %u", layout,
+                       TD_STATE_LAYOUT);
+  if (!get(&rd, sizes, sizeof sizes))
+    return state_error(w, err, "world state: truncated header");
+  const uint32_t want[4] = {(uint32_t)sizeof(tubedem_body_state), (uint32_t)sizeof(tubedem_body_force),
+                            (uint32_t)sizeof(tubedem_joint_output), (uint32_t)sizeof(td_contact)};
+  for (int i = 0; i < 4; i++)
+    if (sizes[i] != want[i])
+      return state_error(w, err,
+                         "world state: record size %u where this build has %u (written by an "
+                         "incompatible build)",
+                         sizes[i], want[i]);
+  if (!get(&rd, counts, sizeof counts))
+    return state_error(w, err, "world state: truncated header");
+  const uint64_t have[5] = {w->n_tubes, w->n_elements, w->n_seg, w->n_joint, w->state_bytes};
+  static const char *const what[5] = {"tube slots", "element slots", "segments", "joints",
+                                      "joint-state bytes"};
+  for (int i = 0; i < 5; i++)
+    if (counts[i] != have[i])
+      return state_error(w, err,
+                         "world state: %llu %s, this world has %llu (restore into a world built "
+                         "with the same defs)",
+                         (unsigned long long)counts[i], what[i], (unsigned long long)have[i]);
+  for (size_t i = 0; i < w->n_tubes; i++) {
+    uint32_t gen;
+    uint64_t ns, ss;
+    if (!get(&rd, &gen, sizeof gen) || !get(&rd, &ns, sizeof ns) || !get(&rd, &ss, sizeof ss))
+      return state_error(w, err, "world state: truncated tube table");
+    const td_tube *t = &w->tubes[i];
+    if (gen != t->generation || ((gen & 1u) && (ns != t->nseg || ss != t->state_size)))
+      return state_error(w, err,
+                         "world state: tube slot %zu differs (generation %u, %llu segments, state "
+                         "%llu B; this world: %u, %zu, %zu)",
+                         i, gen, (unsigned long long)ns, (unsigned long long)ss, t->generation,
+                         t->nseg, t->state_size);
+  }
+  for (size_t e = 0; e < w->n_elements; e++) {
+    uint32_t gen, kind;
+    if (!get(&rd, &gen, sizeof gen) || !get(&rd, &kind, sizeof kind))
+      return state_error(w, err, "world state: truncated element table");
+    const td_element *el = &w->elements[e];
+    if (gen != el->generation || kind != (uint32_t)el->def.kind)
+      return state_error(w, err,
+                         "world state: element slot %zu differs (generation %u kind %u; this "
+                         "world: %u, %d)",
+                         e, gen, kind, el->generation, el->def.kind);
+  }
+  uint64_t fp;
+  if (!get(&rd, &fp, sizeof fp))
+    return state_error(w, err, "world state: truncated header");
+  if (fp != structure_fingerprint(w))
+    return state_error(w, err,
+                       "world state: the tubes' or elements' properties differ from this world's "
+                       "(masses, radii, springs or shapes): restore into a world built with the "
+                       "same defs");
+  double time, dt, warned;
+  uint64_t steps;
+  uint32_t dirty;
+  if (!get(&rd, &time, sizeof time) || !get(&rd, &steps, sizeof steps) || !get(&rd, &dt, sizeof dt) ||
+      !get(&rd, &dirty, sizeof dirty) || !get(&rd, &warned, sizeof warned))
+    return state_error(w, err, "world state: truncated header");
+  if (!isfinite(time) || !(isfinite(dt) && dt > 0) || dirty > 1)
+    return state_error(w, err, "world state: time %g s, dt %g s, dirty %u: not a valid state", time,
+                       dt, dirty);
+  size_t at_seg, at_force, at_jout, at_js, at_el, at_c;
+  size_t el_rec = sizeof(tubedem_body_state) + 6 * sizeof(double);
+  if (!skip(&rd, w->n_seg * sizeof *w->seg[0], &at_seg) ||
+      !skip(&rd, w->n_seg * sizeof *w->force[0], &at_force) ||
+      !skip(&rd, w->n_joint * sizeof *w->jout[0], &at_jout) || !skip(&rd, w->state_bytes, &at_js) ||
+      !skip(&rd, w->n_elements * el_rec, &at_el))
+    return state_error(w, err, "world state: truncated body data");
+  uint64_t nc;
+  if (!get(&rd, &nc, sizeof nc) || nc > (rd.n - rd.at) / sizeof(td_contact) ||
+      !skip(&rd, (size_t)nc * sizeof(td_contact), &at_c))
+    return state_error(w, err, "world state: truncated contact list");
+  if (rd.at != rd.n)
+    return state_error(w, err, "world state: %zu bytes after the end", rd.n - rd.at);
+  /* bodies must be finite with unit quaternions: a corrupt blob that passed
+   * its checksum (or none) cannot poison the world */
+  for (size_t i = 0; i < w->n_seg; i++) {
+    tubedem_body_state s;
+    tubedem_body_force f;
+    memcpy(&s, rd.p + at_seg + i * sizeof s, sizeof s);
+    memcpy(&f, rd.p + at_force + i * sizeof f, sizeof f);
+    if (!body_finite(&s, &f) || fabs(q_norm(s.rot) - 1.0) > 1e-6)
+      return state_error(w, err, "world state: segment %zu is not finite or not a unit rotation", i);
+  }
+  for (size_t c = 0; c < nc; c++) {
+    td_contact x;
+    memcpy(&x, rd.p + at_c + c * sizeof x, sizeof x);
+    int ok = x.rec.body_b >= 0 && (uint64_t)x.rec.body_b < w->n_seg &&
+             (x.rec.body_a >= 0 ? (uint64_t)x.rec.body_a < w->n_seg
+                                : (uint64_t)(-1 - (int64_t)x.rec.body_a) < w->n_elements);
+    if (!ok)
+      return state_error(w, err, "world state: contact %zu names bodies %d, %d that do not exist",
+                         (size_t)c, x.rec.body_a, x.rec.body_b);
+  }
+  if (!grow(&w->alloc, (void **)&w->contacts[0], &w->cap_contacts[0], (size_t)nc,
+            sizeof *w->contacts[0])) {
+    tubedem_error_set(err, TUBEDEM_E_NOMEM, "world state: out of memory");
+    return world_error(w, TUBEDEM_E_NOMEM, "world state: out of memory");
+  }
+  /* commit */
+  memcpy(w->seg[0], rd.p + at_seg, w->n_seg * sizeof *w->seg[0]);
+  memcpy(w->force[0], rd.p + at_force, w->n_seg * sizeof *w->force[0]);
+  memcpy(w->jout[0], rd.p + at_jout, w->n_joint * sizeof *w->jout[0]);
+  if (w->state_bytes)
+    memcpy(w->jstate[0], rd.p + at_js, w->state_bytes);
+  for (size_t e = 0; e < w->n_elements; e++) {
+    td_element *el = &w->elements[e];
+    const unsigned char *q = rd.p + at_el + e * el_rec;
+    memcpy(&el->state[0], q, sizeof el->state[0]);
+    memcpy(el->force[0], q + sizeof el->state[0], sizeof el->force[0]);
+    memcpy(el->torque[0], q + sizeof el->state[0] + sizeof el->force[0], sizeof el->torque[0]);
+  }
+  if (nc)
+    memcpy(w->contacts[0], rd.p + at_c, (size_t)nc * sizeof *w->contacts[0]);
+  w->n_contacts[0] = (size_t)nc;
+  w->time = time;
+  w->steps = steps;
+  w->def.dt = dt;
+  w->dirty = (int)dirty;
+  w->warned_dt = warned;
+  w->pairs_valid = 0;
+  tubedem_error_clear(err);
   return TUBEDEM_OK;
 }
