@@ -98,7 +98,8 @@ typedef struct tubedem_bend_sample {
 
 typedef struct tubedem_bend_result {
   size_t struct_size;
-  double peak_force;        /* N, over every step of loading */
+  double peak_force;        /* N: the largest force of loading before the force first falls
+                               below half of it (the collapse), checked at every step */
   double peak_travel;       /* plunger travel at the peak, m */
   double max_kinetic_ratio; /* max of kinetic / plunger work over samples with work > 1% of the
                                final work */

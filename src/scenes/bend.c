@@ -265,10 +265,28 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
   res.n_joints = nj;
 
   const double down[3] = {0, 0, -d->rate}, up[3] = {0, 0, d->rate};
-  tubedem_element_set_velocity(sc.world, sc.el_plunger, down, NULL);
+  /* The plunger starts from rest and reaches its speed along a half cosine
+   * over three periods of the tube's fundamental bending mode on the
+   * supports (beam estimate: k = 48 E I / span^3 with half the tube's mass
+   * as integrated). A sudden start would strike the tube, and with a scaled
+   * inertia (the accelerated mode) the rebound spoils the first millimetre
+   * of the curve; over three periods the tube follows quasi-statically. */
+  double ramp_time;
+  {
+    const double ro = 0.5 * d->tube.outer_diameter, ri = ro - d->tube.wall;
+    const double EI = d->tube.youngs_modulus * 0.25 * TD_PI * (ro * ro * ro * ro - ri * ri * ri * ri);
+    const double k_beam = 48.0 * EI / (d->span * d->span * d->span);
+    const double m_half = 0.5 * info.segment_mass * (double)nseg;
+    ramp_time = 3.0 * 2.0 * TD_PI * sqrt(m_half / k_beam);
+  }
+  {
+    const double v0[3] = {0, 0, 0};
+    tubedem_element_set_velocity(sc.world, sc.el_plunger, v0, NULL);
+  }
   const double unload = d->unload_travel;
   const double total = d->max_travel + (unload >= 0 ? d->max_travel - unload : 0.0);
-  int loading = 1;
+  int loading = 1, collapsed = 0;
+  const double collapse_floor = 50.0 * 9.81 * info.gravity_mass * (double)nseg;
   double t_turn = 0;   /* time of the turn at max_travel */
   double zero_from = -1; /* travel where the force last became 0 while unloading */
   double travel = 0, path = 0, work = 0, last_force = 0, next_sample = 0;
@@ -298,6 +316,14 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
     }
     if (path >= total - 1e-12 * total)
       break;
+    if (loading) {
+      double tnow = tubedem_world_time(sc.world) + dt;
+      if (tnow < ramp_time + dt) {
+        double f = tnow < ramp_time ? 0.5 * (1.0 - cos(TD_PI * tnow / ramp_time)) : 1.0;
+        const double v[3] = {0, 0, f * down[2]};
+        tubedem_element_set_velocity(sc.world, sc.el_plunger, v, NULL);
+      }
+    }
     s = tubedem_world_step(sc.world, 1);
     if (s != TUBEDEM_OK) {
       tubedem_error_set(err, s, "bend: %s", tubedem_world_last_error(sc.world));
@@ -313,7 +339,14 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
     path += fabs(new_travel - travel);
     travel = new_travel;
     last_force = force;
-    if (loading && force > res.peak_force) {
+    /* The peak is the tube's strength: the largest force before it first
+     * falls below half of it (the collapse). After a snap-through the
+     * plunger strikes the collapsed tube again, and those spikes are not it.
+     * Below 50 times the tube's weight the force is still the settling of
+     * first contact, whose ripples are no collapse. */
+    if (loading && !collapsed && force < 0.5 * res.peak_force && res.peak_force > collapse_floor)
+      collapsed = 1;
+    if (loading && !collapsed && force > res.peak_force) {
       double f1[3], f2[3];
       res.peak_force = force;
       res.peak_travel = travel;
