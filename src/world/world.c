@@ -865,7 +865,9 @@ static int tl_grow(tubedem_world *w, void **p, size_t *cap, size_t need, size_t 
     return 1;
   int ok;
 #ifdef _OPENMP
-#pragma omp critical(tubedem_alloc)
+  /* unnamed: a named critical section makes GCC emit a global lock symbol
+   * (.gomp_critical_user_<name>) that the shared library would export */
+#pragma omp critical
 #endif
   ok = grow(&w->alloc, p, cap, need, sz);
   return ok;
