@@ -48,6 +48,19 @@ static inline void q_normalize(double *q)
   q[0] *= inv; q[1] *= inv; q[2] *= inv; q[3] *= inv;
 }
 
+/* Normalise a quaternion that is unit up to accumulated round-off (the
+ * integrator's orientation after one step). With e = |q|^2 - 1,
+ * 1/sqrt(1 + e) = 1 - e/2 + 3 e^2/8 - ...; for |e| < 1e-6 the first omitted
+ * term is below 3.2e-19, far under round-off, and the series replaces a
+ * sqrt and a division. Anything further from unit takes the exact path. */
+static inline void q_normalize_near_unit(double *q)
+{
+  double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  double e = n2 - 1.0; /* exact near 1 (Sterbenz) */
+  double inv = fabs(e) < 1e-6 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / sqrt(n2);
+  q[0] *= inv; q[1] *= inv; q[2] *= inv; q[3] *= inv;
+}
+
 /* Row-major rotation matrix of a unit quaternion (body to world). */
 static inline void q_to_mat(double *m, const double *q)
 {

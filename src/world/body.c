@@ -13,7 +13,7 @@
 #include "core/mathx.h"
 #include "tubedem/host.h"
 
-static void axis_of(const double *q, double *n)
+static inline void axis_of(const double *q, double *n)
 {
   /* third column of R(q) */
   double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -22,7 +22,7 @@ static void axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
-static void angular_momentum(const tubedem_body_state *s, const tubedem_body_mass *m, double *L)
+static inline void angular_momentum(const tubedem_body_state *s, const tubedem_body_mass *m, double *L)
 {
   double n[3];
   axis_of(s->rot, n);
@@ -31,35 +31,55 @@ static void angular_momentum(const tubedem_body_state *s, const tubedem_body_mas
     L[i] = m->inertia_transverse * s->omega[i] + (m->inertia_axial - m->inertia_transverse) * wn * n[i];
 }
 
-/* omega from L given the inverse inertias (the step's hot path multiplies
- * rather than divides). */
-static void omega_from_l(const double *L, const double *n, double inv_t, double inv_a, double *w)
-{
-  double l3 = v3_dot(L, n);
-  double k = (inv_a - inv_t) * l3;
-  for (int i = 0; i < 3; i++)
-    w[i] = L[i] * inv_t + k * n[i];
-}
-
+/*
+ * The kick leaves the axis n alone, so omega(L + h tau) = omega + h I^-1 tau
+ * with I^-1 tau = tau / I1 + (1/I3 - 1/I1) (tau . n) n: the same map as
+ * L = L(omega) + h tau; omega = omega(L), without the round trip through L.
+ */
 void tubedem_body_kick(tubedem_body_state *s, const tubedem_body_force *f, const tubedem_body_mass *m,
                        double h)
 {
   if (!isfinite(m->mass))
     return; /* kinematic: moved by prescription only */
-  double hm = h / m->mass;
+  /* three independent divisions: they overlap in the pipeline */
+  const double hm = h / m->mass, ht = h / m->inertia_transverse, ha = h / m->inertia_axial;
   for (int i = 0; i < 3; i++)
     s->vel[i] += hm * f->force[i];
-  double L[3], n[3];
-  angular_momentum(s, m, L);
-  v3_axpy(L, h, f->torque);
+  double n[3];
   axis_of(s->rot, n);
-  omega_from_l(L, n, 1.0 / m->inertia_transverse, 1.0 / m->inertia_axial, s->omega);
+  const double k = (ha - ht) * v3_dot(f->torque, n);
+  for (int i = 0; i < 3; i++)
+    s->omega[i] += ht * f->torque[i] + k * n[i];
 }
 
+/* Unit quaternion of a rotation by angle a about body z: q_exp of (0, 0, a)
+ * (the same series, so the same bits), without the zero components. */
+static inline void q_exp_z(double *q, double a)
+{
+  double a2 = a * a, s, c;
+  if (a2 < 1e-4) {
+    double h2 = 0.25 * a2;
+    s = 0.5 * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0))));
+    c = 1.0 - 0.5 * h2 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0) * (1.0 - h2 * (1.0 / 56.0))));
+  } else {
+    double r = sqrt(a2), hh = 0.5 * r;
+    s = sin(hh) / r;
+    c = cos(hh);
+  }
+  q[0] = c; q[1] = 0.0; q[2] = 0.0; q[3] = s * a;
+}
+
+/*
+ * Free symmetric top over dt. With n the axis and wn = omega . n:
+ *   L / I1 = omega + (I3/I1 - 1) wn n,
+ *   L . n = I3 wn, conserved by the motion (n turns about L), so the body
+ *   spin rate is (L . n)(1/I3 - 1/I1) = wn (1 - I3/I1), and afterwards
+ *   omega' = L / I1 + wn (1 - I3/I1) n'.
+ * One division (I3/I1) instead of L's round trip through both inverses.
+ */
 void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, double dt)
 {
   v3_axpy(s->pos, dt, s->vel);
-  double L[3], n[3];
   if (!isfinite(m->mass)) {
     /* kinematic: rotate rigidly with the prescribed omega */
     double phi[3], dq[4];
@@ -69,21 +89,29 @@ void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, doubl
     q_normalize(s->rot);
     return;
   }
-  const double inv_t = 1.0 / m->inertia_transverse, inv_a = 1.0 / m->inertia_axial;
-  angular_momentum(s, m, L);
+  const double rho = m->inertia_axial / m->inertia_transverse;
+  double n[3], lt[3];
   axis_of(s->rot, n);
-  double l3 = v3_dot(L, n);
-  double spin = l3 * (inv_a - inv_t);
+  const double wn = v3_dot(s->omega, n);
+  const double kl = (rho - 1.0) * wn;  /* L / I1 = omega + kl n */
+  const double spin = (1.0 - rho) * wn; /* body spin rate about z */
+  for (int i = 0; i < 3; i++)
+    lt[i] = s->omega[i] + kl * n[i];
   double phi[3], qa[4], qb[4], t[4];
-  v3_scale(phi, L, dt * inv_t);
+  v3_scale(phi, lt, dt);
   q_exp(qa, phi);
-  double ez[3] = {0, 0, dt * spin};
-  q_exp(qb, ez);
-  q_mul(t, qa, s->rot);
-  q_mul(s->rot, t, qb);
-  q_normalize(s->rot);
+  q_exp_z(qb, dt * spin);
+  /* t = rot qb with qb = (c, 0, 0, z) */
+  const double *r = s->rot;
+  t[0] = r[0] * qb[0] - r[3] * qb[3];
+  t[1] = r[1] * qb[0] + r[2] * qb[3];
+  t[2] = r[2] * qb[0] - r[1] * qb[3];
+  t[3] = r[0] * qb[3] + r[3] * qb[0];
+  q_mul(s->rot, qa, t);
+  q_normalize_near_unit(s->rot);
   axis_of(s->rot, n);
-  omega_from_l(L, n, inv_t, inv_a, s->omega);
+  for (int i = 0; i < 3; i++)
+    s->omega[i] = lt[i] + spin * n[i];
 }
 
 double tubedem_body_kinetic_energy(const tubedem_body_state *s, const tubedem_body_mass *m)
