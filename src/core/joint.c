@@ -67,7 +67,11 @@ tubedem_status tubedem_joint_def_check(const tubedem_joint_def *def, tubedem_err
   return TUBEDEM_OK;
 }
 
-void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joint_kinematics *kin)
+/* The kernel's own calls use these static versions: the public symbols are
+ * interposable in the shared library, so calls to them could be neither
+ * inlined nor made without the PLT. */
+static inline void kinematics_compute(const tubedem_joint_input *restrict in,
+                                      tubedem_joint_kinematics *restrict kin)
 {
   double qa_c[4], qrel[4], ra[9];
   kin->input = in;
@@ -129,6 +133,11 @@ void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joi
   }
 }
 
+void tubedem_joint_kinematics_compute(const tubedem_joint_input *in, tubedem_joint_kinematics *kin)
+{
+  kinematics_compute(in, kin);
+}
+
 void tubedem_joint_apply_moment(const tubedem_joint_kinematics *kin, const double m[3],
                                 tubedem_joint_output *out)
 {
@@ -137,6 +146,17 @@ void tubedem_joint_apply_moment(const tubedem_joint_kinematics *kin, const doubl
   v3_axpy(out->torque_b, -1.0, t);
   v3_axpy(out->torque_a, 1.0, t);
   v3_axpy(out->moment, 1.0, m);
+}
+
+/* tubedem_joint_apply_moment for m = (0, 0, mz): the third column of the
+ * torque map (the zero products it skips add nothing). */
+static inline void apply_twist(const tubedem_joint_kinematics *kin, double mz, tubedem_joint_output *out)
+{
+  const double *tm = kin->torque_map;
+  double t[3] = {tm[2] * mz, tm[5] * mz, tm[8] * mz};
+  v3_axpy(out->torque_b, -1.0, t);
+  v3_axpy(out->torque_a, 1.0, t);
+  out->moment[2] += mz;
 }
 
 /* The def's translational spring-damper acts at the midpoint m of the disk
@@ -170,8 +190,7 @@ static void common_springs(const tubedem_joint_def *def, const tubedem_joint_kin
     out->energy += 0.5 * def->k_trans * v3_dot(u, u);
   }
   if (def->k_twist > 0 || def->c_twist > 0) {
-    double m[3] = {0, 0, def->k_twist * kin->rotvec[2] + def->c_twist * kin->rotvec_rate[2]};
-    tubedem_joint_apply_moment(kin, m, out);
+    apply_twist(kin, def->k_twist * kin->rotvec[2] + def->c_twist * kin->rotvec_rate[2], out);
     out->energy += 0.5 * def->k_twist * kin->rotvec[2] * kin->rotvec[2];
   }
 }
@@ -203,7 +222,7 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
   for (size_t start = 0; start < count; start += TD_KIN_BLOCK) {
     size_t n = count - start < TD_KIN_BLOCK ? count - start : TD_KIN_BLOCK;
     for (size_t i = 0; i < n; i++) {
-      tubedem_joint_kinematics_compute(&input[start + i], &kin[i]);
+      kinematics_compute(&input[start + i], &kin[i]);
       memset(&out[start + i], 0, sizeof out[0]);
     }
     const void *sin_ = ss ? (const char *)state_in + start * ss : NULL;

@@ -38,8 +38,9 @@ typedef struct sec {
  * terms cancel to O(alpha^4) for small alpha, but they are P times smaller
  * than the leading alpha^2/2, so the absolute error stays at round-off of
  * the energy. Where xi reaches its cap of 1 (P > 1 only) the integrand has a
- * kink: Gauss-Legendre on the smooth part, and the capped part is 0. */
-static double oval_energy_integral(double P, double alpha)
+ * kink: Gauss-Legendre on the smooth part, and the capped part is 0.
+ * sa, ca: sin and cos of alpha (the caller has them from alpha / 2). */
+static double oval_energy_integral(double P, double alpha, double sa, double ca)
 {
   if (P > 1.0) {
     static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831969,
@@ -58,8 +59,6 @@ static double oval_energy_integral(double P, double alpha)
     }
     return 0.5 * top * sum;
   }
-  double sa, ca;
-  td_sincos(alpha, &sa, &ca);
   double s2a = 2.0 * sa * ca, c2a = 2.0 * ca * ca - 1.0;
   double k1 = ca + alpha * sa - 1.0;                  /* int_0^a s cos s ds */
   double k2 = 0.25 * c2a + 0.5 * alpha * s2a - 0.25;  /* int_0^a s cos 2s ds */
@@ -140,18 +139,38 @@ static void section_build(const tubedem_bending_params *p, const tubedem_joint_d
 }
 
 /* xi and the flattening for this evaluation; updates the plastic memory. */
+/* The per-call constant of Eq. 6: xi = xi_coef d_max^2, capped at 1 (as
+ * tubedem_ovalisation_xi, with the division hoisted out of the loop). */
+static double xi_coefficient(double p_ov, const tubedem_joint_def *def)
+{
+  double r = def->outer_radius, s = def->segment_length;
+  return p_ov * r * r / (s * s);
+}
+
+/* xi and the flattening for this evaluation; updates the plastic memory.
+ * *sa, *ca: sin and cos of alpha, by the double angle from theta's. */
 static void section_state(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                          const tubedem_joint_kinematics *k, const tubedem_buckling_state *st_in,
-                          tubedem_buckling_state *st_out, double *xi, double *d_max)
+                          double xi_coef, const tubedem_joint_kinematics *k,
+                          const tubedem_buckling_state *st_in, tubedem_buckling_state *st_out,
+                          double *xi, double *d_max, double *sa, double *ca)
 {
   double theta = 0.5 * k->alpha;
   double st, ct;
   td_sincos(theta, &st, &ct);
+  *sa = 2.0 * st * ct;
+  *ca = 1.0 - 2.0 * st * st;
   *d_max = 2.0 * def->outer_radius * st; /* Eq. 2 */
-  *xi = (features & TD_SEC_OVAL) ? tubedem_ovalisation_xi(p->p_ov, def, *d_max) : 0.0;
+  if (features & TD_SEC_OVAL) {
+    double x = xi_coef * *d_max * *d_max;
+    *xi = x >= 1.0 ? 1.0 : x; /* NaN stays NaN */
+  } else {
+    *xi = 0.0;
+  }
   if (features & TD_SEC_BUCKLE) {
     tubedem_buckling_state s = *st_in;
-    double want = tubedem_buckling_delta(p, def, theta);
+    /* Eq. 10 gives 0 up to theta_b (and a NaN theta keeps the state either
+     * way): most joints, most of the time, skip the call. */
+    double want = theta > p->theta_b ? tubedem_buckling_delta(p, def, theta) : 0.0;
     if (want > s.delta) {
       s.delta = want;
       s.dir[0] = k->compress_dir[0];
@@ -168,6 +187,7 @@ void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_de
   const double half = 0.5 * def->n_springs * def->outer_radius * def->outer_radius;
   const double P = p->p_ov * def->outer_radius * def->outer_radius * 4.0 * def->outer_radius *
                    def->outer_radius / (def->segment_length * def->segment_length);
+  const double xi_coef = xi_coefficient(p->p_ov, def);
   const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
   for (size_t i = 0; i < count; i++) {
     const tubedem_joint_kinematics *k = &kin[i];
@@ -175,8 +195,8 @@ void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_de
     const tubedem_buckling_state *si =
         (features & TD_SEC_BUCKLE) ? &((const tubedem_buckling_state *)state_in)[i] : &none;
     tubedem_buckling_state so = none;
-    double xi, d_max;
-    section_state(p, def, features, k, si, &so, &xi, &d_max);
+    double xi, d_max, sa, ca;
+    section_state(p, def, features, xi_coef, k, si, &so, &xi, &d_max, &sa, &ca);
     if (features & TD_SEC_BUCKLE)
       ((tubedem_buckling_state *)state_out)[i] = so;
 
@@ -185,13 +205,21 @@ void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_de
     const double *b = k->bend, *bd = k->bend_rate;
     double ab0 = s.axx * b[0] + s.axy * b[1], ab1 = s.axy * b[0] + s.ayy * b[1];
     double ad0 = s.axx * bd[0] + s.axy * bd[1], ad1 = s.axy * bd[0] + s.ayy * bd[1];
-    double m[3] = {p->kb * ab0 + p->cb * ad0, p->kb * ab1 + p->cb * ad1, 0.0};
-    tubedem_joint_apply_moment(k, m, o);
+    /* tubedem_joint_apply_moment for m = (m0, m1, 0): the zero column skipped */
+    const double m0 = p->kb * ab0 + p->cb * ad0, m1 = p->kb * ab1 + p->cb * ad1;
+    const double *tm = k->torque_map;
+    for (int r = 0; r < 3; r++) {
+      double t = tm[3 * r] * m0 + tm[3 * r + 1] * m1;
+      o->torque_b[r] -= t;
+      o->torque_a[r] += t;
+    }
+    o->moment[0] += m0;
+    o->moment[1] += m1;
 
     if ((features & TD_SEC_BUCKLE) && so.delta > 0)
       o->energy += 0.5 * p->kb * (b[0] * ab0 + b[1] * ab1); /* secant: springs as they sit */
     else if ((features & TD_SEC_OVAL) && P > 0)
-      o->energy += p->kb * half * oval_energy_integral(P, k->alpha);
+      o->energy += p->kb * half * oval_energy_integral(P, k->alpha, sa, ca);
     else
       o->energy += 0.5 * p->kb * half * k->alpha * k->alpha;
     o->alpha = k->alpha;
@@ -219,9 +247,10 @@ void td_section_springs(const tubedem_bending_params *p, const tubedem_joint_def
   const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
   tubedem_buckling_state so = none;
   const tubedem_buckling_state *si = (features & TD_SEC_BUCKLE) ? state : &none;
-  double xi, d_max;
+  double xi, d_max, sa, ca;
   /* positions as the joint would see them with the state given, not updated */
-  section_state(p, def, features & ~TD_SEC_BUCKLE, &k, si, &so, &xi, &d_max);
+  section_state(p, def, features & ~TD_SEC_BUCKLE, xi_coefficient(p->p_ov, def), &k, si, &so, &xi,
+                &d_max, &sa, &ca);
   if (features & TD_SEC_BUCKLE)
     so = *si;
   sec s;

@@ -209,8 +209,10 @@ void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double 
   }
 }
 
-void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_state *b, double S,
-                              tubedem_joint_input *in)
+/* Static versions for tubedem_tube_joint_forces: calls to the interposable
+ * public symbols could not be inlined. */
+static inline void joint_input(const tubedem_body_state *restrict a, const tubedem_body_state *restrict b,
+                               double S, tubedem_joint_input *restrict in)
 {
   double na[3], nb[3], ra[3], rb[3], w[3];
   axis_of(a->rot, na);
@@ -229,9 +231,15 @@ void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_st
   v3_copy(in->omega_b, b->omega);
 }
 
-void tubedem_tube_joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
-                                const tubedem_body_state *b, const tubedem_joint_output *o,
-                                tubedem_body_force *fa, tubedem_body_force *fb)
+void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_state *b, double S,
+                              tubedem_joint_input *in)
+{
+  joint_input(a, b, S, in);
+}
+
+static inline void joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
+                                 const tubedem_body_state *b, const tubedem_joint_output *o,
+                                 tubedem_body_force *fa, tubedem_body_force *fb)
 {
   double r[3], t[3];
   v3_axpy(fa->force, 1.0, o->force_a);
@@ -246,6 +254,13 @@ void tubedem_tube_joint_scatter(const tubedem_joint_input *in, const tubedem_bod
   v3_axpy(fb->torque, 1.0, t);
 }
 
+void tubedem_tube_joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
+                                const tubedem_body_state *b, const tubedem_joint_output *o,
+                                tubedem_body_force *fa, tubedem_body_force *fb)
+{
+  joint_scatter(in, a, b, o, fa, fb);
+}
+
 tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n,
                                          const tubedem_body_state *seg, const void *state_in,
                                          void *state_out, tubedem_joint_input *work_in,
@@ -257,14 +272,13 @@ tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n
     return TUBEDEM_OK;
   size_t nj = n - 1;
   for (size_t j = 0; j < nj; j++)
-    tubedem_tube_joint_input(&seg[j], &seg[j + 1], info->segment_length, &work_in[j]);
+    joint_input(&seg[j], &seg[j + 1], info->segment_length, &work_in[j]);
   tubedem_status s =
       tubedem_joint_evaluate(info->law, &info->joint, nj, work_in, state_in, state_out, work_out);
   if (s != TUBEDEM_OK && s != TUBEDEM_E_NUMERIC)
     return s;
   for (size_t j = 0; j < nj; j++)
-    tubedem_tube_joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j],
-                               &forces[j + 1]);
+    joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j], &forces[j + 1]);
   return s;
 }
 
