@@ -67,33 +67,37 @@ static void closest_segment_params(const double *a0, const double *da, const dou
   /* A segment shorter than 1e-14 of the scene is a point: its direction is
    * rounding noise. */
   double tiny = 1e-28 * (a + e + v3_dot(r, r));
+  /* The three reciprocals do not depend on one another, so their divisions
+   * run side by side instead of one after another along s -> t -> s; the
+   * unused ones (a point segment, parallel axes) are never read. */
+  const double denom = a * e - b * b; /* |da x db|^2 */
+  const double ia = 1.0 / a, ie = 1.0 / e, id = 1.0 / denom;
   double s, t;
   if (a <= tiny && e <= tiny) {
     s = t = 0.0;
   } else if (a <= tiny) {
     s = 0.0;
-    t = clamp01(f / e);
+    t = clamp01(f * ie);
   } else if (e <= tiny) {
     t = 0.0;
-    s = clamp01(-c / a);
+    s = clamp01(-c * ia);
   } else {
-    double denom = a * e - b * b; /* |da x db|^2 */
     /* sin^2 of the angle below 1e-12: the line solution's s is then
      * dominated by rounding, while the distance barely depends on s. */
     if (denom <= 1e-12 * a * e) {
-      double sb0 = -c / a, sb1 = (b - c) / a; /* projections of b0, b1 on A */
+      double sb0 = -c * ia, sb1 = (b - c) * ia; /* projections of b0, b1 on A */
       double lo = fmax(0.0, fmin(sb0, sb1)), hi = fmin(1.0, fmax(sb0, sb1));
       s = (lo <= hi) ? 0.5 * (lo + hi) : clamp01(sb0);
     } else {
-      s = clamp01((b * f - c * e) / denom);
+      s = clamp01((b * f - c * e) * id);
     }
-    t = (b * s + f) / e;
+    t = (b * s + f) * ie;
     if (t < 0.0) {
       t = 0.0;
-      s = clamp01(-c / a);
+      s = clamp01(-c * ia);
     } else if (t > 1.0) {
       t = 1.0;
-      s = clamp01((b - c) / a);
+      s = clamp01((b - c) * ia);
     }
   }
   *s_out = s;
@@ -119,9 +123,11 @@ int tubedem_geometry_capsule_capsule(const double a0[3], const double a1[3], dou
   double dist = v3_norm(diff);
   /* Below rounding of the scene the direction of diff means nothing (the
    * axes meet or coincide): any normal perpendicular to the axis is as good
-   * and the choice must not flicker with noise. */
-  double scale = fmax(fmax(v3_norm(da), v3_norm(db)), ra + rb);
-  if (dist > 1e-14 * scale) {
+   * and the choice must not flicker with noise. The scene's scale is
+   * max(|da|, |db|, ra + rb); compared squared, so no square roots. */
+  double rs = ra + rb;
+  double scale2 = fmax(fmax(v3_dot(da, da), v3_dot(db, db)), rs * rs);
+  if (dist * dist > 1e-28 * scale2) {
     v3_scale(n, diff, 1.0 / dist);
   } else if (v3_dot(da, da) > 0.0) {
     any_perpendicular(n, da);
