@@ -121,10 +121,13 @@ static inline void kinematics_compute(const tubedem_joint_input *restrict in,
   kin->bend[1] = p[1];
   kin->bend_rate[0] = kin->rotvec_rate[0];
   kin->bend_rate[1] = kin->rotvec_rate[1];
-  kin->alpha = sqrt(p[0] * p[0] + p[1] * p[1]);
+  const double b2 = p[0] * p[0] + p[1] * p[1];
+  kin->alpha = sqrt(b2);
   if (kin->alpha > 0) {
-    /* beta_hat x z = (beta_y, -beta_x) / alpha: where the springs close up */
-    const double ia = 1.0 / kin->alpha;
+    /* beta_hat x z = (beta_y, -beta_x) / alpha: where the springs close up.
+     * 1/alpha = alpha / alpha^2, so that the division runs beside the sqrt
+     * (1/b2 is finite unless b2 is subnormal, and then 1/alpha is taken). */
+    const double ia = b2 > 1e-300 ? kin->alpha * (1.0 / b2) : 1.0 / kin->alpha;
     kin->compress_dir[0] = p[1] * ia;
     kin->compress_dir[1] = -p[0] * ia;
   } else {

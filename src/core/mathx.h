@@ -113,7 +113,13 @@ static inline void q_log(double *phi, const double *q)
   double k;
   if (s2 < 2.5e-3 * w * w) {
     double iw = 1.0 / w, u2 = s2 * iw * iw;
-    k = 2.0 * iw * (1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 * (1.0 / 7.0 - u2 * (1.0 / 9.0 - u2 * (1.0 / 11.0 - u2 * (1.0 / 13.0 - u2 * (1.0 / 15.0))))))));
+    /* Estrin's scheme: the same degree-7 polynomial in u2, evaluated as a
+     * tree of depth 3 instead of Horner's chain of 7 multiply-adds (this
+     * sits on every joint's critical path). */
+    double u4 = u2 * u2, u8 = u4 * u4;
+    double p01 = 1.0 - u2 * (1.0 / 3.0), p23 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
+    double p45 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p67 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
+    k = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
   } else {
     double s = sqrt(s2);
     k = 2.0 * atan2(s, w) / s;
@@ -126,7 +132,13 @@ static inline void q_log(double *phi, const double *q)
  * to round-off and several times cheaper than the library's. */
 static inline void td_sincos(double x, double *s, double *c)
 {
-  if (fabs(x) < 0.1) {
+  if (fabs(x) < 0.01) {
+    /* the usual joint half-angle: with x^2 < 1e-4 the first omitted terms
+     * (x^8/9! of sin, x^8/8! of cos, relative) are below 3e-21 */
+    double x2 = x * x;
+    *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+    *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
+  } else if (fabs(x) < 0.1) {
     double x2 = x * x;
     *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0) * (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
     *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0)))))));
@@ -136,12 +148,20 @@ static inline void td_sincos(double x, double *s, double *c)
   }
 }
 
-/* Unit quaternion of rotation vector phi. */
-static inline void q_exp(double *q, const double *phi)
+/* Unit quaternion of a rotation by angle a = sqrt(a2): (c, s * axis * a),
+ * i.e. c = cos(a/2) and s = sin(a/2) / a. */
+static inline void q_exp_coeffs(double a2, double *s_out, double *c_out)
 {
-  double a2 = v3_dot(phi, phi);
   double s, c;
-  if (a2 < 1e-4) {
+  if (a2 < 1e-8) {
+    /* a < 1e-4, one step's rotation of a body turning below 100 rad/s at
+     * dt = 1e-6 s: with h2 = a^2/4 < 2.5e-9 the first omitted terms,
+     * h2^2/120 of sin and h2^2/24 of cos, are below 3e-19 relative, so the
+     * first-order series are exact to round-off */
+    double h2 = 0.25 * a2;
+    s = 0.5 * (1.0 - h2 * (1.0 / 6.0));
+    c = 1.0 - 0.5 * h2;
+  } else if (a2 < 1e-4) {
     /* a < 0.01, the usual size of one step's rotation: Taylor series whose
      * first omitted terms are below 1e-23, i.e. exact to round-off, and much
      * cheaper than sin and cos */
@@ -153,6 +173,15 @@ static inline void q_exp(double *q, const double *phi)
     s = sin(h) / a;
     c = cos(h);
   }
+  *s_out = s;
+  *c_out = c;
+}
+
+/* Unit quaternion of rotation vector phi. */
+static inline void q_exp(double *q, const double *phi)
+{
+  double s, c;
+  q_exp_coeffs(v3_dot(phi, phi), &s, &c);
   q[0] = c; q[1] = s * phi[0]; q[2] = s * phi[1]; q[3] = s * phi[2];
 }
 

@@ -53,19 +53,11 @@ void tubedem_body_kick(tubedem_body_state *s, const tubedem_body_force *f, const
 }
 
 /* Unit quaternion of a rotation by angle a about body z: q_exp of (0, 0, a)
- * (the same series, so the same bits), without the zero components. */
+ * (the same coefficients, so the same bits), without the zero components. */
 static inline void q_exp_z(double *q, double a)
 {
-  double a2 = a * a, s, c;
-  if (a2 < 1e-4) {
-    double h2 = 0.25 * a2;
-    s = 0.5 * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0))));
-    c = 1.0 - 0.5 * h2 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0) * (1.0 - h2 * (1.0 / 56.0))));
-  } else {
-    double r = sqrt(a2), hh = 0.5 * r;
-    s = sin(hh) / r;
-    c = cos(hh);
-  }
+  double s, c;
+  q_exp_coeffs(a * a, &s, &c);
   q[0] = c; q[1] = 0.0; q[2] = 0.0; q[3] = s * a;
 }
 
