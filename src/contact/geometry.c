@@ -120,15 +120,17 @@ int tubedem_geometry_capsule_capsule(const double a0[3], const double a1[3], dou
   v3_copy(q, b0);
   v3_axpy(q, t, db);
   v3_sub(diff, q, p);
-  double dist = v3_norm(diff);
+  double d2 = v3_dot(diff, diff), dist = sqrt(d2);
   /* Below rounding of the scene the direction of diff means nothing (the
    * axes meet or coincide): any normal perpendicular to the axis is as good
    * and the choice must not flicker with noise. The scene's scale is
    * max(|da|, |db|, ra + rb); compared squared, so no square roots. */
   double rs = ra + rb;
   double scale2 = fmax(fmax(v3_dot(da, da), v3_dot(db, db)), rs * rs);
-  if (dist * dist > 1e-28 * scale2) {
-    v3_scale(n, diff, 1.0 / dist);
+  if (d2 > 1e-28 * scale2) {
+    /* 1/dist = dist / d2: the division runs beside the sqrt (1/d2 is
+     * finite unless d2 is subnormal, and then 1/dist is taken) */
+    v3_scale(n, diff, d2 > 1e-300 ? dist * (1.0 / d2) : 1.0 / dist);
   } else if (v3_dot(da, da) > 0.0) {
     any_perpendicular(n, da);
   } else if (v3_dot(db, db) > 0.0) {

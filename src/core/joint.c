@@ -198,10 +198,19 @@ static void common_springs(const tubedem_joint_def *def, const tubedem_joint_kin
   }
 }
 
+/* x - x is 0 for finite x and NaN for an infinity or a NaN, so one sum
+ * tests them all without a branch per value. */
 static int output_finite(const tubedem_joint_output *o)
 {
-  return v3_finite(o->force_a) && v3_finite(o->force_b) && v3_finite(o->torque_a) &&
-         v3_finite(o->torque_b) && isfinite(o->energy) && isfinite(o->delta);
+  double z = o->energy - o->energy;
+  z += o->delta - o->delta;
+  for (int i = 0; i < 3; i++) {
+    z += o->force_a[i] - o->force_a[i];
+    z += o->force_b[i] - o->force_b[i];
+    z += o->torque_a[i] - o->torque_a[i];
+    z += o->torque_b[i] - o->torque_b[i];
+  }
+  return z == 0.0;
 }
 
 /* Kinematics are computed in blocks on the stack so that the law sees many

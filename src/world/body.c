@@ -73,7 +73,10 @@ void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, doubl
 {
   v3_axpy(s->pos, dt, s->vel);
   if (!isfinite(m->mass)) {
-    /* kinematic: rotate rigidly with the prescribed omega */
+    /* kinematic: rotate rigidly with the prescribed omega. Not turning
+     * (supports, a plunger), the rotation is the identity: nothing to do. */
+    if (s->omega[0] == 0.0 && s->omega[1] == 0.0 && s->omega[2] == 0.0)
+      return;
     double phi[3], dq[4];
     v3_scale(phi, s->omega, dt);
     q_exp(dq, phi);
