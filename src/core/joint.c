@@ -88,7 +88,11 @@ static inline void kinematics_compute(const tubedem_joint_input *restrict in,
   double a2 = v3_dot(p, p);
   double c;
   if (a2 < 1e-2) {
-    c = 1.0 / 12.0 + a2 * (1.0 / 720.0 + a2 * (1.0 / 30240.0 + a2 * (1.0 / 1209600.0 + a2 / 47900160.0)));
+    /* Estrin's scheme (depth 2, not Horner's 4), every coefficient a
+     * constant reciprocal: no division on the joint's critical path */
+    const double x2 = a2 * a2;
+    c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) + x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) +
+                                                x2 * (1.0 / 47900160.0));
   } else {
     double a = sqrt(a2);
     c = (1.0 - 0.5 * a / tan(0.5 * a)) / a2;
@@ -202,15 +206,14 @@ static void common_springs(const tubedem_joint_def *def, const tubedem_joint_kin
  * tests them all without a branch per value. */
 static int output_finite(const tubedem_joint_output *o)
 {
-  double z = o->energy - o->energy;
-  z += o->delta - o->delta;
-  for (int i = 0; i < 3; i++) {
-    z += o->force_a[i] - o->force_a[i];
-    z += o->force_b[i] - o->force_b[i];
-    z += o->torque_a[i] - o->torque_a[i];
-    z += o->torque_b[i] - o->torque_b[i];
+  double za = (o->energy - o->energy) + (o->delta - o->delta), zb = 0.0, zc = 0.0, zd = 0.0;
+  for (int i = 0; i < 3; i++) { /* four short sums, not one chain of 14 */
+    za += o->force_a[i] - o->force_a[i];
+    zb += o->force_b[i] - o->force_b[i];
+    zc += o->torque_a[i] - o->torque_a[i];
+    zd += o->torque_b[i] - o->torque_b[i];
   }
-  return z == 0.0;
+  return (za + zb) + (zc + zd) == 0.0;
 }
 
 /* Kinematics are computed in blocks on the stack so that the law sees many
