@@ -216,6 +216,23 @@ static int output_finite(const tubedem_joint_output *o)
   return (za + zb) + (zc + zd) == 0.0;
 }
 
+/* The law sees a zeroed output. Field by field rather than memset: for this
+ * size GCC's memset is a `rep stos`, slow to start and slow to forward to
+ * the law's first read-modify-writes. */
+static inline void zero_output(tubedem_joint_output *o)
+{
+  for (int i = 0; i < 3; i++) {
+    o->force_a[i] = 0.0;
+    o->torque_a[i] = 0.0;
+    o->force_b[i] = 0.0;
+    o->torque_b[i] = 0.0;
+    o->moment[i] = 0.0;
+  }
+  o->bend_moment = o->alpha = o->theta = o->d_max = o->xi = o->delta = o->energy = 0.0;
+  _Static_assert(sizeof(tubedem_joint_output) == 22 * sizeof(double),
+                 "zero_output: every field of tubedem_joint_output");
+}
+
 /* Kinematics are computed in blocks on the stack so that the law sees many
  * joints per call without the kernel allocating. */
 enum { TD_KIN_BLOCK = 32 };
@@ -238,7 +255,7 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
     size_t n = count - start < TD_KIN_BLOCK ? count - start : TD_KIN_BLOCK;
     for (size_t i = 0; i < n; i++) {
       kinematics_compute(&input[start + i], &kin[i]);
-      memset(&out[start + i], 0, sizeof out[0]);
+      zero_output(&out[start + i]);
     }
     const void *sin_ = ss ? (const char *)state_in + start * ss : NULL;
     void *sout = ss ? (char *)state_out + start * ss : NULL;
