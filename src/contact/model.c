@@ -120,7 +120,13 @@ tubedem_status tubedem_contact_evaluate(const tubedem_contact_model *model, size
     return TUBEDEM_OK;
   /* Laws add into a zeroed output, so that a law that has nothing to say
    * about a field (a frictionless law, say) leaves it at a defined 0. */
-  memset(out, 0, count * sizeof out[0]);
+  if (count == 1) {
+    /* the world's usual call: stores, not a call to memset */
+    static const tubedem_contact_output zero = {{0.0, 0.0, 0.0}, 0.0, 0.0, 0.0, 0.0, 0};
+    out[0] = zero;
+  } else {
+    memset(out, 0, count * sizeof out[0]);
+  }
   model->type->evaluate(model->params, count, in, out);
   int finite = 1;
   for (size_t i = 0; i < count; i++)
