@@ -16,5 +16,8 @@
 #include "tubedem/world.h"
 #include "tubedem/host.h"
 #include "tubedem/bend.h"
+#include "tubedem/bulk.h"
+#include "tubedem/checkpoint.h"
+#include "tubedem/vtk.h"
 
 #endif /* TUBEDEM_TUBEDEM_H */

@@ -245,6 +245,11 @@ TUBEDEM_API tubedem_status tubedem_world_remove_element(tubedem_world *world, tu
 TUBEDEM_API tubedem_status tubedem_element_set_velocity(tubedem_world *world, tubedem_element_id id,
                                                         const double velocity[3],
                                                         const double omega[3]);
+/* Move an element to a pose (position, m; unit quaternion rot, normalised;
+ * NULL keeps either), e.g. to place a plate where a scene needs it. The
+ * stored forces are recomputed before the next step. */
+TUBEDEM_API tubedem_status tubedem_element_set_pose(tubedem_world *world, tubedem_element_id id,
+                                                    const double position[3], const double rot[4]);
 /* Pose and prescribed velocity (pos = position, rot, vel, omega). */
 TUBEDEM_API tubedem_status tubedem_element_get_state(const tubedem_world *world,
                                                      tubedem_element_id id,
@@ -342,8 +347,9 @@ TUBEDEM_API tubedem_status tubedem_world_get_contacts(const tubedem_world *world
  * NaN for NULL. */
 TUBEDEM_API double tubedem_world_top(const tubedem_world *world);
 
-/* The fastest segment: max of |v| + |omega| S/2 (a bound of its material
- * points' speed along the axis), m/s; 0 without tubes, NaN for NULL. */
+/* The fastest segment: max of |v| + |omega_perp| S/2 + |omega_axial| r (a
+ * bound of the speed of its material points), m/s; 0 without tubes, NaN for
+ * NULL. */
 TUBEDEM_API double tubedem_world_max_speed(const tubedem_world *world);
 
 /* Counters for benchmarks and tuning. */

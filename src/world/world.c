@@ -762,6 +762,35 @@ tubedem_status tubedem_element_set_velocity(tubedem_world *w, tubedem_element_id
   return TUBEDEM_OK;
 }
 
+tubedem_status tubedem_element_set_pose(tubedem_world *w, tubedem_element_id id,
+                                        const double position[3], const double rot[4])
+{
+  LOCKED_CHECK(w);
+  td_element *e = element_get(w, id);
+  if (!e)
+    return world_error(w, TUBEDEM_E_STALE, "tubedem_element_set_pose: stale element {%u, %u}",
+                       id.index, id.generation);
+  tubedem_error err;
+  if (position && check_vec(&err, "position", position) != TUBEDEM_OK)
+    return world_from_err(w, &err);
+  if (rot) {
+    double qn = q_norm(rot);
+    if (!isfinite(qn) || fabs(qn - 1.0) > 1e-6)
+      return world_error(w, TUBEDEM_E_INVALID,
+                         "tubedem_element_set_pose: rot = (%g, %g, %g, %g): expected a unit "
+                         "quaternion",
+                         rot[0], rot[1], rot[2], rot[3]);
+  }
+  if (position)
+    v3_copy(e->state[0].pos, position);
+  if (rot) {
+    memcpy(e->state[0].rot, rot, sizeof e->state[0].rot);
+    q_normalize(e->state[0].rot);
+  }
+  w->dirty = 1;
+  return TUBEDEM_OK;
+}
+
 tubedem_status tubedem_element_get_state(const tubedem_world *w, tubedem_element_id id,
                                          tubedem_body_state *state)
 {
@@ -1846,7 +1875,15 @@ double tubedem_world_max_speed(const tubedem_world *w)
     return NAN;
   for (size_t i = 0; i < w->n_seg; i++) {
     const tubedem_body_state *s = &w->seg[0][i];
-    double v = v3_norm(s->vel) + v3_norm(s->omega) * 0.5 * w->tubes[w->seg_tube[i]].info.segment_length;
+    /* a material point's speed is at most |v| + |w_perp| S/2 + |w_axial| r:
+     * spin about the axis moves the surface by r, not by S/2 */
+    double n[3], wp[3];
+    axis_of(s->rot, n);
+    double wa = v3_dot(s->omega, n);
+    v3_copy(wp, s->omega);
+    v3_axpy(wp, -wa, n);
+    double v = v3_norm(s->vel) + v3_norm(wp) * 0.5 * w->tubes[w->seg_tube[i]].info.segment_length +
+               fabs(wa) * w->radius[i];
     if (!(v <= vmax))
       vmax = v;
   }

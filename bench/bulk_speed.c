@@ -1,0 +1,231 @@
+/*
+ * bulk_speed: the cost of a step of the bulk scene (bulk.h, docs/bulk.md).
+ *
+ *   bulk_speed [--n N] [--threads LIST] [--runs R] [--steps S] [--seed K]
+ *              [--settle-max T] [--state FILE]
+ *
+ * Builds the scene with N tubes (default 1000), deposits it until settled
+ * (or --settle-max simulated seconds), and saves the settled world's state
+ * in memory. Then for each thread count in LIST (default "1,2") and each of
+ * R runs (default 5) it restores that state, steps S steps (default 2000)
+ * and times them. The runs restart from the same state, so every run does
+ * the same work; the final states of all thread counts are compared bit for
+ * bit (they must be equal). --state FILE saves/loads the settled state as a
+ * checkpoint (checkpoint.h), so a second invocation skips the settling.
+ *
+ * Prints CSV lines "name,value,unit" after a header naming the machine:
+ * ms per step (median, min, max) per thread count, the stable dt, simulated
+ * seconds per wall second, pairs, contacts, memory per tube.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <tubedem/tubedem.h>
+
+static double now(void)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+  qsort(v, (size_t)n, sizeof *v, cmp);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static void cpu_model(char *out, size_t n)
+{
+  snprintf(out, n, "unknown");
+  FILE *f = fopen("/proc/cpuinfo", "r");
+  if (!f)
+    return;
+  char line[512];
+  while (fgets(line, sizeof line, f)) {
+    if (!strncmp(line, "model name", 10)) {
+      char *c = strchr(line, ':');
+      if (c) {
+        c++;
+        while (*c == ' ')
+          c++;
+        c[strcspn(c, "\n")] = 0;
+        snprintf(out, n, "%s", c);
+      }
+      break;
+    }
+  }
+  fclose(f);
+}
+
+int main(int argc, char **argv)
+{
+  int n_tubes = 1000, runs = 5;
+  long steps = 2000;
+  unsigned long long seed = 1;
+  double settle_max = 1.5;
+  const char *threads_list = "1,2", *state_file = NULL;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--n") && i + 1 < argc)
+      n_tubes = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--threads") && i + 1 < argc)
+      threads_list = argv[++i];
+    else if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+      runs = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = atol(argv[++i]);
+    else if (!strcmp(argv[i], "--seed") && i + 1 < argc)
+      seed = strtoull(argv[++i], NULL, 10);
+    else if (!strcmp(argv[i], "--settle-max") && i + 1 < argc)
+      settle_max = atof(argv[++i]);
+    else if (!strcmp(argv[i], "--state") && i + 1 < argc)
+      state_file = argv[++i];
+    else {
+      fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
+                      "[--settle-max T] [--state FILE]\n");
+      return 2;
+    }
+  }
+  int tl[16], ntl = 0;
+  for (const char *p = threads_list; *p && ntl < 16;) {
+    tl[ntl++] = atoi(p);
+    p = strchr(p, ',');
+    if (!p)
+      break;
+    p++;
+  }
+  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0)) {
+    fprintf(stderr, "bulk_speed: bad arguments\n");
+    return 2;
+  }
+  char host[256] = "unknown", cpu[256];
+  gethostname(host, sizeof host - 1);
+  cpu_model(cpu, sizeof cpu);
+  printf("# bulk_speed, tubedem %s, host %s, cpu '%s', %ld cores online, N = %d, median of %d "
+         "runs of %ld steps\n",
+         tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), n_tubes, runs, steps);
+
+  tubedem_bulk_def def;
+  tubedem_bulk_def_init(&def, sizeof def);
+  def.n_tubes = n_tubes;
+  def.seed = seed;
+  def.threads = tl[ntl - 1] > 0 ? tl[ntl - 1] : 0; /* settle with the most threads asked for */
+  def.settle_time_max = settle_max;
+  tubedem_bulk *b = NULL;
+  tubedem_error err;
+  if (tubedem_bulk_create(&def, &b, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "bulk_speed: %s\n", err.message);
+    return 1;
+  }
+  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_bulk_info info;
+  tubedem_bulk_get_info(b, &info);
+  printf("dt,%.6g,s\ncritical_dt,%.6g,s\nbox_side,%.6g,m\n", info.dt, info.critical_dt,
+         info.box_side);
+
+  int loaded = 0;
+  if (state_file && access(state_file, R_OK) == 0) {
+    if (tubedem_checkpoint_load(w, state_file, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: %s (delete it to settle afresh)\n", err.message);
+      return 1;
+    }
+    loaded = 1;
+    fprintf(stderr, "bulk_speed: settled state from %s (t = %g s)\n", state_file,
+            tubedem_world_time(w));
+  }
+  if (!loaded) {
+    double t0 = now();
+    uint64_t chunk = 2000;
+    while (info.phase == TUBEDEM_BULK_SETTLING) {
+      uint64_t done = 0;
+      tubedem_status s = tubedem_bulk_advance(b, chunk, &done);
+      if (s != TUBEDEM_OK) {
+        fprintf(stderr, "bulk_speed: settling: %s\n", tubedem_world_last_error(w));
+        return 1;
+      }
+      tubedem_bulk_get_info(b, &info);
+      double el = now() - t0;
+      fprintf(stderr, "\rsettling: t = %.4f s, %.0f steps/s, max speed %.3g m/s   ",
+              tubedem_world_time(w), (double)tubedem_world_step_count(w) / el, info.max_speed);
+    }
+    fprintf(stderr, "\n");
+    printf("settle_time,%.6g,s\nsettled_by_speed,%d,\nsettle_wall,%.3f,s\npile_height,%.6g,m\n",
+           info.settle_time, info.settled, now() - t0, info.pile_height);
+    if (state_file && tubedem_checkpoint_save(w, state_file, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: %s\n", err.message);
+      return 1;
+    }
+  }
+  size_t size = 0;
+  tubedem_world_state_size(w, &size);
+  unsigned char *settled = malloc(size), *final0 = malloc(size), *fin = malloc(size);
+  if (!settled || !final0 || !fin)
+    return 1;
+  tubedem_world_save_state(w, settled, size, NULL);
+
+  double *ms = malloc(sizeof(double) * (size_t)runs);
+  double ms1 = NAN, ms_best_multi = NAN;
+  int identical = 1;
+  for (int k = 0; k < ntl; k++) {
+    tubedem_world_set_threads(w, tl[k]);
+    for (int r = 0; r < runs; r++) {
+      if (tubedem_world_load_state(w, settled, size, &err) != TUBEDEM_OK) {
+        fprintf(stderr, "bulk_speed: %s\n", err.message);
+        return 1;
+      }
+      double t0 = now();
+      if (tubedem_world_step(w, (uint64_t)steps) != TUBEDEM_OK) {
+        fprintf(stderr, "bulk_speed: %s\n", tubedem_world_last_error(w));
+        return 1;
+      }
+      ms[r] = 1e3 * (now() - t0) / (double)steps;
+    }
+    size_t sz2 = 0;
+    tubedem_world_state_size(w, &sz2);
+    if (sz2 != size) {
+      identical = 0;
+    } else {
+      tubedem_world_save_state(w, k == 0 ? final0 : fin, size, NULL);
+      if (k > 0 && memcmp(final0, fin, size) != 0)
+        identical = 0;
+    }
+    double lo = ms[0], hi = ms[0];
+    for (int r = 0; r < runs; r++) {
+      if (ms[r] < lo) lo = ms[r];
+      if (ms[r] > hi) hi = ms[r];
+    }
+    double med = median(ms, runs);
+    int used = tubedem_world_threads(w);
+    printf("ms_per_step_threads_%d,%.4f,ms (min %.4f max %.4f)\n", used, med, lo, hi);
+    printf("sim_s_per_wall_s_threads_%d,%.4g,s/s\n", used, tubedem_world_dt(w) / (1e-3 * med));
+    if (used == 1)
+      ms1 = med;
+    else if (!(ms_best_multi <= med))
+      ms_best_multi = med;
+  }
+  if (isfinite(ms1) && isfinite(ms_best_multi))
+    printf("speedup_multi_vs_1,%.3f,\n", ms1 / ms_best_multi);
+  printf("identical_across_threads,%d,\n", identical);
+  tubedem_world_stats st;
+  tubedem_world_get_stats(w, &st);
+  printf("segments,%zu,\npairs,%zu,\ncontacts,%zu,\npair_builds_last_run,%llu,\nskin,%.3g,m\n",
+         st.segments, st.pairs, st.contacts, (unsigned long long)st.pair_builds, st.skin);
+  printf("bytes_per_tube,%.0f,B\n", (double)st.bytes / n_tubes);
+  free(ms);
+  free(settled);
+  free(final0);
+  free(fin);
+  tubedem_bulk_destroy(b);
+  return identical ? 0 : 3;
+}
