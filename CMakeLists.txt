@@ -158,6 +158,12 @@ foreach(_t tubedem_shared tubedem_static)
     C_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON)
   tubedem_target_warnings(${_t})
+  # The step calls the public kernels (host.h) in its hot loops; without this
+  # every such call from inside the shared library goes through the PLT, in
+  # case a program interposes the symbol, which no user of tubedem may do.
+  if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${_t} PRIVATE -fno-semantic-interposition)
+  endif()
   if(TUBEDEM_OPENMP_USED)
     target_link_libraries(${_t} PRIVATE OpenMP::OpenMP_C)
   endif()
@@ -194,6 +200,15 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
       C_STANDARD_REQUIRED ON
       C_EXTENSIONS OFF)
     target_link_libraries(tubedem_cli PRIVATE tubedem::tubedem ${TUBEDEM_LIBM})
+    # NLopt (Debian libnlopt-dev) for the calibration: the program links it,
+    # the library never does.
+    find_package(PkgConfig REQUIRED)
+    pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+    target_link_libraries(tubedem_cli PRIVATE PkgConfig::NLOPT)
+    # The program fits several tests at once: one simulation per thread.
+    if(TUBEDEM_OPENMP_USED)
+      target_link_libraries(tubedem_cli PRIVATE OpenMP::OpenMP_C)
+    endif()
     tubedem_target_warnings(tubedem_cli)
     # The installed program finds the installed library wherever the prefix is.
     file(RELATIVE_PATH _tubedem_bin_to_lib
