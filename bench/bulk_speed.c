@@ -2,10 +2,12 @@
  * bulk_speed: the cost of a step of the bulk scene (bulk.h, docs/bulk.md).
  *
  *   bulk_speed [--n N] [--threads LIST] [--runs R] [--steps S] [--seed K]
- *              [--settle-max T] [--state FILE]
+ *              [--settle-max T] [--deposit T] [--state FILE]
  *
  * Builds the scene with N tubes (default 1000), deposits it until settled
- * (or --settle-max simulated seconds), and saves the settled world's state
+ * (or --settle-max simulated seconds; --deposit T instead stops after T
+ * simulated seconds of deposition, the same for every N, for the scaling
+ * figure and the side-by-side peer runs), and saves the settled world's state
  * in memory. Then for each thread count in LIST (default "1,2") and each of
  * R runs (default 5) it restores that state, steps S steps (default 2000)
  * and times them. The runs restart from the same state, so every run does
@@ -71,10 +73,11 @@ static void cpu_model(char *out, size_t n)
 
 int main(int argc, char **argv)
 {
+  setvbuf(stdout, NULL, _IOLBF, 0); /* figures appear as they are measured */
   int n_tubes = 1000, runs = 5;
   long steps = 2000;
   unsigned long long seed = 1;
-  double settle_max = 1.5;
+  double settle_max = 1.0, deposit = 0;
   const char *threads_list = "1,2", *state_file = NULL;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--n") && i + 1 < argc)
@@ -89,11 +92,13 @@ int main(int argc, char **argv)
       seed = strtoull(argv[++i], NULL, 10);
     else if (!strcmp(argv[i], "--settle-max") && i + 1 < argc)
       settle_max = atof(argv[++i]);
+    else if (!strcmp(argv[i], "--deposit") && i + 1 < argc)
+      deposit = atof(argv[++i]);
     else if (!strcmp(argv[i], "--state") && i + 1 < argc)
       state_file = argv[++i];
     else {
       fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
-                      "[--settle-max T] [--state FILE]\n");
+                      "[--settle-max T] [--deposit T] [--state FILE]\n");
       return 2;
     }
   }
@@ -112,16 +117,24 @@ int main(int argc, char **argv)
   char host[256] = "unknown", cpu[256];
   gethostname(host, sizeof host - 1);
   cpu_model(cpu, sizeof cpu);
-  printf("# bulk_speed, tubedem %s, host %s, cpu '%s', %ld cores online, N = %d, median of %d "
-         "runs of %ld steps\n",
-         tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), n_tubes, runs, steps);
+  double load[3] = {NAN, NAN, NAN};
+  FILE *la = fopen("/proc/loadavg", "r");
+  if (la) {
+    if (fscanf(la, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3)
+      load[0] = NAN;
+    fclose(la);
+  }
+  printf("# bulk_speed, tubedem %s, host %s, cpu '%s', %ld cores online, load average %.2f at "
+         "start, N = %d, median of %d runs of %ld steps\n",
+         tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), load[0], n_tubes, runs,
+         steps);
 
   tubedem_bulk_def def;
   tubedem_bulk_def_init(&def, sizeof def);
   def.n_tubes = n_tubes;
   def.seed = seed;
   def.threads = tl[ntl - 1] > 0 ? tl[ntl - 1] : 0; /* settle with the most threads asked for */
-  def.settle_time_max = settle_max;
+  def.settle_time_max = deposit > 0 ? deposit + 1.0 : settle_max;
   tubedem_bulk *b = NULL;
   tubedem_error err;
   if (tubedem_bulk_create(&def, &b, &err) != TUBEDEM_OK) {
@@ -147,7 +160,8 @@ int main(int argc, char **argv)
   if (!loaded) {
     double t0 = now();
     uint64_t chunk = 2000;
-    while (info.phase == TUBEDEM_BULK_SETTLING) {
+    while (info.phase == TUBEDEM_BULK_SETTLING &&
+           !(deposit > 0 && tubedem_world_time(w) >= deposit)) {
       uint64_t done = 0;
       tubedem_status s = tubedem_bulk_advance(b, chunk, &done);
       if (s != TUBEDEM_OK) {
@@ -161,7 +175,9 @@ int main(int argc, char **argv)
     }
     fprintf(stderr, "\n");
     printf("settle_time,%.6g,s\nsettled_by_speed,%d,\nsettle_wall,%.3f,s\npile_height,%.6g,m\n",
-           info.settle_time, info.settled, now() - t0, info.pile_height);
+           deposit > 0 ? tubedem_world_time(w) : info.settle_time, deposit > 0 ? 0 : info.settled,
+           now() - t0, deposit > 0 ? tubedem_world_top(w) : info.pile_height);
+    fflush(stdout);
     if (state_file && tubedem_checkpoint_save(w, state_file, &err) != TUBEDEM_OK) {
       fprintf(stderr, "bulk_speed: %s\n", err.message);
       return 1;

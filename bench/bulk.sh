@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The bulk scene's speed figures (docs/bulk.md), with the machine named:
+#
+#   bash bench/bulk.sh [--build DIR] [--states DIR] [--runs R] [--no-10k]
+#
+#  1. the settled 1000-tube pile: ms per step on 1 and 2 threads (median of
+#     R runs of 500 steps from the same settled state), the speedup, and
+#     simulated seconds per wall second at the stable dt on 2 threads;
+#  2. scaling: N = 1000 and N = 10000 after the same 0.05 s of deposition
+#     (lower layers landed, upper ones falling: the same stage of the same
+#     scene at both sizes), ms per step on 1 and 2 threads, and the ratio.
+# Settled and deposited states are kept as checkpoints in --states (default
+# build/bench-states), so a second invocation only times. Settling 1000
+# tubes takes about 10^5 steps; depositing 10000 tubes about 1.2 10^4 steps
+# of 10^4 tubes: expect tens of minutes the first time.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$root/build/release" states="" runs=5 big=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build) build="$2"; shift ;;
+    --states) states="$2"; shift ;;
+    --runs) runs="$2"; shift ;;
+    --no-10k) big=0 ;;
+    *) echo "usage: $0 [--build DIR] [--states DIR] [--runs R] [--no-10k]" >&2; exit 2 ;;
+  esac
+  shift
+done
+states="${states:-$root/build/bench-states}"
+mkdir -p "$states"
+bench="$build/bench/bulk_speed"
+[ -x "$bench" ] || { echo "bulk.sh: $bench not built (cmake --build $build)" >&2; exit 1; }
+
+val() { sed -n "s/^$1,\([^,]*\),.*/\1/p" <<<"$2" | head -n 1; }
+
+echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'), $(free -g | awk '/Mem:/ { print $2 }') GiB, load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "# command: $bench ..., tubedem $(git -C "$root" describe --always --dirty 2>/dev/null || echo '?')"
+
+echo "== settled 1000-tube pile"
+s1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --state "$states/settled1000.tdck")"
+echo "$s1"
+ms1="$(val ms_per_step_threads_1 "$s1")" ms2="$(val ms_per_step_threads_2 "$s1")"
+sps2="$(val sim_s_per_wall_s_threads_2 "$s1")"
+
+echo "== scaling, after 0.05 s of deposition"
+d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck")"
+echo "$d1"
+r1="" r2=""
+if [ "$big" = 1 ]; then
+  d10="$("$bench" --n 10000 --threads 1,2 --runs 3 --steps 100 --deposit 0.05 --state "$states/deposit10000.tdck")"
+  echo "$d10"
+  r1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  r2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+fi
+
+echo "== summary (targets of issue 5 in brackets)"
+echo "settled_1000_ms_per_step_1_thread,$ms1,ms [<= 1.1]"
+echo "settled_1000_ms_per_step_2_threads,$ms2,ms [a real gain]"
+echo "settled_1000_speedup_2_threads,$(awk -v a="$ms1" -v b="$ms2" 'BEGIN { printf "%.2f", a / b }'),"
+echo "settled_1000_sim_s_per_wall_s_2_threads,$sps2,s/s [>= 2.2e-3]"
+[ -n "$r1" ] && echo "ratio_10000_over_1000_1_thread,$r1, [<= 11]" && echo "ratio_10000_over_1000_2_threads,$r2, [<= 11]"
+exit 0
