@@ -185,8 +185,9 @@ int main(int argc, char **argv)
   }
   size_t size = 0;
   tubedem_world_state_size(w, &size);
-  unsigned char *settled = malloc(size), *final0 = malloc(size), *fin = malloc(size);
-  if (!settled || !final0 || !fin)
+  unsigned char *settled = malloc(size), *final0 = NULL;
+  size_t final0_size = 0;
+  if (!settled)
     return 1;
   tubedem_world_save_state(w, settled, size, NULL);
 
@@ -207,14 +208,22 @@ int main(int argc, char **argv)
       }
       ms[r] = 1e3 * (now() - t0) / (double)steps;
     }
+    /* the final state of the last run, compared across thread counts (its
+     * length varies with the contact count, so it is compared too) */
     size_t sz2 = 0;
     tubedem_world_state_size(w, &sz2);
-    if (sz2 != size) {
-      identical = 0;
+    unsigned char *mine = malloc(sz2);
+    if (!mine)
+      return 1;
+    tubedem_world_save_state(w, mine, sz2, NULL);
+    if (k == 0) {
+      free(final0);
+      final0 = mine;
+      final0_size = sz2;
     } else {
-      tubedem_world_save_state(w, k == 0 ? final0 : fin, size, NULL);
-      if (k > 0 && memcmp(final0, fin, size) != 0)
+      if (sz2 != final0_size || memcmp(final0, mine, sz2) != 0)
         identical = 0;
+      free(mine);
     }
     double lo = ms[0], hi = ms[0];
     for (int r = 0; r < runs; r++) {
@@ -241,7 +250,6 @@ int main(int argc, char **argv)
   free(ms);
   free(settled);
   free(final0);
-  free(fin);
   tubedem_bulk_destroy(b);
   return identical ? 0 : 3;
 }

@@ -1072,8 +1072,10 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
   start[0] = 0;
 
   int nt = w->nthreads;
-  for (int t = 0; t < nt; t++)
+  for (int t = 0; t < nt; t++) {
     w->tl[t].status = TUBEDEM_OK;
+    w->tl[t].n_pairs = 0;
+  }
   run_parallel(w, build_pairs_part);
   size_t total = 0;
   for (int t = 0; t < nt; t++) {
@@ -1357,8 +1359,14 @@ static tubedem_status compute_forces(tubedem_world *w, double moved)
   w->rebuild_now = tube_contacts && pairs_stale(w, moved);
   if (!tube_contacts)
     w->n_pairs = 0;
-  for (int t = 0; t < nt; t++)
+  /* reset here, not only in the workers: OpenMP may start fewer threads
+   * than asked (nesting, thread limits), and an entry no thread touched
+   * must then count nothing */
+  for (int t = 0; t < nt; t++) {
     w->tl[t].n_pc = 0;
+    w->tl[t].n_hits = 0;
+    w->tl[t].status = TUBEDEM_OK;
+  }
   run_parallel(w, forces_part);
   for (int t = 0; t < nt; t++)
     if (w->tl[t].status != TUBEDEM_OK)
@@ -1724,6 +1732,10 @@ static tubedem_status step_once(tubedem_world *w)
   if (!tl_reserve(w))
     return force_error(w, TUBEDEM_E_NOMEM);
   const int nt = w->nthreads;
+  for (int t = 0; t < nt; t++) {
+    w->tl[t].moved = 0;
+    w->tl[t].bad = SIZE_MAX;
+  }
   run_parallel(w, drift_part);
   double moved = w->pairs_valid ? 0.0 : INFINITY;
   for (int t = 0; t < nt; t++)
@@ -1739,6 +1751,8 @@ static tubedem_status step_once(tubedem_world *w)
   tubedem_status s = compute_forces(w, moved);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
+  for (int t = 0; t < nt; t++)
+    w->tl[t].bad = SIZE_MAX;
   run_parallel(w, kick_part);
   size_t bad = SIZE_MAX;
   for (int t = 0; t < nt; t++)
