@@ -19,5 +19,8 @@
 #include "tubedem/bulk.h"
 #include "tubedem/checkpoint.h"
 #include "tubedem/vtk.h"
+#include "tubedem/measurement.h"
+#include "tubedem/extensions.h"
+#include "tubedem/model_file.h"
 
 #endif /* TUBEDEM_TUBEDEM_H */

@@ -1,0 +1,863 @@
+/*
+ * The measured-data interchange format (version 1): reader and writer.
+ *
+ * The reader works on the whole text in memory and builds a fresh object;
+ * only when every line has been accepted is it handed to the caller, so a
+ * failure leaves nothing half-read.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tubedem/measurement.h"
+
+/* ------------------------------------------------------------------------ */
+/* Small helpers                                                            */
+/* ------------------------------------------------------------------------ */
+
+static char *dup_range(const char *s, size_t n)
+{
+  char *p = malloc(n + 1);
+  if (p) {
+    memcpy(p, s, n);
+    p[n] = '\0';
+  }
+  return p;
+}
+
+static char *dup_str(const char *s) { return dup_range(s, strlen(s)); }
+
+/* A plain decimal number: [+-]digits[.digits][(e|E)[+-]digits], or with
+ * digits only after the point. strtod alone would also take "nan", "inf",
+ * hexadecimal and locale-dependent forms, which the format forbids. */
+static int parse_number(const char *s, double *out)
+{
+  const char *p = s;
+  if (*p == '+' || *p == '-')
+    p++;
+  int digits = 0;
+  while (isdigit((unsigned char)*p)) {
+    p++;
+    digits++;
+  }
+  if (*p == '.') {
+    p++;
+    while (isdigit((unsigned char)*p)) {
+      p++;
+      digits++;
+    }
+  }
+  if (!digits)
+    return 0;
+  if (*p == 'e' || *p == 'E') {
+    p++;
+    if (*p == '+' || *p == '-')
+      p++;
+    if (!isdigit((unsigned char)*p))
+      return 0;
+    while (isdigit((unsigned char)*p))
+      p++;
+  }
+  if (*p)
+    return 0;
+  errno = 0;
+  double v = strtod(s, NULL);
+  if (!isfinite(v)) /* overflow to infinity: "1e999" */
+    return 0;
+  *out = v;
+  return 1;
+}
+
+static int is_ident_char(int c) { return isalnum(c) || c == '_' || c == '-' || c == '.'; }
+
+static int valid_test_name(const char *s)
+{
+  if (!*s)
+    return 0;
+  for (; *s; s++)
+    if (!is_ident_char((unsigned char)*s))
+      return 0;
+  return 1;
+}
+
+static int valid_key(const char *s)
+{
+  if (!(isalpha((unsigned char)*s) || *s == '_'))
+    return 0;
+  for (; *s; s++)
+    if (!(isalnum((unsigned char)*s) || *s == '_'))
+      return 0;
+  return 1;
+}
+
+/* Trim spaces and tabs in place; returns the start. */
+static char *trim(char *s)
+{
+  while (*s == ' ' || *s == '\t')
+    s++;
+  size_t n = strlen(s);
+  while (n && (s[n - 1] == ' ' || s[n - 1] == '\t'))
+    s[--n] = '\0';
+  return s;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Object                                                                   */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_measurement_create(tubedem_measurement **out)
+{
+  if (!out)
+    return TUBEDEM_E_INVALID;
+  tubedem_measurement *m = calloc(1, sizeof *m);
+  if (!m)
+    return TUBEDEM_E_NOMEM;
+  m->struct_size = sizeof *m;
+  m->poisson = 0.3;
+  m->friction_support = 0.4;
+  *out = m;
+  return TUBEDEM_OK;
+}
+
+static void free_test(tubedem_measurement_test *t)
+{
+  free(t->name);
+  free(t->time);
+  free(t->displacement);
+  free(t->force);
+}
+
+void tubedem_measurement_destroy(tubedem_measurement *m)
+{
+  if (!m)
+    return;
+  free(m->material);
+  for (size_t i = 0; i < m->n_extra; i++) {
+    free(m->extra[i].key);
+    free(m->extra[i].value);
+  }
+  free(m->extra);
+  for (size_t i = 0; i < m->n_tests; i++)
+    free_test(&m->tests[i]);
+  free(m->tests);
+  free(m);
+}
+
+tubedem_status tubedem_measurement_set_material(tubedem_measurement *m, const char *material)
+{
+  if (!m)
+    return TUBEDEM_E_INVALID;
+  char *p = NULL;
+  if (material && !(p = dup_str(material)))
+    return TUBEDEM_E_NOMEM;
+  free(m->material);
+  m->material = p;
+  return TUBEDEM_OK;
+}
+
+double tubedem_measurement_tube_length(const tubedem_measurement *m, size_t i)
+{
+  if (!m || i >= m->n_tests)
+    return NAN;
+  return m->tube_length > 0 ? m->tube_length : m->tests[i].span + 2.0 * m->outer_diameter;
+}
+
+/* The known header keys; file units in their names. */
+enum {
+  K_MATERIAL,
+  K_D,
+  K_WALL,
+  K_E,
+  K_POISSON,
+  K_MASS,
+  K_SUPPORT,
+  K_PLUNGER,
+  K_FRICTION,
+  K_LENGTH,
+  K_NOISE,
+  K_COUNT
+};
+static const char *const key_names[K_COUNT] = {
+    "material",          "outer_diameter_mm", "wall_mm",          "youngs_modulus_Pa",
+    "poisson",           "mass_per_m_kg",     "support_radius_mm", "plunger_radius_mm",
+    "friction_support",  "tube_length_mm",    "noise_N"};
+static const int key_required[K_COUNT] = {0, 1, 1, 1, 0, 1, 1, 1, 0, 0, 0};
+
+static int known_key(const char *key)
+{
+  for (int k = 0; k < K_COUNT; k++)
+    if (!strcmp(key, key_names[k]))
+      return k;
+  return -1;
+}
+
+static tubedem_status add_extra(tubedem_measurement *m, const char *key, const char *value,
+                                int line)
+{
+  for (size_t i = 0; i < m->n_extra; i++)
+    if (!strcmp(m->extra[i].key, key)) {
+      char *v = dup_str(value);
+      if (!v)
+        return TUBEDEM_E_NOMEM;
+      free(m->extra[i].value);
+      m->extra[i].value = v;
+      m->extra[i].line = line;
+      return TUBEDEM_OK;
+    }
+  tubedem_measurement_extra *e = realloc(m->extra, (m->n_extra + 1) * sizeof *e);
+  if (!e)
+    return TUBEDEM_E_NOMEM;
+  m->extra = e;
+  char *k = dup_str(key), *v = dup_str(value);
+  if (!k || !v) {
+    free(k);
+    free(v);
+    return TUBEDEM_E_NOMEM;
+  }
+  e[m->n_extra].key = k;
+  e[m->n_extra].value = v;
+  e[m->n_extra].line = line;
+  m->n_extra++;
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m, const char *key,
+                                             const char *value, tubedem_error *err)
+{
+  if (!m || !key || !value)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "set_extra: NULL argument");
+  if (!valid_key(key) || known_key(key) >= 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "set_extra: key '%s': expected an identifier that is not a known key",
+                             key);
+  if (strchr(value, '\n') || strchr(value, '\r'))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "set_extra: value of '%s' has a line break",
+                             key);
+  tubedem_status s = add_extra(m, key, value, 0);
+  if (s != TUBEDEM_OK)
+    return tubedem_error_set(err, s, "set_extra: out of memory");
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+static int find_test(const tubedem_measurement *m, const char *name)
+{
+  for (size_t i = 0; i < m->n_tests; i++)
+    if (!strcmp(m->tests[i].name, name))
+      return (int)i;
+  return -1;
+}
+
+tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *name, double span,
+                                            double rate, size_t n, const double *time,
+                                            const double *displacement, const double *force,
+                                            tubedem_error *err)
+{
+  if (!m || !name || !displacement || !force)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "add_test: NULL argument");
+  if (!valid_test_name(name))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "add_test: name '%s': expected letters, digits, '_', '-', '.'", name);
+  if (find_test(m, name) >= 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "add_test: test '%s' exists already", name);
+  if (!(isfinite(span) && span > 0) || !(isfinite(rate) && rate > 0) || n == 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "add_test '%s': span = %g m, rate = %g m/s, n = %zu: expected "
+                             "span > 0, rate > 0, n >= 1",
+                             name, span, rate, n);
+  for (size_t i = 0; i < n; i++) {
+    if (!isfinite(displacement[i]) || !isfinite(force[i]) || (time && !isfinite(time[i])))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "add_test '%s': sample %zu is not finite", name, i);
+    if (time && i > 0 && time[i] < time[i - 1])
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "add_test '%s': time[%zu] = %g s < time[%zu] = %g s: expected "
+                               "time order",
+                               name, i, time[i], i - 1, time[i - 1]);
+  }
+  tubedem_measurement_test t;
+  memset(&t, 0, sizeof t);
+  t.name = dup_str(name);
+  t.span = span;
+  t.rate = rate;
+  t.n = n;
+  t.displacement = malloc(n * sizeof(double));
+  t.force = malloc(n * sizeof(double));
+  if (time)
+    t.time = malloc(n * sizeof(double));
+  tubedem_measurement_test *grown = NULL;
+  if (t.name && t.displacement && t.force && (!time || t.time))
+    grown = realloc(m->tests, (m->n_tests + 1) * sizeof *grown);
+  if (!grown) {
+    free_test(&t);
+    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "add_test: out of memory");
+  }
+  memcpy(t.displacement, displacement, n * sizeof(double));
+  memcpy(t.force, force, n * sizeof(double));
+  if (time)
+    memcpy(t.time, time, n * sizeof(double));
+  m->tests = grown;
+  m->tests[m->n_tests++] = t;
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Checking                                                                 */
+/* ------------------------------------------------------------------------ */
+
+/* Range check of one header value (SI); name is the file's key. */
+static const char *header_range_error(int k, double v, const tubedem_measurement *m)
+{
+  switch (k) {
+  case K_D:
+  case K_E:
+  case K_MASS:
+  case K_SUPPORT:
+  case K_PLUNGER:
+  case K_LENGTH:
+  case K_NOISE:
+    return v > 0 ? NULL : "a value > 0";
+  case K_WALL:
+    if (!(v > 0))
+      return "a value > 0";
+    if (m->outer_diameter > 0 && !(v < 0.5 * m->outer_diameter))
+      return "a wall thinner than the outer radius (outer_diameter_mm / 2)";
+    return NULL;
+  case K_POISSON:
+    return (v > -1 && v < 0.5) ? NULL : "-1 < value < 0.5";
+  case K_FRICTION:
+    return v >= 0 ? NULL : "a value >= 0";
+  default:
+    return NULL;
+  }
+}
+
+tubedem_status tubedem_measurement_check(const tubedem_measurement *m, tubedem_error *err)
+{
+  if (!m)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement is NULL");
+  const double vals[K_COUNT] = {0,
+                                m->outer_diameter,
+                                m->wall,
+                                m->youngs_modulus,
+                                m->poisson,
+                                m->mass_per_length,
+                                m->support_radius,
+                                m->plunger_radius,
+                                m->friction_support,
+                                m->tube_length > 0 ? m->tube_length : 1,
+                                m->noise > 0 ? m->noise : 1};
+  for (int k = 1; k < K_COUNT; k++) {
+    const char *why = isfinite(vals[k]) ? header_range_error(k, vals[k], m) : "a finite value";
+    if (why)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement %s = %g (SI): expected %s",
+                               key_names[k], vals[k], why);
+  }
+  if (m->tube_length < 0 || m->noise < 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "measurement tube_length or noise < 0: expected > 0, or 0 for absent");
+  if (m->n_tests == 0)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement has no tests");
+  for (size_t i = 0; i < m->n_tests; i++) {
+    const tubedem_measurement_test *t = &m->tests[i];
+    if (!t->name || !valid_test_name(t->name) || t->n == 0 || !(t->span > 0) || !(t->rate > 0) ||
+        !isfinite(t->span) || !isfinite(t->rate) || !t->displacement || !t->force)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test %zu is malformed", i);
+    if (find_test(m, t->name) != (int)i)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test name '%s' repeats",
+                               t->name);
+    if (m->tube_length > 0 && !(m->tube_length > t->span))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "tube_length %g m: expected longer than test '%s''s span %g m",
+                               m->tube_length, t->name, t->span);
+    for (size_t j = 0; j < t->n; j++) {
+      if (!isfinite(t->displacement[j]) || !isfinite(t->force[j]) ||
+          (t->time && !isfinite(t->time[j])))
+        return tubedem_error_set(err, TUBEDEM_E_INVALID, "test '%s' sample %zu is not finite",
+                                 t->name, j);
+      if (t->time && j > 0 && t->time[j] < t->time[j - 1])
+        return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                                 "test '%s' sample %zu: time %g s before the previous %g s",
+                                 t->name, j, t->time[j], t->time[j - 1]);
+    }
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Parsing                                                                  */
+/* ------------------------------------------------------------------------ */
+
+enum { C_TEST, C_SPAN, C_RATE, C_TIME, C_DISP, C_FORCE, C_COUNT };
+static const char *const col_names[C_COUNT] = {"test", "span_mm", "rate_mm_s",
+                                               "time_s", "displacement_mm", "force_N"};
+
+/* A growing array of doubles. */
+typedef struct dvec {
+  double *v;
+  size_t n, cap;
+} dvec;
+
+static int dvec_push(dvec *a, double x)
+{
+  if (a->n == a->cap) {
+    size_t c = a->cap ? 2 * a->cap : 256;
+    double *p = realloc(a->v, c * sizeof *p);
+    if (!p)
+      return 0;
+    a->v = p;
+    a->cap = c;
+  }
+  a->v[a->n++] = x;
+  return 1;
+}
+
+typedef struct parser {
+  const char *name;
+  tubedem_error *err;
+  tubedem_measurement *m;
+  int line;
+  /* the test being read */
+  char *cur;
+  double cur_span, cur_rate;
+  int cur_first;
+  dvec t, d, f;
+} parser;
+
+#define PERR(P, ...) perr((P), __VA_ARGS__)
+static tubedem_status perr(parser *p, const char *fmt, ...) TUBEDEM_PRINTF(2, 3);
+
+static tubedem_status perr(parser *p, const char *fmt, ...)
+{
+  char what[TUBEDEM_ERROR_MESSAGE_SIZE];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(what, sizeof what, fmt, ap);
+  va_end(ap);
+  return tubedem_error_set(p->err, TUBEDEM_E_PARSE, "%s:%d: %s", p->name, p->line, what);
+}
+
+/* Close the test being read: copy its samples into the object. */
+static tubedem_status flush_test(parser *p, int has_time)
+{
+  if (!p->cur)
+    return TUBEDEM_OK;
+  tubedem_status s = tubedem_measurement_add_test(p->m, p->cur, p->cur_span, p->cur_rate, p->d.n,
+                                                  has_time ? p->t.v : NULL, p->d.v, p->f.v, NULL);
+  if (s != TUBEDEM_OK)
+    return s == TUBEDEM_E_NOMEM ? tubedem_error_set(p->err, s, "%s: out of memory", p->name)
+                                : PERR(p, "test '%s' rejected", p->cur);
+  p->m->tests[p->m->n_tests - 1].first_line = p->cur_first;
+  free(p->cur);
+  p->cur = NULL;
+  p->t.n = p->d.n = p->f.n = 0;
+  return TUBEDEM_OK;
+}
+
+static tubedem_status parse_text(parser *p, const char *text, size_t len)
+{
+  tubedem_measurement *m = p->m;
+  int seen[K_COUNT] = {0};
+  int col[C_COUNT];
+  int ncols = 0, in_table = 0;
+  for (int c = 0; c < C_COUNT; c++)
+    col[c] = -1;
+  char **fields = NULL;
+  char *buf = NULL;
+  tubedem_status st = TUBEDEM_OK;
+  size_t pos = 0;
+  p->line = 0;
+  /* The file must not be empty. */
+  if (len == 0) {
+    p->line = 1;
+    return PERR(p, "empty file: expected the first line '# tubedem-measurement 1'");
+  }
+  while (pos < len && st == TUBEDEM_OK) {
+    size_t end = pos;
+    while (end < len && text[end] != '\n')
+      end++;
+    int has_newline = end < len;
+    p->line++;
+    size_t n = end - pos;
+    if (n && text[pos + n - 1] == '\r')
+      n--; /* CRLF files from spreadsheet exports */
+    free(buf);
+    buf = dup_range(text + pos, n);
+    if (!buf) {
+      st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+      break;
+    }
+    if (memchr(text + pos, '\0', n)) {
+      st = PERR(p, "a NUL byte: expected text");
+      break;
+    }
+    pos = end + 1;
+    if (p->line == 1) {
+      if (strcmp(buf, "# tubedem-measurement 1") != 0) {
+        st = PERR(p, "first line '%.60s': expected exactly '# tubedem-measurement 1'", buf);
+        break;
+      }
+      continue;
+    }
+    if (!has_newline) {
+      st = PERR(p, "the last line has no end of line: the file looks truncated (expected every "
+                   "line, the last too, to end with a newline)");
+      break;
+    }
+    char *s = trim(buf);
+    if (*s == '#') {
+      /* "# key = value" before the table; any other '#' line is a comment. */
+      char *body = trim(s + 1);
+      char *eq = strchr(body, '=');
+      if (!eq)
+        continue;
+      *eq = '\0';
+      char *key = trim(body), *value = trim(eq + 1);
+      if (!valid_key(key))
+        continue; /* prose that happens to hold '=' */
+      if (in_table) {
+        st = PERR(p, "header key '%s' after the column row: expected keys before the table", key);
+        break;
+      }
+      int k = known_key(key);
+      if (k < 0) {
+        for (size_t i = 0; i < m->n_extra; i++)
+          if (!strcmp(m->extra[i].key, key)) {
+            st = PERR(p, "key '%s' repeats (first on line %d): expected one line per key", key,
+                      m->extra[i].line);
+            break;
+          }
+        if (st == TUBEDEM_OK && add_extra(m, key, value, p->line) != TUBEDEM_OK)
+          st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+        continue;
+      }
+      if (seen[k]) {
+        st = PERR(p, "key '%s' repeats (first on line %d): expected one line per key", key,
+                  seen[k]);
+        break;
+      }
+      seen[k] = p->line;
+      if (k == K_MATERIAL) {
+        if (tubedem_measurement_set_material(m, value) != TUBEDEM_OK)
+          st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+        continue;
+      }
+      double v;
+      if (!*value) {
+        st = PERR(p, "key '%s' has an empty value: expected a number", key);
+        break;
+      }
+      if (!parse_number(value, &v)) {
+        st = PERR(p, "%s = '%.40s': expected a finite decimal number", key, value);
+        break;
+      }
+      /* file units to SI */
+      double si = v;
+      if (k == K_D || k == K_WALL || k == K_SUPPORT || k == K_PLUNGER || k == K_LENGTH)
+        si = v * 1e-3;
+      const char *why = header_range_error(k, si, m);
+      if (!why && k == K_D && m->wall > 0 && !(m->wall < 0.5 * si))
+        why = "an outer radius larger than wall_mm";
+      if (why) {
+        st = PERR(p, "%s = %s: expected %s", key, value, why);
+        break;
+      }
+      switch (k) {
+      case K_D: m->outer_diameter = si; break;
+      case K_WALL: m->wall = si; break;
+      case K_E: m->youngs_modulus = si; break;
+      case K_POISSON: m->poisson = si; break;
+      case K_MASS: m->mass_per_length = si; break;
+      case K_SUPPORT: m->support_radius = si; break;
+      case K_PLUNGER: m->plunger_radius = si; break;
+      case K_FRICTION: m->friction_support = si; break;
+      case K_LENGTH: m->tube_length = si; break;
+      case K_NOISE: m->noise = si; break;
+      default: break;
+      }
+      continue;
+    }
+    if (!*s) {
+      st = PERR(p, "an empty line: expected a header line, the column row or a data row");
+      break;
+    }
+    /* split on commas */
+    int nf = 1;
+    for (char *c = s; *c; c++)
+      nf += *c == ',';
+    free(fields);
+    fields = malloc((size_t)nf * sizeof *fields);
+    if (!fields) {
+      st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+      break;
+    }
+    {
+      int i = 0;
+      char *c = s;
+      fields[i++] = c;
+      for (; *c; c++)
+        if (*c == ',') {
+          *c = '\0';
+          fields[i++] = c + 1;
+        }
+      for (i = 0; i < nf; i++)
+        fields[i] = trim(fields[i]);
+    }
+    if (!in_table) {
+      /* the column row; every required key must have come by now */
+      for (int k = 0; k < K_COUNT; k++)
+        if (key_required[k] && !seen[k]) {
+          st = PERR(p, "missing header key '%s': expected '# %s = value' before the column row",
+                    key_names[k], key_names[k]);
+          break;
+        }
+      if (st != TUBEDEM_OK)
+        break;
+      ncols = nf;
+      for (int i = 0; i < nf; i++) {
+        for (int c = 0; c < C_COUNT; c++)
+          if (!strcmp(fields[i], col_names[c])) {
+            if (col[c] >= 0) {
+              st = PERR(p, "column '%s' appears twice: expected each column once", col_names[c]);
+              break;
+            }
+            col[c] = i;
+          }
+        if (st != TUBEDEM_OK)
+          break;
+      }
+      for (int c = 0; c < C_COUNT && st == TUBEDEM_OK; c++)
+        if (c != C_TIME && col[c] < 0)
+          st = PERR(p, "no column '%s': expected the columns test, span_mm, rate_mm_s, "
+                       "displacement_mm, force_N (time_s optional) in any order",
+                    col_names[c]);
+      in_table = 1;
+      continue;
+    }
+    if (nf != ncols) {
+      st = PERR(p, "%d fields: expected %d, as in the column row", nf, ncols);
+      break;
+    }
+    for (int i = 0; i < nf; i++)
+      if (!*fields[i]) {
+        st = PERR(p, "field %d is empty: expected a value", i + 1);
+        break;
+      }
+    if (st != TUBEDEM_OK)
+      break;
+    const char *name = fields[col[C_TEST]];
+    if (!valid_test_name(name)) {
+      st = PERR(p, "test '%.40s': expected an identifier (letters, digits, '_', '-', '.')", name);
+      break;
+    }
+    double v[C_COUNT] = {0};
+    for (int c = 1; c < C_COUNT; c++) {
+      if (col[c] < 0)
+        continue;
+      if (!parse_number(fields[col[c]], &v[c])) {
+        st = PERR(p, "%s = '%.40s': expected a finite decimal number", col_names[c],
+                  fields[col[c]]);
+        break;
+      }
+    }
+    if (st != TUBEDEM_OK)
+      break;
+    if (!(v[C_SPAN] > 0) || !(v[C_RATE] > 0)) {
+      st = PERR(p, "span_mm = %g, rate_mm_s = %g: expected both > 0", v[C_SPAN], v[C_RATE]);
+      break;
+    }
+    double span = v[C_SPAN] * 1e-3, rate = v[C_RATE] * 1e-3;
+    if (!p->cur || strcmp(p->cur, name) != 0) {
+      int prev = find_test(m, name);
+      if (prev >= 0) {
+        st = PERR(p, "test '%s' again, after its rows that started on line %d: expected the rows "
+                     "of one test to be contiguous",
+                  name, m->tests[prev].first_line);
+        break;
+      }
+      if ((st = flush_test(p, col[C_TIME] >= 0)) != TUBEDEM_OK)
+        break;
+      if (m->tube_length > 0 && !(m->tube_length > span)) {
+        st = PERR(p, "span_mm = %g: expected shorter than tube_length_mm = %g", v[C_SPAN],
+                  m->tube_length * 1e3);
+        break;
+      }
+      p->cur = dup_str(name);
+      if (!p->cur) {
+        st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+        break;
+      }
+      p->cur_span = span;
+      p->cur_rate = rate;
+      p->cur_first = p->line;
+    } else {
+      /* the same text for the same value is not required, the same value is */
+      if (span != p->cur_span || rate != p->cur_rate) {
+        st = PERR(p, "span_mm = %g, rate_mm_s = %g in test '%s': expected %g and %g as on line "
+                     "%d (constant within a test)",
+                  v[C_SPAN], v[C_RATE], name, p->cur_span * 1e3, p->cur_rate * 1e3,
+                  p->cur_first);
+        break;
+      }
+      if (col[C_TIME] >= 0 && v[C_TIME] < p->t.v[p->t.n - 1]) {
+        st = PERR(p, "time_s = %g in test '%s': expected >= %g of the previous row (rows in time "
+                     "order)",
+                  v[C_TIME], name, p->t.v[p->t.n - 1]);
+        break;
+      }
+    }
+    if (!dvec_push(&p->d, v[C_DISP] * 1e-3) || !dvec_push(&p->f, v[C_FORCE]) ||
+        (col[C_TIME] >= 0 && !dvec_push(&p->t, v[C_TIME]))) {
+      st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
+      break;
+    }
+  }
+  free(buf);
+  free(fields);
+  if (st != TUBEDEM_OK)
+    return st;
+  p->line++;
+  if (!in_table) {
+    for (int k = 0; k < K_COUNT; k++)
+      if (key_required[k] && !seen[k])
+        return PERR(p, "end of file: missing header key '%s' and the table (expected "
+                       "'# %s = value', then the column row and data rows)",
+                    key_names[k], key_names[k]);
+    return PERR(p, "end of file: expected the column row and data rows");
+  }
+  if (!p->cur)
+    return PERR(p, "end of file after the column row: expected at least one data row");
+  return flush_test(p, col[C_TIME] >= 0);
+}
+
+tubedem_status tubedem_measurement_parse(const char *text, size_t len, const char *name,
+                                         tubedem_measurement **out, tubedem_error *err)
+{
+  if (!out || (!text && len))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_parse: NULL argument");
+  parser p;
+  memset(&p, 0, sizeof p);
+  p.name = name ? name : "(text)";
+  p.err = err;
+  tubedem_status s = tubedem_measurement_create(&p.m);
+  if (s != TUBEDEM_OK)
+    return tubedem_error_set(err, s, "%s: out of memory", p.name);
+  s = parse_text(&p, text ? text : "", len);
+  free(p.cur);
+  free(p.t.v);
+  free(p.d.v);
+  free(p.f.v);
+  if (s != TUBEDEM_OK) {
+    tubedem_measurement_destroy(p.m);
+    return s;
+  }
+  *out = p.m;
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_measurement_read(const char *path, tubedem_measurement **out,
+                                        tubedem_error *err)
+{
+  if (!path || !out)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_read: NULL argument");
+  FILE *f = fopen(path, "rb");
+  if (!f)
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot open: %s", path, strerror(errno));
+  char *text = NULL;
+  size_t len = 0, cap = 0;
+  for (;;) {
+    if (len == cap) {
+      size_t c = cap ? 2 * cap : 65536;
+      char *t = realloc(text, c);
+      if (!t) {
+        free(text);
+        fclose(f);
+        return tubedem_error_set(err, TUBEDEM_E_NOMEM, "%s: out of memory", path);
+      }
+      text = t;
+      cap = c;
+    }
+    size_t got = fread(text + len, 1, cap - len, f);
+    len += got;
+    if (got == 0)
+      break;
+  }
+  int bad = ferror(f);
+  fclose(f);
+  if (bad) {
+    free(text);
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: read error", path);
+  }
+  tubedem_status s = tubedem_measurement_parse(text, len, path, out, err);
+  free(text);
+  return s;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Writing                                                                  */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_measurement_write(const tubedem_measurement *m, const char *path,
+                                         tubedem_error *err)
+{
+  if (!path)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_write: path is NULL");
+  tubedem_status s = tubedem_measurement_check(m, err);
+  if (s != TUBEDEM_OK)
+    return s;
+  if (m->material && (strchr(m->material, '\n') || strchr(m->material, '\r')))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "material has a line break");
+  FILE *f = fopen(path, "w");
+  if (!f)
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  fprintf(f, "# tubedem-measurement 1\n");
+  if (m->material)
+    fprintf(f, "# material = %s\n", m->material);
+  fprintf(f, "# outer_diameter_mm = %.10g\n", m->outer_diameter * 1e3);
+  fprintf(f, "# wall_mm = %.10g\n", m->wall * 1e3);
+  fprintf(f, "# youngs_modulus_Pa = %.10g\n", m->youngs_modulus);
+  fprintf(f, "# poisson = %.10g\n", m->poisson);
+  fprintf(f, "# mass_per_m_kg = %.10g\n", m->mass_per_length);
+  fprintf(f, "# support_radius_mm = %.10g\n", m->support_radius * 1e3);
+  fprintf(f, "# plunger_radius_mm = %.10g\n", m->plunger_radius * 1e3);
+  fprintf(f, "# friction_support = %.10g\n", m->friction_support);
+  if (m->tube_length > 0)
+    fprintf(f, "# tube_length_mm = %.10g\n", m->tube_length * 1e3);
+  if (m->noise > 0)
+    fprintf(f, "# noise_N = %.10g\n", m->noise);
+  for (size_t i = 0; i < m->n_extra; i++)
+    fprintf(f, "# %s = %s\n", m->extra[i].key, m->extra[i].value);
+  int has_time = 1;
+  for (size_t i = 0; i < m->n_tests; i++)
+    has_time &= m->tests[i].time != NULL;
+  fprintf(f, has_time ? "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N\n"
+                      : "test,span_mm,rate_mm_s,displacement_mm,force_N\n");
+  for (size_t i = 0; i < m->n_tests; i++) {
+    const tubedem_measurement_test *t = &m->tests[i];
+    char head[160];
+    snprintf(head, sizeof head, "%s,%.10g,%.10g", t->name, t->span * 1e3, t->rate * 1e3);
+    for (size_t j = 0; j < t->n; j++) {
+      if (has_time)
+        fprintf(f, "%s,%.10g,%.10g,%.10g\n", head, t->time[j], t->displacement[j] * 1e3,
+                t->force[j]);
+      else
+        fprintf(f, "%s,%.10g,%.10g\n", head, t->displacement[j] * 1e3, t->force[j]);
+    }
+  }
+  int bad = ferror(f);
+  bad |= fclose(f) != 0;
+  if (bad) {
+    remove(path);
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: write error", path);
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}

@@ -1,0 +1,533 @@
+/*
+ * The model file (version 1), and the bending test run with a model: the
+ * glue between a calibrated parameter set, its extensions and the scene.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tubedem/host.h"
+#include "tubedem/model_file.h"
+
+static const double DEG = 3.14159265358979323846 / 180.0;
+
+tubedem_status tubedem_model_init(tubedem_model *m, size_t struct_size)
+{
+  if (!m || struct_size < sizeof *m)
+    return TUBEDEM_E_INVALID;
+  memset(m, 0, sizeof *m);
+  m->struct_size = sizeof *m;
+  tubedem_bending_params_init(&m->bending, sizeof m->bending);
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++)
+    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+      tubedem_extension_param_info pi;
+      tubedem_extension_param(e, k, &pi);
+      m->ext[e][k] = pi.neutral;
+    }
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_model_check(const tubedem_model *m, tubedem_error *err)
+{
+  if (!m || m->struct_size < sizeof *m)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model is NULL or not initialised");
+  const tubedem_bending_params *b = &m->bending;
+  if (!(isfinite(b->kb) && b->kb > 0))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model kb = %g N/m: expected > 0", b->kb);
+  if (!(isfinite(b->p_ov) && b->p_ov >= 0))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model p_ov = %g 1/m^2: expected >= 0",
+                             b->p_ov);
+  if (!(isfinite(b->theta_b) && b->theta_b >= 0 && isfinite(b->theta_b2) &&
+        b->theta_b2 > b->theta_b))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "model theta_b = %g, theta_b2 = %g deg: expected 0 <= theta_b < "
+                             "theta_b2",
+                             b->theta_b / DEG, b->theta_b2 / DEG);
+  if (!(isfinite(b->b) && b->b > 0) || !(isfinite(b->b2) && b->b2 > 0))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model b = %g, b2 = %g: expected both > 0",
+                             b->b, b->b2);
+  if (m->extensions >> TUBEDEM_EXT_COUNT)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model extensions mask 0x%x: unknown bits",
+                             m->extensions);
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
+    if (!(m->extensions & (1u << e)))
+      continue;
+    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+      tubedem_extension_param_info pi;
+      tubedem_extension_param(e, k, &pi);
+      double v = m->ext[e][k];
+      if (!(v >= pi.lo && v <= pi.hi))
+        return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                                 "model %s.%s = %g: expected %g ... %g", tubedem_extension_name(e),
+                                 pi.key, v / pi.to_si, pi.lo / pi.to_si, pi.hi / pi.to_si);
+    }
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Text                                                                     */
+/* ------------------------------------------------------------------------ */
+
+static char *trim(char *s)
+{
+  while (*s == ' ' || *s == '\t')
+    s++;
+  size_t n = strlen(s);
+  while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r'))
+    s[--n] = '\0';
+  return s;
+}
+
+static int plain_number(const char *s, double *out)
+{
+  const char *p = s;
+  int digits = 0;
+  if (*p == '+' || *p == '-')
+    p++;
+  while (isdigit((unsigned char)*p))
+    p++, digits++;
+  if (*p == '.')
+    for (p++; isdigit((unsigned char)*p); p++)
+      digits++;
+  if (!digits)
+    return 0;
+  if (*p == 'e' || *p == 'E') {
+    p++;
+    if (*p == '+' || *p == '-')
+      p++;
+    if (!isdigit((unsigned char)*p))
+      return 0;
+    while (isdigit((unsigned char)*p))
+      p++;
+  }
+  if (*p)
+    return 0;
+  double v = strtod(s, NULL);
+  if (!isfinite(v))
+    return 0;
+  *out = v;
+  return 1;
+}
+
+static const char *const base_keys[6] = {"kb_N_m",       "p_ov_per_m2", "theta_b_deg",
+                                         "b",            "theta_b2_deg", "b2_rad"};
+
+typedef struct mparse {
+  const char *name;
+  int line;
+  tubedem_error *err;
+} mparse;
+
+static tubedem_status merr(mparse *p, const char *fmt, ...) TUBEDEM_PRINTF(2, 3);
+static tubedem_status merr(mparse *p, const char *fmt, ...)
+{
+  char what[TUBEDEM_ERROR_MESSAGE_SIZE];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(what, sizeof what, fmt, ap);
+  va_end(ap);
+  return tubedem_error_set(p->err, TUBEDEM_E_PARSE, "%s:%d: %s", p->name, p->line, what);
+}
+
+tubedem_status tubedem_model_parse(const char *text, size_t len, const char *name,
+                                   tubedem_model *out, tubedem_error *err)
+{
+  if (!out || out->struct_size < sizeof *out || (!text && len))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "model_parse: NULL argument or model not initialised");
+  mparse p = {name ? name : "(text)", 0, err};
+  tubedem_model m;
+  tubedem_model_init(&m, sizeof m);
+  int seen_base[6] = {0}, seen_law = 0, seen_ext_list = 0;
+  int seen_ext[TUBEDEM_EXT_COUNT][TUBEDEM_EXT_MAX_PARAMS] = {{0}};
+  double vals[6] = {0};
+  size_t pos = 0;
+  char line[1024];
+  tubedem_status st = TUBEDEM_OK;
+  while (pos < len) {
+    size_t end = pos;
+    while (end < len && text[end] != '\n')
+      end++;
+    p.line++;
+    size_t n = end - pos;
+    if (n >= sizeof line) {
+      return merr(&p, "a line of %zu characters: expected at most %zu", n, sizeof line - 1);
+    }
+    memcpy(line, text + pos, n);
+    line[n] = '\0';
+    pos = end + 1;
+    if (strlen(line) != n)
+      return merr(&p, "a NUL byte: expected text");
+    if (p.line == 1) {
+      char *t = trim(line);
+      int v = 0;
+      char extra;
+      if (sscanf(t, "# tubedem-model %d%c", &v, &extra) == 1 && v > TUBEDEM_MODEL_FORMAT_VERSION)
+        return merr(&p, "model format version %d: this library reads version %d", v,
+                    TUBEDEM_MODEL_FORMAT_VERSION);
+      if (strcmp(t, "# tubedem-model 1") != 0)
+        return merr(&p, "first line '%.60s': expected exactly '# tubedem-model 1'", t);
+      continue;
+    }
+    char *s = trim(line);
+    if (!*s || *s == '#')
+      continue;
+    char *eq = strchr(s, '=');
+    if (!eq)
+      return merr(&p, "'%.60s': expected 'key = value'", s);
+    *eq = '\0';
+    char *key = trim(s), *value = trim(eq + 1);
+    if (!*value)
+      return merr(&p, "key '%s' has an empty value: expected a value", key);
+    if (!strcmp(key, "law")) {
+      if (seen_law++)
+        return merr(&p, "key 'law' repeats: expected each key once");
+      if (strcmp(value, "combined") != 0)
+        return merr(&p, "law = %s: expected 'combined' (the only law of version 1)", value);
+      continue;
+    }
+    if (!strcmp(key, "extensions")) {
+      if (seen_ext_list++)
+        return merr(&p, "key 'extensions' repeats: expected each key once");
+      if (!strcmp(value, "none"))
+        continue;
+      char *save = value;
+      for (;;) {
+        char *comma = strchr(save, ',');
+        if (comma)
+          *comma = '\0';
+        char *id = trim(save);
+        int e = tubedem_extension_find(id);
+        if (e < 0)
+          return merr(&p, "extension '%s': expected one of rig_compliance, seating, "
+                          "plastic_hinge, viscoelastic, pre_peak_yield, support_friction, "
+                          "plastic_denting",
+                      id);
+        if (m.extensions & (1u << e))
+          return merr(&p, "extension '%s' listed twice", id);
+        m.extensions |= 1u << e;
+        if (!comma)
+          break;
+        save = comma + 1;
+      }
+      continue;
+    }
+    double v;
+    int bk = -1;
+    for (int k = 0; k < 6; k++)
+      if (!strcmp(key, base_keys[k]))
+        bk = k;
+    if (bk >= 0) {
+      if (seen_base[bk]++)
+        return merr(&p, "key '%s' repeats: expected each key once", key);
+      if (!plain_number(value, &v))
+        return merr(&p, "%s = '%.40s': expected a finite decimal number", key, value);
+      vals[bk] = v;
+      continue;
+    }
+    char *dot = strchr(key, '.');
+    if (dot) {
+      *dot = '\0';
+      int e = tubedem_extension_find(key);
+      const char *pk = dot + 1;
+      int k = -1;
+      tubedem_extension_param_info pi;
+      for (int j = 0; e >= 0 && j < tubedem_extension_param_count(e); j++) {
+        tubedem_extension_param(e, j, &pi);
+        if (!strcmp(pi.key, pk))
+          k = j;
+      }
+      if (e < 0 || k < 0) {
+        *dot = '.';
+        return merr(&p, "unknown key '%s': expected a key of model format 1", key);
+      }
+      tubedem_extension_param(e, k, &pi);
+      if (seen_ext[e][k]++)
+        return merr(&p, "key '%s.%s' repeats: expected each key once", key, pk);
+      if (!plain_number(value, &v))
+        return merr(&p, "%s.%s = '%.40s': expected a finite decimal number", key, pk, value);
+      if (!(v * pi.to_si >= pi.lo && v * pi.to_si <= pi.hi))
+        return merr(&p, "%s.%s = %s: expected %g ... %g", key, pk, value, pi.lo / pi.to_si,
+                    pi.hi / pi.to_si);
+      m.ext[e][k] = v * pi.to_si;
+      continue;
+    }
+    return merr(&p, "unknown key '%s': expected a key of model format 1", key);
+  }
+  p.line++;
+  if (p.line == 1)
+    return merr(&p, "empty file: expected the first line '# tubedem-model 1'");
+  if (!seen_law)
+    return merr(&p, "end of file: missing 'law = combined'");
+  for (int k = 0; k < 6; k++)
+    if (!seen_base[k])
+      return merr(&p, "end of file: missing key '%s'", base_keys[k]);
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++)
+    for (int k = 0; k < tubedem_extension_param_count(e); k++)
+      if (seen_ext[e][k] && !(m.extensions & (1u << e)))
+        return merr(&p, "end of file: parameters of '%s' given but it is not in 'extensions'",
+                    tubedem_extension_name(e));
+  m.bending.kb = vals[0];
+  m.bending.p_ov = vals[1];
+  m.bending.theta_b = vals[2] * DEG;
+  m.bending.b = vals[3];
+  m.bending.theta_b2 = vals[4] * DEG;
+  m.bending.b2 = vals[5];
+  tubedem_error e2;
+  st = tubedem_model_check(&m, &e2);
+  if (st != TUBEDEM_OK)
+    return tubedem_error_set(err, TUBEDEM_E_PARSE, "%s: %s", p.name, e2.message);
+  *out = m;
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_model_read(const char *path, tubedem_model *model, tubedem_error *err)
+{
+  if (!path || !model)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model_read: NULL argument");
+  FILE *f = fopen(path, "rb");
+  if (!f)
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot open: %s", path, strerror(errno));
+  char buf[65536];
+  size_t len = fread(buf, 1, sizeof buf, f);
+  int bad = ferror(f), more = !feof(f) && fgetc(f) != EOF;
+  fclose(f);
+  if (bad)
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: read error", path);
+  if (more)
+    return tubedem_error_set(err, TUBEDEM_E_PARSE, "%s: longer than %zu bytes: not a model file",
+                             path, sizeof buf);
+  return tubedem_model_parse(buf, len, path, model, err);
+}
+
+tubedem_status tubedem_model_write(const tubedem_model *m, const char *path, const char *comment,
+                                   tubedem_error *err)
+{
+  if (!path)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model_write: path is NULL");
+  tubedem_status s = tubedem_model_check(m, err);
+  if (s != TUBEDEM_OK)
+    return s;
+  FILE *f = fopen(path, "w");
+  if (!f)
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  fprintf(f, "# tubedem-model 1\n");
+  if (comment) {
+    const char *c = comment;
+    while (*c) {
+      const char *nl = strchr(c, '\n');
+      size_t n = nl ? (size_t)(nl - c) : strlen(c);
+      fprintf(f, "# %.*s\n", (int)n, c);
+      c += n + (nl ? 1 : 0);
+    }
+  }
+  const tubedem_bending_params *b = &m->bending;
+  fprintf(f, "law = combined\n");
+  fprintf(f, "kb_N_m = %.10g\n", b->kb);
+  fprintf(f, "p_ov_per_m2 = %.10g\n", b->p_ov);
+  fprintf(f, "theta_b_deg = %.10g\n", b->theta_b / DEG);
+  fprintf(f, "b = %.10g\n", b->b);
+  fprintf(f, "theta_b2_deg = %.10g\n", b->theta_b2 / DEG);
+  fprintf(f, "b2_rad = %.10g\n", b->b2);
+  fprintf(f, "extensions = ");
+  int any = 0;
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++)
+    if (m->extensions & (1u << e))
+      fprintf(f, "%s%s", any++ ? ", " : "", tubedem_extension_name(e));
+  fprintf(f, "%s\n", any ? "" : "none");
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
+    if (!(m->extensions & (1u << e)))
+      continue;
+    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+      tubedem_extension_param_info pi;
+      tubedem_extension_param(e, k, &pi);
+      fprintf(f, "%s.%s = %.10g\n", tubedem_extension_name(e), pi.key, m->ext[e][k] / pi.to_si);
+    }
+  }
+  int bad = ferror(f);
+  bad |= fclose(f) != 0;
+  if (bad) {
+    remove(path);
+    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: write error", path);
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Running a test with a model                                              */
+/* ------------------------------------------------------------------------ */
+
+tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, size_t test,
+                                                 int accelerated, tubedem_bend_def *def,
+                                                 tubedem_error *err)
+{
+  if (!m || !def || def->struct_size < sizeof *def)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "bend_def_from_measurement: NULL argument or def not initialised");
+  if (test >= m->n_tests)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "bend_def_from_measurement: test %zu: expected < %zu", test,
+                             m->n_tests);
+  const tubedem_measurement_test *t = &m->tests[test];
+  double dmax = 0;
+  size_t imax = 0;
+  for (size_t i = 0; i < t->n; i++)
+    if (t->displacement[i] > dmax) {
+      dmax = t->displacement[i];
+      imax = i;
+    }
+  if (!(dmax > 0))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "test '%s': largest displacement %g mm: expected > 0", t->name,
+                             dmax * 1e3);
+  def->span = t->span;
+  def->tube.outer_diameter = m->outer_diameter;
+  def->tube.wall = m->wall;
+  def->tube.youngs_modulus = m->youngs_modulus;
+  def->tube.poisson = m->poisson;
+  def->tube.mass_per_length = m->mass_per_length;
+  def->tube.length = tubedem_measurement_tube_length(m, test);
+  def->support_radius = m->support_radius;
+  def->plunger_radius = m->plunger_radius;
+  def->friction_support = m->friction_support;
+  def->max_travel = dmax;
+  double last = t->displacement[t->n - 1];
+  def->unload_travel = -1;
+  def->unload_stop_at_zero = 0;
+  if (imax + 1 < t->n && dmax - last > fmax(0.02 * dmax, 5e-5)) {
+    /* 1.5 mm below the last point: a rig model may add that much
+     * displacement at the end of unloading; the run stops anyway once the
+     * plunger has lost the tube. */
+    def->unload_travel = fmax(0.0, last - 1.5e-3);
+    def->unload_stop_at_zero = 1;
+  }
+  def->unload_ramp = accelerated ? 3e-4 : 0.0;
+  def->sample_travel = fmin(dmax / 200.0, 5e-5);
+  if (accelerated) {
+    def->tube.inertia_scale = 1000;
+    def->rate = 0.01;
+  } else {
+    def->tube.inertia_scale = 1;
+    def->rate = t->rate;
+  }
+  tubedem_error_clear(err);
+  return TUBEDEM_OK;
+}
+
+double tubedem_model_rig_displacement(const tubedem_model *m, double travel, double force,
+                                      double force_max)
+{
+  if (!m)
+    return travel;
+  double d = travel;
+  if (m->extensions & (1u << TUBEDEM_EXT_RIG_COMPLIANCE))
+    d += m->ext[TUBEDEM_EXT_RIG_COMPLIANCE][0] * force;
+  if (m->extensions & (1u << TUBEDEM_EXT_SEATING)) {
+    double g = m->ext[TUBEDEM_EXT_SEATING][0], fs = m->ext[TUBEDEM_EXT_SEATING][1];
+    d += g * (1.0 - exp(-fmax(force_max, 0.0) / fs));
+  }
+  return d;
+}
+
+tubedem_status tubedem_model_bend_run(const tubedem_model *model, const tubedem_bend_def *def,
+                                      double test_rate, tubedem_bend_sample *samples, size_t cap,
+                                      size_t *count, double *displacement,
+                                      tubedem_bend_result *result, tubedem_error *err)
+{
+  if (!def || def->struct_size < sizeof *def)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "model_bend_run: def not initialised");
+  if (def->tube.law || def->support_contact || def->plunger_contact)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "model_bend_run: def->tube.law, support_contact and plunger_contact "
+                             "must be NULL (the model provides them)");
+  tubedem_status s = tubedem_model_check(model, err);
+  if (s != TUBEDEM_OK)
+    return s;
+  if (!(test_rate >= 0) || !isfinite(test_rate))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "model_bend_run: test_rate = %g m/s: expected >= 0", test_rate);
+  if (test_rate == 0)
+    test_rate = def->rate;
+  const unsigned x = model->extensions;
+  tubedem_bend_def d = *def;
+  d.bending = model->bending;
+  tubedem_joint_law *law = NULL;
+  tubedem_contact_model *plunger = NULL;
+  const unsigned joint_exts = (1u << TUBEDEM_EXT_PLASTIC_HINGE) |
+                              (1u << TUBEDEM_EXT_VISCOELASTIC) | (1u << TUBEDEM_EXT_PRE_PEAK_YIELD);
+  if (x & joint_exts) {
+    /* The world derives cb from the damping ratio for built-in laws only:
+     * derive it with the combined law, then hand it to the extended law. */
+    tubedem_joint_law *tmp = NULL;
+    s = tubedem_joint_law_create(tubedem_joint_law_type_combined(), &d.bending, NULL, &tmp, err);
+    if (s != TUBEDEM_OK)
+      return s;
+    tubedem_tube_def td = d.tube;
+    td.law = tmp;
+    td.length = td.length > 0 ? td.length : d.span + 2.0 * td.outer_diameter;
+    tubedem_tube_info info;
+    s = tubedem_tube_derive(&td, &info, err);
+    tubedem_joint_law_destroy(tmp);
+    if (s != TUBEDEM_OK)
+      return s;
+    tubedem_extended_law_params ep;
+    tubedem_extended_law_params_init(&ep, sizeof ep);
+    ep.bending = d.bending;
+    ep.bending.cb = info.cb;
+    if (x & (1u << TUBEDEM_EXT_PLASTIC_HINGE))
+      ep.hinge = model->ext[TUBEDEM_EXT_PLASTIC_HINGE][0];
+    if (x & (1u << TUBEDEM_EXT_VISCOELASTIC))
+      ep.rate_factor = pow(test_rate / TUBEDEM_VISCO_REFERENCE_RATE,
+                           model->ext[TUBEDEM_EXT_VISCOELASTIC][0]);
+    if (x & (1u << TUBEDEM_EXT_PRE_PEAK_YIELD))
+      ep.yield_moment = model->ext[TUBEDEM_EXT_PRE_PEAK_YIELD][0];
+    s = tubedem_joint_law_create(tubedem_joint_law_type_extended(), &ep, NULL, &law, err);
+    if (s != TUBEDEM_OK)
+      return s;
+    d.tube.law = law;
+    d.tube.flags &= ~(unsigned)TUBEDEM_TUBE_CB_FROM_RATIO;
+  }
+  if (x & (1u << TUBEDEM_EXT_SUPPORT_FRICTION))
+    d.friction_support = model->ext[TUBEDEM_EXT_SUPPORT_FRICTION][0];
+  if (x & (1u << TUBEDEM_EXT_PLASTIC_DENTING)) {
+    tubedem_plastic_dent_params pp;
+    tubedem_plastic_dent_params_init(&pp, sizeof pp);
+    pp.base.k_n = d.contact_stiffness;
+    pp.base.friction = d.friction_plunger;
+    pp.base.gamma_t = d.gamma_t;
+    pp.yield_force = model->ext[TUBEDEM_EXT_PLASTIC_DENTING][0];
+    pp.ratio = model->ext[TUBEDEM_EXT_PLASTIC_DENTING][1];
+    s = tubedem_contact_model_create(tubedem_contact_law_type_plastic_dent(), &pp, NULL, &plunger,
+                                     err);
+    if (s != TUBEDEM_OK) {
+      tubedem_joint_law_destroy(law);
+      return s;
+    }
+    d.plunger_contact = plunger;
+  }
+  size_t n = 0;
+  s = tubedem_bend_run(&d, samples, cap, &n, result, err);
+  if (count)
+    *count = n;
+  if (displacement) {
+    double fmax_ = 0;
+    for (size_t i = 0; i < n; i++) {
+      if (samples[i].force > fmax_)
+        fmax_ = samples[i].force;
+      displacement[i] =
+          tubedem_model_rig_displacement(model, samples[i].travel, samples[i].force, fmax_);
+    }
+  }
+  tubedem_joint_law_destroy(law);
+  tubedem_contact_model_destroy(plunger);
+  return s;
+}

@@ -1,0 +1,270 @@
+/*
+ * Measured-data format (measurement.h): reading, writing, every rejected
+ * input with its line and expectation, nothing half-read.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <tubedem/tubedem.h>
+
+/* |a - b| <= tol (cmocka's float helper works in float precision). */
+#define assert_double_equal(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
+
+static const char *const good =
+    "# tubedem-measurement 1\n"
+    "# material = PVC 16 x 1.49\n"
+    "# outer_diameter_mm = 16\n"
+    "# wall_mm = 1.49\n"
+    "# youngs_modulus_Pa = 3.38e9\n"
+    "# poisson = 0.38\n"
+    "# mass_per_m_kg = 0.094\n"
+    "# support_radius_mm = 10\n"
+    "# plunger_radius_mm = 10\n"
+    "# lab = north wing\n"
+    "# a comment line, no key in it\n"
+    "force_N,displacement_mm,test,extra,time_s,rate_mm_s,span_mm\n"
+    "0.00,0.000,a,x,0.000,1,200\n"
+    "0.52,0.010,a,x,0.010,1,200\n"
+    "1.10,0.020,a,y,0.020,1,200\n"
+    "0.90,0.015,a,y,0.025,1,200\n"
+    "0.00,0.000,b,z,0.000,2,300\n"
+    "0.33,0.020,b,z,0.010,2,300\n";
+
+static tubedem_measurement *parse_ok(const char *text)
+{
+  tubedem_measurement *m = NULL;
+  tubedem_error err;
+  tubedem_status s = tubedem_measurement_parse(text, strlen(text), "good.csv", &m, &err);
+  if (s != TUBEDEM_OK)
+    fprintf(stderr, "unexpected: %s\n", err.message);
+  assert_int_equal(s, TUBEDEM_OK);
+  assert_non_null(m);
+  return m;
+}
+
+static void test_read_fields(void **state)
+{
+  (void)state;
+  tubedem_measurement *m = parse_ok(good);
+  assert_string_equal(m->material, "PVC 16 x 1.49");
+  /* mm in the file, m in the API; exact to a few ulps of the conversion */
+  assert_double_equal(m->outer_diameter, 16e-3, 1e-15);
+  assert_double_equal(m->wall, 1.49e-3, 1e-15);
+  assert_double_equal(m->youngs_modulus, 3.38e9, 1e-3);
+  assert_double_equal(m->poisson, 0.38, 1e-15);
+  assert_double_equal(m->friction_support, 0.4, 0); /* default */
+  assert_true(m->noise == 0 && m->tube_length == 0);
+  assert_int_equal(m->n_extra, 1);
+  assert_string_equal(m->extra[0].key, "lab");
+  assert_string_equal(m->extra[0].value, "north wing");
+  assert_int_equal(m->extra[0].line, 10);
+  assert_int_equal(m->n_tests, 2);
+  assert_string_equal(m->tests[0].name, "a");
+  assert_int_equal(m->tests[0].n, 4);
+  assert_int_equal(m->tests[0].first_line, 13);
+  assert_double_equal(m->tests[0].span, 0.2, 1e-15);
+  assert_double_equal(m->tests[1].rate, 2e-3, 1e-18);
+  assert_double_equal(m->tests[0].force[2], 1.10, 1e-15);
+  assert_double_equal(m->tests[0].displacement[3], 0.015e-3, 1e-18); /* unloading kept */
+  assert_non_null(m->tests[0].time);
+  assert_double_equal(tubedem_measurement_tube_length(m, 1), 0.3 + 0.032, 1e-15);
+  tubedem_measurement_destroy(m);
+}
+
+static char *slurp(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  assert_non_null(f);
+  fseek(f, 0, SEEK_END);
+  long n = ftell(f);
+  fseek(f, 0, SEEK_SET);
+  char *s = malloc((size_t)n + 1);
+  assert_int_equal(fread(s, 1, (size_t)n, f), (size_t)n);
+  s[n] = 0;
+  fclose(f);
+  return s;
+}
+
+static void test_round_trip(void **state)
+{
+  (void)state;
+  char p1[] = "/tmp/tubedem_meas_XXXXXX", p2[] = "/tmp/tubedem_meas_XXXXXX";
+  int f1 = mkstemp(p1), f2 = mkstemp(p2);
+  assert_true(f1 >= 0 && f2 >= 0);
+  close(f1);
+  close(f2);
+  tubedem_measurement *m = parse_ok(good), *back = NULL;
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_write(m, p1, &err), TUBEDEM_OK);
+  assert_int_equal(tubedem_measurement_read(p1, &back, &err), TUBEDEM_OK);
+  assert_string_equal(back->material, m->material);
+  assert_int_equal(back->n_extra, 1);
+  assert_string_equal(back->extra[0].value, "north wing");
+  assert_int_equal(back->n_tests, m->n_tests);
+  for (size_t i = 0; i < m->n_tests; i++) {
+    assert_string_equal(back->tests[i].name, m->tests[i].name);
+    assert_int_equal(back->tests[i].n, m->tests[i].n);
+    for (size_t k = 0; k < m->tests[i].n; k++) {
+      /* 10 significant digits written: relative 1e-10 */
+      assert_double_equal(back->tests[i].force[k], m->tests[i].force[k], 1e-10);
+      assert_double_equal(back->tests[i].displacement[k], m->tests[i].displacement[k], 1e-13);
+      assert_double_equal(back->tests[i].time[k], m->tests[i].time[k], 1e-10);
+    }
+  }
+  /* written, read and written again: the same text */
+  assert_int_equal(tubedem_measurement_write(back, p2, &err), TUBEDEM_OK);
+  char *a = slurp(p1), *b = slurp(p2);
+  assert_string_equal(a, b);
+  assert_non_null(strstr(a, "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N\n"));
+  free(a);
+  free(b);
+  tubedem_measurement_destroy(m);
+  tubedem_measurement_destroy(back);
+  remove(p1);
+  remove(p2);
+}
+
+static void test_build_and_write(void **state)
+{
+  (void)state;
+  tubedem_measurement *m = NULL;
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_create(&m), TUBEDEM_OK);
+  const double d[3] = {0, 1e-3, 2e-3}, f[3] = {0, 5, 9};
+  /* a file without required values is refused before anything is written */
+  assert_int_equal(tubedem_measurement_add_test(m, "t1", 0.2, 1e-3, 3, NULL, d, f, &err),
+                   TUBEDEM_OK);
+  assert_int_equal(tubedem_measurement_write(m, "/tmp/tubedem_never_written.csv", &err),
+                   TUBEDEM_E_INVALID);
+  assert_int_equal(access("/tmp/tubedem_never_written.csv", F_OK), -1);
+  assert_int_equal(tubedem_measurement_add_test(m, "t1", 0.2, 1e-3, 3, NULL, d, f, &err),
+                   TUBEDEM_E_INVALID); /* a name used twice */
+  assert_int_equal(tubedem_measurement_add_test(m, "bad name", 0.2, 1e-3, 3, NULL, d, f, &err),
+                   TUBEDEM_E_INVALID);
+  const double fn[3] = {0, NAN, 1};
+  assert_int_equal(tubedem_measurement_add_test(m, "t2", 0.2, 1e-3, 3, NULL, d, fn, &err),
+                   TUBEDEM_E_INVALID);
+  assert_int_equal(m->n_tests, 1);
+  assert_int_equal(tubedem_measurement_set_extra(m, "wall_mm", "3", &err), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_measurement_set_extra(m, "operator", "J. Doe", &err), TUBEDEM_OK);
+  tubedem_measurement_destroy(m);
+  tubedem_measurement_destroy(NULL);
+}
+
+/* One malformed input: the status, the file name and line in the message,
+ * a word of what was expected, and *out untouched. */
+typedef struct bad_case {
+  const char *what;
+  const char *text;
+  int line;
+  const char *expect; /* a fragment of the message */
+} bad_case;
+
+#define HEAD                                                                                   \
+  "# tubedem-measurement 1\n# outer_diameter_mm = 16\n# wall_mm = 1.49\n"                     \
+  "# youngs_modulus_Pa = 3.38e9\n# mass_per_m_kg = 0.094\n# support_radius_mm = 10\n"         \
+  "# plunger_radius_mm = 10\n"
+#define COLS "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N\n"
+
+static const bad_case bad_cases[] = {
+    {"empty file", "", 1, "tubedem-measurement 1"},
+    {"bad first line", "# tubedem-measurement 2\n", 1, "expected exactly"},
+    {"missing key", "# tubedem-measurement 1\n# outer_diameter_mm = 16\n# youngs_modulus_Pa = 1e9\n"
+                    "# mass_per_m_kg = 1\n# support_radius_mm = 1\n# plunger_radius_mm = 1\n" COLS
+                    "a,200,1,0,0,0\n",
+     7, "wall_mm"},
+    {"non-numeric header", HEAD "# poisson = abc\n" COLS "a,200,1,0,0,0\n", 8, "decimal number"},
+    {"inf in header", HEAD "# noise_N = inf\n" COLS "a,200,1,0,0,0\n", 8, "decimal number"},
+    {"empty value", HEAD "# poisson =\n" COLS "a,200,1,0,0,0\n", 8, "empty value"},
+    {"repeated key", HEAD "# wall_mm = 1\n" COLS "a,200,1,0,0,0\n", 8, "repeats"},
+    {"wall thicker than radius",
+     "# tubedem-measurement 1\n# outer_diameter_mm = 16\n# wall_mm = 8\n"
+     "# youngs_modulus_Pa = 3.38e9\n# mass_per_m_kg = 0.094\n# support_radius_mm = 10\n"
+     "# plunger_radius_mm = 10\n" COLS "a,200,1,0,0,0\n",
+     3, "thinner than the outer radius"},
+    {"missing column", HEAD "test,span_mm,rate_mm_s,displacement_mm\na,200,1,0\n", 8,
+     "no column 'force_N'"},
+    {"repeated column", HEAD "test,span_mm,rate_mm_s,force_N,displacement_mm,force_N\n", 8,
+     "twice"},
+    {"NaN force", HEAD COLS "a,200,1,0,0,0\na,200,1,0.1,0.1,nan\n", 10, "decimal number"},
+    {"non-numeric field", HEAD COLS "a,200,1,0,0,0\na,200,1,0.1,0.1,1.2.3\n", 10,
+     "decimal number"},
+    {"hexadecimal number", HEAD COLS "a,200,1,0,0,0x10\n", 9, "decimal number"},
+    {"empty field", HEAD COLS "a,200,1,0,,0\n", 9, "field 5 is empty"},
+    {"too few fields", HEAD COLS "a,200,1,0,0,0\na,200,1,0.1\n", 10, "expected 6"},
+    {"time out of order", HEAD COLS "a,200,1,0,0,0\na,200,1,0.2,0.1,1\na,200,1,0.1,0.2,2\n", 11,
+     "time order"},
+    {"test not contiguous",
+     HEAD COLS "a,200,1,0,0,0\nb,200,1,0,0,0\na,200,1,0.1,0.1,1\n", 11, "contiguous"},
+    {"span changes", HEAD COLS "a,200,1,0,0,0\na,300,1,0.1,0.1,1\n", 10, "constant within a test"},
+    {"rate changes", HEAD COLS "a,200,1,0,0,0\na,200,2,0.1,0.1,1\n", 10, "constant within a test"},
+    {"negative span", HEAD COLS "a,-200,1,0,0,0\n", 9, "both > 0"},
+    {"truncated last line", HEAD COLS "a,200,1,0,0,0\na,200,1,0.1,0.1,1", 10, "truncated"},
+    {"no data rows", HEAD COLS, 9, "at least one data row"},
+    {"no table", HEAD, 8, "column row"},
+    {"key after the table", HEAD COLS "a,200,1,0,0,0\n# poisson = 0.3\n", 10, "before the table"},
+    {"bad test name", HEAD COLS "a b,200,1,0,0,0\n", 9, "identifier"},
+    {"blank line", HEAD COLS "a,200,1,0,0,0\n\na,200,1,0.1,0.1,1\n", 10, "empty line"},
+};
+
+static void test_rejections(void **state)
+{
+  (void)state;
+  for (size_t i = 0; i < sizeof bad_cases / sizeof bad_cases[0]; i++) {
+    const bad_case *c = &bad_cases[i];
+    tubedem_measurement *sentinel = (tubedem_measurement *)(uintptr_t)0x1234, *m = sentinel;
+    tubedem_error err;
+    tubedem_status s = tubedem_measurement_parse(c->text, strlen(c->text), "bad.csv", &m, &err);
+    char where[64];
+    snprintf(where, sizeof where, "bad.csv:%d:", c->line);
+    if (s != TUBEDEM_E_PARSE || strncmp(err.message, where, strlen(where)) != 0 ||
+        !strstr(err.message, c->expect))
+      fprintf(stderr, "case '%s': status %d, message '%s' (wanted '%s' ... '%s')\n", c->what,
+              (int)s, err.message, where, c->expect);
+    assert_int_equal(s, TUBEDEM_E_PARSE);
+    assert_int_equal(err.status, TUBEDEM_E_PARSE);
+    assert_memory_equal(err.message, where, strlen(where));
+    assert_non_null(strstr(err.message, c->expect));
+    assert_ptr_equal(m, sentinel); /* nothing half-read */
+  }
+}
+
+static void test_crlf_and_missing_file(void **state)
+{
+  (void)state;
+  const char *crlf = "# tubedem-measurement 1\r\n# outer_diameter_mm = 16\r\n# wall_mm = 1.49\r\n"
+                     "# youngs_modulus_Pa = 3.38e9\r\n# mass_per_m_kg = 0.094\r\n"
+                     "# support_radius_mm = 10\r\n# plunger_radius_mm = 10\r\n"
+                     "test,span_mm,rate_mm_s,displacement_mm,force_N\r\na,200,1,0,0\r\n";
+  tubedem_measurement *m = parse_ok(crlf);
+  assert_null(m->tests[0].time); /* no time column */
+  tubedem_measurement_destroy(m);
+  tubedem_error err;
+  m = NULL;
+  assert_int_equal(tubedem_measurement_read("/nonexistent/dir/x.csv", &m, &err), TUBEDEM_E_IO);
+  assert_null(m);
+  assert_non_null(strstr(err.message, "/nonexistent/dir/x.csv"));
+  assert_int_equal(tubedem_measurement_parse(NULL, 3, "x", &m, &err), TUBEDEM_E_INVALID);
+}
+
+int main(void)
+{
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_read_fields),
+      cmocka_unit_test(test_round_trip),
+      cmocka_unit_test(test_build_and_write),
+      cmocka_unit_test(test_rejections),
+      cmocka_unit_test(test_crlf_and_missing_file),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
