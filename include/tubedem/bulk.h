@@ -68,7 +68,9 @@ typedef struct tubedem_bulk_def {
   double dt_fraction;     /* 0 < f <= 0.9 (the world refuses above its margin 0.9).
                              Default 0.8 */
   int threads;            /* the world's threads (world.h), >= 0. Default 1 */
-  double settle_speed;    /* RMS speed, m/s, > 0. Default 0.02 */
+  double settle_speed;    /* RMS speed, m/s, > 0. Default 0.05: Werner-Haff friction has no
+                             static part, so a tube resting on a slope creeps at
+                             m g sin(slope) / gamma_t, centimetres per second here */
   double settle_time_min; /* s, >= 0. Default 0.1 */
   double settle_time_max; /* s, > 0. Default 1 */
   int check_interval;     /* steps between settling checks, >= 1. Default 200 */

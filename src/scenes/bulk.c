@@ -67,7 +67,7 @@ tubedem_status tubedem_bulk_def_init(tubedem_bulk_def *def, size_t struct_size)
   def->dt = 0.0;
   def->dt_fraction = 0.8;
   def->threads = 1;
-  def->settle_speed = 0.02;
+  def->settle_speed = 0.05;
   def->settle_time_min = 0.1;
   def->settle_time_max = 1.0;
   def->check_interval = 200;
