@@ -71,8 +71,22 @@ static void cpu_model(char *out, size_t n)
   fclose(f);
 }
 
+/* libgomp's default wait policy spins at barriers; on a machine whose cores
+ * are busy with other work that makes two threads slower than one (the
+ * step has four barriers). Passive waiting costs microseconds per step.
+ * Unless the caller chose a policy, re-run with a passive one (the results
+ * do not depend on it). */
+static void passive_wait_unless_chosen(char **argv)
+{
+  if (getenv("OMP_WAIT_POLICY"))
+    return;
+  if (setenv("OMP_WAIT_POLICY", "PASSIVE", 1) == 0)
+    execv("/proc/self/exe", argv);
+}
+
 int main(int argc, char **argv)
 {
+  passive_wait_unless_chosen(argv);
   setvbuf(stdout, NULL, _IOLBF, 0); /* figures appear as they are measured */
   int n_tubes = 1000, runs = 5;
   long steps = 2000;
@@ -125,8 +139,9 @@ int main(int argc, char **argv)
     fclose(la);
   }
   printf("# bulk_speed, tubedem %s, host %s, cpu '%s', %ld cores online, load average %.2f at "
-         "start, N = %d, median of %d runs of %ld steps\n",
-         tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), load[0], n_tubes, runs,
+         "start, OMP_WAIT_POLICY %s, N = %d, median of %d runs of %ld steps\n",
+         tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), load[0],
+         getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "(default)", n_tubes, runs,
          steps);
 
   tubedem_bulk_def def;

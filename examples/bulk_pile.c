@@ -25,6 +25,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <tubedem/tubedem.h>
 
@@ -77,8 +78,22 @@ static int write_png(const char *dir, int n_tubes)
   return rc == 0;
 }
 
+/* libgomp's default wait policy spins at barriers; on a machine whose cores
+ * are busy with other work that makes two threads slower than one (the
+ * step has four barriers). Passive waiting costs microseconds per step.
+ * Unless the caller chose a policy, re-run with a passive one (the results
+ * do not depend on it). */
+static void passive_wait_unless_chosen(char **argv)
+{
+  if (getenv("OMP_WAIT_POLICY"))
+    return;
+  if (setenv("OMP_WAIT_POLICY", "PASSIVE", 1) == 0)
+    execv("/proc/self/exe", argv);
+}
+
 int main(int argc, char **argv)
 {
+  passive_wait_unless_chosen(argv);
   tubedem_bulk_def def;
   tubedem_bulk_def_init(&def, sizeof def);
   const char *out = "bulk_out", *restart = NULL;
