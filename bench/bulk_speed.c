@@ -177,8 +177,15 @@ int main(int argc, char **argv)
     uint64_t chunk = 2000;
     while (info.phase == TUBEDEM_BULK_SETTLING &&
            !(deposit > 0 && tubedem_world_time(w) >= deposit)) {
-      uint64_t done = 0;
-      tubedem_status s = tubedem_bulk_advance(b, chunk, &done);
+      uint64_t done = 0, want = chunk;
+      if (deposit > 0) {
+        /* stop on the first step at or after the deposition time, so that
+         * every N stops at the same simulated time */
+        double left = ceil((deposit - tubedem_world_time(w)) / tubedem_world_dt(w));
+        if (left < (double)want)
+          want = left < 1 ? 1 : (uint64_t)left;
+      }
+      tubedem_status s = tubedem_bulk_advance(b, want, &done);
       if (s != TUBEDEM_OK) {
         fprintf(stderr, "bulk_speed: settling: %s\n", tubedem_world_last_error(w));
         return 1;

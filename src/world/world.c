@@ -91,7 +91,6 @@ struct tubedem_world {
   /* joints */
   size_t n_joint, cap_joint;
   tubedem_joint_output *jout[2];
-  tubedem_joint_input *jin;
   size_t state_bytes, cap_state;
   unsigned char *jstate[2];
 
@@ -279,7 +278,6 @@ void tubedem_world_destroy(tubedem_world *w)
   td_free(a, w->gmass, w->cap_seg * sizeof(double));
   td_free(a, w->seg_tube, w->cap_seg * sizeof(uint32_t));
   td_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
-  td_free(a, w->jin, w->cap_joint * sizeof *w->jin);
   td_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
   td_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
   td_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
@@ -365,11 +363,10 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
       {(void **)&w->jout[1], sizeof *w->jout[1]},
-      {(void **)&w->jin, sizeof *w->jin},
   };
   const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
   return grow_set(&w->alloc, segs, 13, &w->cap_seg, w->n_seg + ns, 64) &&
-         grow_set(&w->alloc, joints, 3, &w->cap_joint, w->n_joint + nj, 64) &&
+         grow_set(&w->alloc, joints, 2, &w->cap_joint, w->n_joint + nj, 64) &&
          grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
 }
 
@@ -842,6 +839,8 @@ typedef struct td_tl {
   size_t n_pairs, cap_pairs;
   uint32_t *cand; /* candidates of one segment during the build */
   size_t cap_cand;
+  tubedem_joint_input *jin; /* joint inputs of the tube being evaluated */
+  size_t cap_jin;
   tubedem_status status;
   size_t bad;       /* first segment that left finite values (SIZE_MAX: none) */
   double moved;     /* largest displacement measure since the last build */
@@ -1242,9 +1241,15 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
                                 &w->ends[6 * i + 3]);
     }
     if (tb->njoint > 0) {
+      /* joint inputs are scratch: one tube's worth per thread, so they stay
+       * in cache instead of streaming 208 B per joint through memory */
+      if (!tl_grow(w, (void **)&tl->jin, &tl->cap_jin, tb->njoint, sizeof *tl->jin)) {
+        tl->status = TUBEDEM_E_NOMEM;
+        return;
+      }
       tubedem_status s = tubedem_tube_joint_forces(
           &tb->info, tb->nseg, &seg[tb->seg0], tb->state_size ? w->jstate[0] + tb->state0 : NULL,
-          tb->state_size ? w->jstate[1] + tb->state0 : NULL, &w->jin[tb->joint0],
+          tb->state_size ? w->jstate[1] + tb->state0 : NULL, tl->jin,
           &w->jout[1][tb->joint0], &f[tb->seg0]);
       if (s != TUBEDEM_OK)
         joint_status = s; /* the last failing tube's, as a serial loop reports */
@@ -1846,6 +1851,7 @@ static void tl_free(tubedem_world *w)
     td_free(&w->alloc, tl->pc, tl->cap_pc * sizeof *tl->pc);
     td_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
     td_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
+    td_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
   }
   td_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
   w->tl = NULL;
@@ -1922,7 +1928,7 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   bytes += w->cap_seg * (2 * sizeof(tubedem_body_state) + 2 * sizeof(tubedem_body_force) +
                          sizeof(tubedem_body_mass) + 5 * sizeof(double) + sizeof(uint32_t) +
                          3 * sizeof(int32_t) + 12 * sizeof(double));
-  bytes += w->cap_joint * (2 * sizeof(tubedem_joint_output) + sizeof(tubedem_joint_input));
+  bytes += w->cap_joint * 2 * sizeof(tubedem_joint_output);
   bytes += 2 * w->cap_state;
   bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
   bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1 + w->cap_items) * sizeof(uint32_t);
@@ -1930,7 +1936,8 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   for (int t = 0; t < w->cap_tl; t++) {
     const td_tl *tl = &w->tl[t];
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
-             tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand;
+             tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand +
+             tl->cap_jin * sizeof *tl->jin;
   }
   for (size_t i = 0; i < w->n_tubes; i++)
     if (w->tubes[i].own_law)
