@@ -77,8 +77,8 @@ TUBEDEM_API tubedem_status tubedem_model_write(const tubedem_model *model, const
  * unloading with unload_stop_at_zero. With accelerated != 0 the def uses the
  * accelerated quasi-static mode (tube.inertia_scale 1000, rate 10 mm/s,
  * which reproduces the 1 mm/s curve within 0.1% of its peak); otherwise the
- * test's own rate and true inertia. The sample spacing is 1/200 of
- * max_travel, at most 0.05 mm.
+ * test's own rate and true inertia. The sample spacing is 1/1000 of
+ * max_travel, at most 0.01 mm.
  */
 TUBEDEM_API tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m,
                                                              size_t test, int accelerated,

@@ -197,7 +197,8 @@ static void ext_evaluate(const void *params, const tubedem_joint_def *def, size_
     comb->evaluate(&p->bending, def, 1, &ke, &sin_[i].buckling, &s.buckling, &o);
     double g = p->rate_factor;
     if (isfinite(p->yield_moment)) {
-      double m = g * o.bend_moment / p->yield_moment;
+      /* the kernel fills bend_moment after the law: take it from the moment */
+      double m = g * hypot(o.moment[0], o.moment[1]) / p->yield_moment;
       const double q = TUBEDEM_YIELD_SHARPNESS;
       g /= pow(1.0 + pow(m, q), 1.0 / q);
     }

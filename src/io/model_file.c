@@ -411,7 +411,10 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
     def->unload_stop_at_zero = 1;
   }
   def->unload_ramp = accelerated ? 3e-4 : 0.0;
-  def->sample_travel = fmin(dmax / 200.0, 5e-5);
+  /* fine enough that interpolating the recorded curve at the measured
+   * displacements adds far less than a transducer's noise, even at the
+   * sharp buckling peak; recording costs little next to the steps */
+  def->sample_travel = fmin(dmax / 1000.0, 1e-5);
   if (accelerated) {
     def->tube.inertia_scale = 1000;
     def->rate = 0.01;

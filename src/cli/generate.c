@@ -1,0 +1,299 @@
+/*
+ * tubedem generate: synthetic measurement files for the hidden-effect tests
+ * and the benchmark. The "truth" is the simulator with one extension (the
+ * hidden effect) or none, sampled as a testing machine would (a fixed
+ * displacement step from a fixed sampling rate, crosshead displacement,
+ * force with Gaussian transducer noise and a 0.01 N resolution). Seeded: the
+ * same command writes the same file.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+int cli_number(const char *cmd, const char *opt, const char *text, double *out);
+
+static const char *const gen_help =
+    "usage: tubedem generate --cause ID -o FILE [OPTIONS]\n"
+    "\n"
+    "Write a synthetic measurement file: PVC tubes 16 x 1.49 mm (Table 1), one\n"
+    "set of bending parameters for both spans, tests at spans 200 and 300 mm\n"
+    "and rates 1 and 10 mm/s, loading and unloading, plus one hidden effect and\n"
+    "force noise. For tests and benchmarks of 'fit' and 'diagnose'.\n"
+    "\n"
+    "  --cause ID       none, or one of rig_compliance, seating, plastic_hinge,\n"
+    "                   viscoelastic, pre_peak_yield, support_friction,\n"
+    "                   plastic_denting (with a default strength each)\n"
+    "  --strength X     the hidden effect's first parameter, in the model-file\n"
+    "                   unit of its key (see docs/diagnose.md). Default: per cause\n"
+    "  --seed N         noise seed. Default 1\n"
+    "  --noise N        force noise standard deviation, N. Default 0.5\n"
+    "  --travel MM      largest displacement. Default 8\n"
+    "  --step MM        displacement between samples. Default 0.05\n"
+    "  --per-span K     tests per span (rates alternate 1, 10 mm/s). Default 2\n"
+    "  --no-unload      loading only\n"
+    "  --no-noise-key   do not write noise_N in the header (default: written)\n"
+    "  -o FILE          output (required)\n"
+    "  -h, --help       this help\n";
+
+/* The truth of the synthetic specimens: a PVC set close to Table 2's
+ * PVC200-10.7 and PVC300-10.7 (whose kb agree), one set for both spans. */
+static void truth_model(tubedem_model *m)
+{
+  const double deg = 3.14159265358979323846 / 180.0;
+  tubedem_model_init(m, sizeof *m);
+  m->bending.kb = 2.45e5;
+  m->bending.p_ov = 0.003;
+  m->bending.theta_b = 0.60 * deg;
+  m->bending.b = 115.0;
+  m->bending.theta_b2 = 1.02 * deg;
+  m->bending.b2 = 0.030;
+}
+
+/* Default strengths, SI: each clearly above the noise of 0.5 N on a peak of
+ * 70-110 N, none extreme for a real machine. */
+static void hidden_effect(tubedem_model *m, int ext, int have_strength, double strength)
+{
+  if (ext < 0)
+    return;
+  m->extensions |= 1u << ext;
+  switch (ext) {
+  case TUBEDEM_EXT_RIG_COMPLIANCE: m->ext[ext][0] = 4e-6; break;  /* 4 mm/kN */
+  case TUBEDEM_EXT_SEATING:
+    m->ext[ext][0] = 0.4e-3; /* 0.4 mm of toe, taken up by 3 N */
+    m->ext[ext][1] = 3.0;
+    break;
+  case TUBEDEM_EXT_PLASTIC_HINGE: m->ext[ext][0] = 0.35; break;
+  case TUBEDEM_EXT_VISCOELASTIC: m->ext[ext][0] = 0.06; break; /* x1.15 per decade of rate */
+  case TUBEDEM_EXT_PRE_PEAK_YIELD: m->ext[ext][0] = 4.0; break; /* N m, peaks ~5.3 N m */
+  case TUBEDEM_EXT_SUPPORT_FRICTION: m->ext[ext][0] = 1.0; break;
+  case TUBEDEM_EXT_PLASTIC_DENTING:
+    m->ext[ext][0] = 40.0; /* N */
+    m->ext[ext][1] = 0.3;
+    break;
+  default: break;
+  }
+  if (have_strength) {
+    tubedem_extension_param_info pi;
+    tubedem_extension_param(ext, 0, &pi);
+    m->ext[ext][0] = strength * pi.to_si;
+  }
+}
+
+static uint64_t rng_state;
+static double gauss(void)
+{
+  /* splitmix64 then Box-Muller: reproducible on any platform */
+  uint64_t z;
+  double u[2];
+  for (int k = 0; k < 2; k++) {
+    z = (rng_state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    u[k] = ((double)(z >> 11) + 0.5) * 0x1.0p-53;
+  }
+  return sqrt(-2.0 * log(u[0])) * cos(2.0 * 3.14159265358979323846 * u[1]);
+}
+
+static double interp_branch(const double *x, const double *y, size_t n, double q)
+{
+  if (q <= x[0])
+    return y[0];
+  if (q >= x[n - 1])
+    return y[n - 1];
+  size_t lo = 0, hi = n - 1;
+  while (hi - lo > 1) {
+    size_t mid = (lo + hi) / 2;
+    if (x[mid] <= q)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  double w = x[hi] > x[lo] ? (q - x[lo]) / (x[hi] - x[lo]) : 0;
+  return y[lo] + w * (y[hi] - y[lo]);
+}
+
+int cmd_generate(int argc, char **argv)
+{
+  const char *out_path = NULL, *cause = NULL;
+  double seed = 1, noise = 0.5, travel = 8, step = 0.05, per_span = 2, strength = 0;
+  int have_strength = 0, unload = 1, noise_key = 1;
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    int more = i + 1 < argc;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      fputs(gen_help, stdout);
+      return 0;
+    } else if (!strcmp(a, "--no-unload"))
+      unload = 0;
+    else if (!strcmp(a, "--no-noise-key"))
+      noise_key = 0;
+    else if (!strcmp(a, "--quiet"))
+      cli_quiet = 1;
+    else if (!strcmp(a, "-o") && more)
+      out_path = argv[++i];
+    else if (!strcmp(a, "--cause") && more)
+      cause = argv[++i];
+    else if (more && (!strcmp(a, "--seed") || !strcmp(a, "--noise") || !strcmp(a, "--travel") ||
+                      !strcmp(a, "--step") || !strcmp(a, "--per-span") ||
+                      !strcmp(a, "--strength"))) {
+      double v;
+      if (!cli_number("generate", a, argv[++i], &v))
+        return EXIT_USAGE;
+      if (!strcmp(a, "--seed"))
+        seed = v;
+      else if (!strcmp(a, "--noise"))
+        noise = v;
+      else if (!strcmp(a, "--travel"))
+        travel = v;
+      else if (!strcmp(a, "--step"))
+        step = v;
+      else if (!strcmp(a, "--per-span"))
+        per_span = v;
+      else {
+        strength = v;
+        have_strength = 1;
+      }
+    } else
+      return cli_usage_error("generate", "unknown option or missing value: '%s'", a);
+  }
+  if (!out_path || !cause)
+    return cli_usage_error("generate", "--cause and -o are required");
+  int ext = -1;
+  if (strcmp(cause, "none") != 0 && (ext = tubedem_extension_find(cause)) < 0)
+    return cli_usage_error("generate", "--cause '%s': expected none or an extension id", cause);
+  if (!(noise >= 0) || !(travel > 0.5) || !(step > 0) || step > travel / 10 || per_span < 1 ||
+      per_span > 10 || per_span != floor(per_span) || seed < 0 || seed != floor(seed))
+    return cli_usage_error("generate", "expected --noise >= 0, --travel > 0.5, 0 < --step <= "
+                                       "travel/10, --per-span 1..10, a whole --seed >= 0");
+  tubedem_model truth;
+  truth_model(&truth);
+  hidden_effect(&truth, ext, have_strength, strength);
+  tubedem_error err;
+  if (tubedem_model_check(&truth, &err) != TUBEDEM_OK)
+    return cli_usage_error("generate", "%s", err.message);
+  rng_state = 0x67656e6572617465ull ^ (uint64_t)seed;
+
+  tubedem_measurement *m = NULL;
+  tubedem_measurement_create(&m);
+  tubedem_measurement_set_material(m, "PVC (synthetic)");
+  m->outer_diameter = 16e-3;
+  m->wall = 1.49e-3;
+  m->youngs_modulus = 3.38e9;
+  m->poisson = 0.38;
+  m->mass_per_length = 0.094;
+  m->support_radius = 10e-3;
+  m->plunger_radius = 10e-3;
+  m->friction_support = 0.4;
+  if (noise_key && noise > 0)
+    m->noise = noise;
+  char seedtext[32];
+  snprintf(seedtext, sizeof seedtext, "%.0f", seed);
+  tubedem_measurement_set_extra(m, "generator", "tubedem generate", NULL);
+  tubedem_measurement_set_extra(m, "generator_seed", seedtext, NULL);
+  int rc = 1;
+  const double spans[2] = {0.2, 0.3};
+  for (int si = 0; si < 2; si++)
+    for (int k = 0; k < (int)per_span; k++) {
+      double rate = (k % 2) ? 10e-3 : 1e-3;
+      tubedem_bend_def d;
+      tubedem_bend_def_init(&d, sizeof d);
+      d.span = spans[si];
+      d.tube.outer_diameter = m->outer_diameter;
+      d.tube.wall = m->wall;
+      d.tube.youngs_modulus = m->youngs_modulus;
+      d.tube.poisson = m->poisson;
+      d.tube.mass_per_length = m->mass_per_length;
+      d.support_radius = m->support_radius;
+      d.plunger_radius = m->plunger_radius;
+      d.friction_support = m->friction_support;
+      d.tube.inertia_scale = 1000;
+      d.rate = 0.01;
+      d.unload_ramp = 3e-4;
+      d.max_travel = travel * 1e-3;
+      d.unload_travel = unload ? 0.0 : -1;
+      d.unload_stop_at_zero = unload;
+      /* finer than the machine's step, so that interpolation adds nothing */
+      d.sample_travel = fmin(step * 1e-3 / 4.0, 2e-5);
+      size_t cap = (size_t)(2.0 * d.max_travel / d.sample_travel) + 64;
+      tubedem_bend_sample *s = malloc(cap * sizeof *s);
+      double *disp = malloc(cap * sizeof *disp), *bx = malloc(cap * sizeof *bx);
+      double *by = malloc(cap * sizeof *by);
+      size_t ns = 0, nmax = (size_t)(4.0 * travel / step) + 16, nm = 0;
+      double *mt = malloc(nmax * sizeof *mt), *md = malloc(nmax * sizeof *md);
+      double *mf = malloc(nmax * sizeof *mf);
+      cli_progress("tubedem generate: span %.0f mm, %g mm/s\n", d.span * 1e3, rate * 1e3);
+      if (tubedem_model_bend_run(&truth, &d, rate, s, cap, &ns, disp, NULL, &err) != TUBEDEM_OK) {
+        fprintf(stderr, "tubedem generate: %s\n", err.message);
+        free(s), free(disp), free(bx), free(by), free(mt), free(md), free(mf);
+        goto done;
+      }
+      size_t jt = 0;
+      for (size_t j = 0; j < ns; j++)
+        if (s[j].travel > s[jt].travel)
+          jt = j;
+      /* loading: crosshead from 0 to its largest value in even steps */
+      size_t nl = 0;
+      double run = -INFINITY;
+      for (size_t j = 0; j <= jt; j++) {
+        run = fmax(run, disp[j]);
+        bx[nl] = run;
+        by[nl++] = s[j].force;
+      }
+      double dtop = bx[nl - 1], path = 0, h = step * 1e-3;
+      for (double q = 0; q <= dtop + 1e-12 && nm < nmax; q += h) {
+        mt[nm] = path / rate;
+        md[nm] = q;
+        mf[nm++] = interp_branch(bx, by, nl, q);
+        path += h;
+      }
+      if (unload) {
+        size_t nu = 0;
+        /* reversed unloading branch (x grows) */
+        double lowest = INFINITY;
+        for (size_t j = jt; j < ns; j++)
+          lowest = fmin(lowest, disp[j]);
+        for (size_t j = ns; j-- > jt;) {
+          bx[nu] = disp[j];
+          by[nu++] = s[j].force;
+        }
+        for (size_t a = 1; a < nu; a++)
+          bx[a] = fmax(bx[a], bx[a - 1]);
+        /* back down to 0.3 mm below where the plunger lost the tube (zeros
+         * there, as a machine records them), or to 0 */
+        double qend = fmax(0.0, lowest - 0.3e-3);
+        double q = md[nm - 1] - h;
+        for (; q >= qend - 1e-12 && nm < nmax; q -= h) {
+          mt[nm] = path / rate;
+          md[nm] = q;
+          mf[nm++] = q < lowest ? 0.0 : interp_branch(bx, by, nu, q);
+          path += h;
+        }
+      }
+      for (size_t j = 0; j < nm; j++) {
+        /* transducer noise, then the machine's resolution */
+        mf[j] = round((mf[j] + noise * gauss()) * 100.0) / 100.0;
+        md[j] = round(md[j] * 1e6) / 1e6;
+        mt[j] = round(mt[j] * 1e4) / 1e4;
+      }
+      char name[32];
+      snprintf(name, sizeof name, "s%.0f_%d", d.span * 1e3, k + 1);
+      tubedem_status st = tubedem_measurement_add_test(m, name, d.span, rate, nm, mt, md, mf, &err);
+      free(s), free(disp), free(bx), free(by), free(mt), free(md), free(mf);
+      if (st != TUBEDEM_OK) {
+        fprintf(stderr, "tubedem generate: %s\n", err.message);
+        goto done;
+      }
+    }
+  if (tubedem_measurement_write(m, out_path, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "tubedem generate: %s\n", err.message);
+    goto done;
+  }
+  rc = 0;
+done:
+  tubedem_measurement_destroy(m);
+  return rc;
+}
