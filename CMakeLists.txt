@@ -205,10 +205,6 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
     find_package(PkgConfig REQUIRED)
     pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
     target_link_libraries(tubedem_cli PRIVATE PkgConfig::NLOPT)
-    # The program fits several tests at once: one simulation per thread.
-    if(TUBEDEM_OPENMP_USED)
-      target_link_libraries(tubedem_cli PRIVATE OpenMP::OpenMP_C)
-    endif()
     tubedem_target_warnings(tubedem_cli)
     # The installed program finds the installed library wherever the prefix is.
     file(RELATIVE_PATH _tubedem_bin_to_lib
