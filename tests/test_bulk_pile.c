@@ -64,10 +64,14 @@ static void test_full_run(void **st)
   }
   print_message("weight %.3g N; mean plate force over the first and last tenth %.3g N, %.3g N\n",
                 weight, first, last);
-  /* the plate starts above the pile: the first samples carry (almost) no
-   * load; at half height the pile pushes back with many times its weight */
-  assert_true(first < 0.1 * weight);
+  /* The plate starts 1 mm above the pile's highest point and the first
+   * sample covers 0.2 mm of travel (1 ms), in which a settled tube (RMS
+   * 0.05 m/s) rises by about 0.05 mm: it carries no load. At half height
+   * the pile pushes back with many times its weight, and far more than
+   * while the plate was only touching its top. */
+  assert_true(x[0].force < 0.01 * weight);
   assert_true(last > 5.0 * weight);
+  assert_true(last > 10.0 * first);
   for (size_t i = 0; i < n; i++)
     assert_true(isfinite(x[i].force));
   free(x);
