@@ -7,7 +7,10 @@
  * diameter_max), wall wall_fraction * D, placed without overlap in
  * horizontal layers (tubes along x in even layers, along y in odd ones,
  * each turned by a random yaw that keeps it inside its own slot) in a square
- * box of side box_side. The box is five planes (floor and four walls).
+ * box of side box_side. The box is five planes (floor and four walls),
+ * elements 0 to 4 of the world; the plate is element 5, present from the
+ * start and parked 10 mm above the placed tubes, so that the world has the
+ * same elements in every phase.
  * Phases:
  *   1. SETTLING: gravity deposits the tubes; the pile is settled once the
  *      RMS speed sqrt(2 KE / M) of all tubes is below settle_speed (checked
