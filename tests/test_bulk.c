@@ -5,6 +5,7 @@
  * of a short run.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
 #include <stdlib.h>
 #include <unistd.h>
 
@@ -203,6 +204,83 @@ static void test_phases(void **st)
   tubedem_bulk_destroy(b);
 }
 
+/* Bad arguments to the functions this issue added: refused, nothing
+ * crashes, nothing changes. */
+static void test_bad_arguments(void **st)
+{
+  (void)st;
+  tubedem_bulk_info info;
+  assert_int_equal(tubedem_bulk_get_info(NULL, &info), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_bulk_get_samples(NULL, NULL, 0), TUBEDEM_E_INVALID);
+  assert_null(tubedem_bulk_world(NULL));
+  tubedem_error err;
+  assert_int_equal(tubedem_bulk_checkpoint_save(NULL, "x", &err), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_bulk_checkpoint_load(NULL, "x", &err), TUBEDEM_E_INVALID);
+  assert_true(isnan(tubedem_world_top(NULL)));
+  assert_true(isnan(tubedem_world_max_speed(NULL)));
+  tubedem_world_stats ws;
+  assert_int_equal(tubedem_world_get_stats(NULL, &ws), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_world_threads(NULL), 0);
+  size_t n;
+  assert_int_equal(tubedem_world_state_size(NULL, &n), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_world_load_state(NULL, "", 0, &err), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_vtk_write_frame(NULL, "x.vtp", &err), TUBEDEM_E_INVALID);
+  tubedem_vtk_series *vs = NULL;
+  assert_int_equal(tubedem_vtk_series_open("frames.txt", &vs, &err), TUBEDEM_E_INVALID);
+  assert_null(vs);
+  assert_int_equal(tubedem_vtk_series_write(NULL, NULL, &err), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_vtk_series_count(NULL), 0);
+  tubedem_vtk_series_close(NULL);
+
+  /* an empty world: top -INFINITY, speed 0, a frame without tubes, a state
+   * blob that a too-short buffer refuses, garbage refused */
+  tubedem_world_def wd;
+  TH_ASSERT_OK(tubedem_world_def_init(&wd, sizeof wd));
+  tubedem_world *w = NULL;
+  TH_ASSERT_OK(tubedem_world_create(&wd, &w, &err));
+  assert_true(tubedem_world_top(w) == -INFINITY);
+  assert_true(tubedem_world_max_speed(w) == 0);
+  char path[256];
+  snprintf(path, sizeof path, "test_bulk_%ld_empty.vtp", (long)getpid());
+  TH_ASSERT_OK(tubedem_vtk_write_frame(w, path, &err));
+  remove(path);
+  assert_int_equal(tubedem_vtk_write_frame(w, "/nonexistent-dir/x.vtp", &err), TUBEDEM_E_IO);
+  TH_ASSERT_OK(tubedem_world_state_size(w, &n));
+  unsigned char buf[4096];
+  assert_true(n <= sizeof buf);
+  assert_int_equal(tubedem_world_save_state(w, buf, n - 1, NULL), TUBEDEM_E_INVALID);
+  TH_ASSERT_OK(tubedem_world_save_state(w, buf, n, NULL));
+  TH_ASSERT_OK(tubedem_world_load_state(w, buf, n, &err));
+  assert_int_equal(tubedem_world_load_state(w, buf, n - 1, &err), TUBEDEM_E_PARSE);
+  assert_int_equal(tubedem_world_load_state(w, buf, 3, &err), TUBEDEM_E_PARSE);
+  buf[0] ^= 1;
+  assert_int_equal(tubedem_world_load_state(w, buf, n, &err), TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "magic"));
+  tubedem_element_id bogus = {7, 1};
+  const double pos[3] = {0, 0, 0}, bad_q[4] = {2, 0, 0, 0};
+  assert_int_equal(tubedem_element_set_pose(w, bogus, pos, NULL), TUBEDEM_E_STALE);
+  tubedem_contact_params cp;
+  TH_ASSERT_OK(tubedem_contact_params_init(&cp, sizeof cp));
+  tubedem_contact_model *cm = NULL;
+  TH_ASSERT_OK(tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, NULL));
+  tubedem_element_def ed;
+  TH_ASSERT_OK(tubedem_element_def_init(&ed, sizeof ed));
+  ed.contact = cm;
+  tubedem_element_id el;
+  TH_ASSERT_OK(tubedem_world_add_element(w, &ed, &el));
+  const double nan_pos[3] = {0, NAN, 0}, up[3] = {0, 0, 0.5};
+  assert_int_equal(tubedem_element_set_pose(w, el, nan_pos, NULL), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_element_set_pose(w, el, up, bad_q), TUBEDEM_E_INVALID);
+  tubedem_body_state es;
+  TH_ASSERT_OK(tubedem_element_get_state(w, el, &es));
+  assert_true(es.pos[2] == 0 && es.rot[0] == 1); /* unchanged by the refused calls */
+  TH_ASSERT_OK(tubedem_element_set_pose(w, el, up, NULL));
+  TH_ASSERT_OK(tubedem_element_get_state(w, el, &es));
+  assert_true(es.pos[2] == 0.5);
+  tubedem_world_destroy(w);
+  tubedem_contact_model_destroy(cm);
+}
+
 int main(int argc, char **argv)
 {
   (void)argc;
@@ -211,6 +289,7 @@ int main(int argc, char **argv)
       cmocka_unit_test(test_defaults_and_errors),
       cmocka_unit_test(test_placement),
       cmocka_unit_test(test_phases),
+      cmocka_unit_test(test_bad_arguments),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
