@@ -14,12 +14,20 @@
  * The step is the sequence of public host kernels documented in host.h; a
  * host that calls them in the same order reproduces it bit for bit.
  *
- * Broad phase (tube-tube): a uniform grid of cells as wide as the largest
- * segment's bounding sphere, hashed into a table of buckets (counting sort by
- * bucket). Each segment looks at the 27 cells around its own and keeps the
- * pairs whose bounding spheres meet: O(N) for a pile of bounded density.
- * Pairs are then sorted by (a, b), so the order of force summation, and so
- * the result, does not depend on how the pairs were found.
+ * Broad phase (tube-tube): a Verlet list of pairs within a skin, rebuilt
+ * when some segment has moved by 0.45 skin, from a uniform grid of cells as
+ * wide as the largest bounding sphere plus the skin, hashed into buckets
+ * (counting sort). Each segment looks at the 27 cells around its own and
+ * keeps the j > i whose capsules come within the skin, sorted by j: O(N) for
+ * a pile of bounded density, and the pairs come out sorted by (a, b) without
+ * a global sort. The list only decides which pairs are tested, so neither
+ * it nor when it was built changes any force.
+ *
+ * Threads (OpenMP, world def `threads`): each parallel part writes only what
+ * its thread owns (its segments' rows, its tubes' joints, its own list of
+ * contacts); the sums that several threads would share are formed by one
+ * thread afterwards in host.h's order. Every force is thus the same sum in
+ * the same order for any thread count, and results are bit-identical.
  */
 #include <stdarg.h>
 #include <stdio.h>
