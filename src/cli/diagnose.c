@@ -30,14 +30,16 @@ static const char *const diag_help =
     "   by held-out prediction (fit one span, predict the other; one rate the\n"
     "   other, or alternate tests, when there is one span).\n"
     "4. A cause is named when its BIC is lower by more than 10 and its\n"
-    "   held-out RMSE lower by more than 3%; a second cause when adding it to\n"
-    "   the first passes the same tests again. Else: none.\n"
+    "   held-out RMSE lower by more than 3%; the best such one. With\n"
+    "   --max-causes 2, a second when adding it to the first (refitted with the\n"
+    "   same extra budget) passes the same tests again. Else: none.\n"
     "5. The extended model (or the baseline) is written as a model file.\n"
     "\n"
     "  -o, --output FILE  model file. Default: FILE.diagnosed.model\n"
     "  --json FILE        JSON report (causes, baseline, extended, parameters, ...)\n"
     "  --plots DIR        PNG plots by gnuplot: DIR/curves.png, DIR/residuals.png\n"
     "  --only IDS         comma-separated candidates to try (default: all)\n"
+    "  --max-causes N     1 or 2 causes at most. Default 1 (see docs/diagnose.md)\n"
     "  --seed N           seed of the random starts. Default 1\n"
     "  --starts N         random starts of the baseline fit. Default 4\n"
     "  --evals N          evaluations per local run of the baseline. Default 120\n"
@@ -346,6 +348,7 @@ static int plots(const char *dir, fit_data *fd, const double *rb, const double *
   int nt = (int)fd->n_tests;
   int cols = nt > 1 ? 2 : 1, rows = (nt + cols - 1) / cols;
   fprintf(f, "set terminal pngcairo size %d,%d font 'sans,10'\n", 600 * cols, 380 * rows);
+  fprintf(f, "set termoption noenhanced\n"); /* test names hold underscores */
   fprintf(f, "set output '%s/curves.png'\nset multiplot layout %d,%d\n", dir, rows, cols);
   fprintf(f, "set xlabel 'displacement (mm)'\nset ylabel 'force (N)'\nset key top right\n");
   for (int i = 0; i < nt; i++)
@@ -381,7 +384,7 @@ int cmd_diagnose(int argc, char **argv)
 {
   const char *file = NULL, *out_path = NULL, *json_path = NULL, *plot_dir = NULL, *only = NULL;
   fit_options opt = {1, 4, 120, 2, NULL, 0};
-  double ext_evals = 60, ho_evals = 40;
+  double ext_evals = 60, ho_evals = 40, max_causes = 1;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     int handled;
@@ -403,7 +406,12 @@ int cmd_diagnose(int argc, char **argv)
       plot_dir = argv[++i];
     else if (!strcmp(a, "--only") && more)
       only = argv[++i];
-    else if ((!strcmp(a, "--ext-evals") || !strcmp(a, "--heldout-evals")) && more) {
+    else if (!strcmp(a, "--max-causes") && more) {
+      if (!cli_number("diagnose", a, argv[++i], &max_causes))
+        return EXIT_USAGE;
+      if (max_causes != 1 && max_causes != 2)
+        return cli_usage_error("diagnose", "--max-causes %s: expected 1 or 2", argv[i]);
+    } else if ((!strcmp(a, "--ext-evals") || !strcmp(a, "--heldout-evals")) && more) {
       double v;
       if (!cli_number("diagnose", a, argv[++i], &v))
         return EXIT_USAGE;
@@ -558,7 +566,7 @@ int cmd_diagnose(int argc, char **argv)
     ho_e = cand[best].heldout;
     /* a second cause: the next best that passed on its own, added to the first */
     int second = -1;
-    for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
+    for (int e = 0; e < TUBEDEM_EXT_COUNT && max_causes > 1; e++) {
       candidate *c = &cand[e];
       if (e == best || !c->tried || !(c->dbic < -10))
         continue;
@@ -568,11 +576,24 @@ int cmd_diagnose(int argc, char **argv)
         second = e;
     }
     if (second >= 0) {
+      /* The pair gets another local run; so does the winner alone first, so
+       * that the pair is judged by what the second extension adds, not by
+       * the extra optimisation. */
+      tubedem_model polished;
+      double rss1 = fit_form(&fd, 1u << best, &cand[best].model, 0, &lopt, &polished, "winner");
+      if (rss1 < rss_e) {
+        fit_param p[FIT_MAX_PARAMS];
+        int n = form_params(&fd, (1u << best) & ~RIG, p);
+        ext_model = polished;
+        rss_e = rss1;
+        bic_e = bic_of(rss1, N, cand[best].k);
+        ho_e = heldout_rmse(&fd, p, n, &polished, group, ng, &hopt, "winner");
+      }
       cli_progress("tubedem diagnose: %s with %s\n", tubedem_extension_name(best),
                    tubedem_extension_name(second));
       tubedem_model both;
       unsigned form = (1u << best) | (1u << second);
-      double rss2 = fit_form(&fd, form, &cand[best].model, 1u << second, &lopt, &both, "pair");
+      double rss2 = fit_form(&fd, form, &ext_model, 1u << second, &lopt, &both, "pair");
       int k2 = nb + tubedem_extension_param_count(best) + tubedem_extension_param_count(second);
       double bic2 = bic_of(rss2, N, k2);
       double ho2 = NAN;

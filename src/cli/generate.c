@@ -67,7 +67,7 @@ static void hidden_effect(tubedem_model *m, int ext, int have_strength, double s
     break;
   case TUBEDEM_EXT_PLASTIC_HINGE: m->ext[ext][0] = 0.35; break;
   case TUBEDEM_EXT_VISCOELASTIC: m->ext[ext][0] = 0.06; break; /* x1.15 per decade of rate */
-  case TUBEDEM_EXT_PRE_PEAK_YIELD: m->ext[ext][0] = 4.0; break; /* N m, peaks ~5.3 N m */
+  case TUBEDEM_EXT_PRE_PEAK_YIELD: m->ext[ext][0] = 3.5; break; /* N m; F span / 4 at the peak ~5.3 N m */
   case TUBEDEM_EXT_SUPPORT_FRICTION: m->ext[ext][0] = 1.0; break;
   case TUBEDEM_EXT_PLASTIC_DENTING:
     m->ext[ext][0] = 40.0; /* N */
