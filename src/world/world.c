@@ -867,7 +867,7 @@ typedef struct td_tl {
 
 /* Run fn(w, thread, threads) on the world's threads; with one thread, no
  * OpenMP region at all (nothing to start, and the same code path). fn may
- * use TD_BARRIER(), a no-op for a team of one. */
+ * use TD_BARRIER() only when threads > 1 (see forces_part). */
 typedef void (*td_par_fn)(tubedem_world *w, int t, int nt);
 static void run_parallel(tubedem_world *w, td_par_fn fn)
 {
@@ -1329,7 +1329,13 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
 static void forces_part(tubedem_world *w, int t, int nt)
 {
   own_forces_part(w, t, nt);
-  TD_BARRIER(); /* every segment's ends are written before the pairs read them */
+  /* every segment's ends are written before the pairs read them. Only in a
+   * team of our own: with one thread run_parallel() calls us outside any
+   * region, and an orphaned barrier would then bind to the host's team if
+   * the host steps worlds from inside its own parallel region (one world
+   * per thread is allowed), stalling or breaking it. */
+  if (nt > 1)
+    TD_BARRIER();
   if (w->tl[t].status == TUBEDEM_OK && !w->rebuild_now)
     pair_contacts_part(w, t, nt);
 }
