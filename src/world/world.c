@@ -1334,8 +1334,9 @@ static void forces_part(tubedem_world *w, int t, int nt)
    * region, and an orphaned barrier would then bind to the host's team if
    * the host steps worlds from inside its own parallel region (one world
    * per thread is allowed), stalling or breaking it. */
-  if (nt > 1)
+  if (nt > 1) {
     TD_BARRIER();
+  }
   if (w->tl[t].status == TUBEDEM_OK && !w->rebuild_now)
     pair_contacts_part(w, t, nt);
 }
