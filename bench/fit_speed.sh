@@ -3,14 +3,16 @@
 # four-test file (two spans, two rates, loading and unloading, about 1300
 # samples in all) made by `tubedem generate` with a fixed seed.
 #
-#   bench/fit_speed.sh [BUILD_DIR] [RUNS]     (defaults: build/release, 3)
+#   bench/fit_speed.sh [BUILD_DIR] [RUNS] [DIAGNOSE_RUNS]
+#                                  (defaults: build/release, 3, RUNS)
 #
-# Prints CSV "name,value,unit": the median over RUNS of each, with the
+# Prints CSV "name,value,unit": the median over the runs of each, with the
 # machine's name and core count first. Uses both cores (TUBEDEM_JOBS unset:
 # one worker process per online CPU).
 set -euo pipefail
 BUILD=${1:-build/release}
 RUNS=${2:-3}
+DRUNS=${3:-$RUNS}
 T="$BUILD/tubedem"
 [ -x "$T" ] || { echo "fit_speed: no $T (build first)" >&2; exit 2; }
 D=$(mktemp -d)
@@ -24,9 +26,11 @@ fit=(); diag=()
 for i in $(seq "$RUNS"); do
   s=$(date +%s.%N); "$T" fit "$D/four.csv" --quiet -o "$D/f.model" > /dev/null; e=$(date +%s.%N)
   fit+=("$(echo "$e - $s" | bc)")
+done
+for i in $(seq "$DRUNS"); do
   s=$(date +%s.%N); "$T" diagnose "$D/four.csv" --quiet -o "$D/d.model" > /dev/null; e=$(date +%s.%N)
   diag+=("$(echo "$e - $s" | bc)")
 done
 echo "fit_wall,$(printf '%s\n' "${fit[@]}" | median),s"
-echo "diagnose_wall,$(printf '%s\n' "${diag[@]}" | median),s"
+[ "$DRUNS" -gt 0 ] && echo "diagnose_wall,$(printf '%s\n' "${diag[@]}" | median),s"
 echo "load_average,$(cut -d' ' -f1 /proc/loadavg),"

@@ -644,6 +644,8 @@ static double objective_fn(unsigned n, const double *x, double *grad, void *data
   (void)grad; /* derivative-free algorithms only */
   tubedem_model m;
   fit_apply(o->p, (int)n, x, o->base, &m);
+  /* TUBEDEM_TRACE=1: each evaluation's wall time and parameters on stderr,
+   * for tuning budgets on a new machine */
   struct timespec t0, t1;
   clock_gettime(CLOCK_MONOTONIC, &t0);
   double rss = fit_residuals_profiled(o->fd, &m, o->mask, o->resid, o->profile);
