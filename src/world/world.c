@@ -2260,9 +2260,12 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
     return world_error(w, TUBEDEM_E_NOMEM, "world state: out of memory");
   }
   /* commit */
-  memcpy(w->seg[0], rd.p + at_seg, w->n_seg * sizeof *w->seg[0]);
-  memcpy(w->force[0], rd.p + at_force, w->n_seg * sizeof *w->force[0]);
-  memcpy(w->jout[0], rd.p + at_jout, w->n_joint * sizeof *w->jout[0]);
+  if (w->n_seg) { /* the arrays of an empty world may be NULL */
+    memcpy(w->seg[0], rd.p + at_seg, w->n_seg * sizeof *w->seg[0]);
+    memcpy(w->force[0], rd.p + at_force, w->n_seg * sizeof *w->force[0]);
+  }
+  if (w->n_joint)
+    memcpy(w->jout[0], rd.p + at_jout, w->n_joint * sizeof *w->jout[0]);
   if (w->state_bytes)
     memcpy(w->jstate[0], rd.p + at_js, w->state_bytes);
   for (size_t e = 0; e < w->n_elements; e++) {
