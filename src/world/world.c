@@ -1176,6 +1176,22 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
     } else if (v3_dot(dc, dc) > (ec[3] + sreach) * (ec[3] + sreach)) {
       continue;
     }
+    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
+      /* then the distance from the segment's centre to the cylinder's axis
+       * segment: beyond S/2 + r + R no point of the two can touch. It halves
+       * the capsule calls of a bending test (a support's sphere reaches three
+       * segments, its axis one or two). The slack keeps round-off from ever
+       * skipping a call that would have found a contact. */
+      double n[3], perp[3];
+      axis_of(es->rot, n);
+      double along = v3_dot(dc, n), hl = el->def.half_length;
+      along = along < -hl ? -hl : (along > hl ? hl : along);
+      for (int i = 0; i < 3; i++)
+        perp[i] = dc[i] - along * n[i];
+      double reach = (sreach + el->def.radius) * (1.0 + 1e-12);
+      if (v3_dot(perp, perp) > reach * reach)
+        continue;
+    }
     double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
     /* A plane meets a capsule at its end spheres (the deepest points are
      * ends unless the axis is parallel): one contact per end keeps a lying
@@ -1640,10 +1656,17 @@ static tubedem_status stability_check(tubedem_world *w)
                      w->def.dt, limit, w->def.stability_margin, crit);
 }
 
+/* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
+ * tells whether all of them are finite, without a branch per value. */
 static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
 {
-  return v3_finite(s->pos) && v3_finite(s->vel) && v3_finite(s->omega) && isfinite(q_norm(s->rot)) &&
-         v3_finite(f->force) && v3_finite(f->torque);
+  double z = 0;
+  for (int i = 0; i < 3; i++)
+    z += (s->pos[i] - s->pos[i]) + (s->vel[i] - s->vel[i]) + (s->omega[i] - s->omega[i]) +
+         (f->force[i] - f->force[i]) + (f->torque[i] - f->torque[i]);
+  for (int i = 0; i < 4; i++)
+    z += s->rot[i] - s->rot[i];
+  return z == 0.0;
 }
 
 static void swap_ptr(void **a, void **b)
