@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Check the ABI of a built libtubedem.so:
-#   (a) it exports only tubedem_* symbols;
+#   (a) it exports only tubedem_* symbols, and the static library beside it
+#       defines no global symbol without the prefix;
 #   (b) its ABI, as seen through include/tubedem, equals the committed
 #       baseline abi/libtubedem.abi (abidw + abidiff, abigail-tools).
 #
@@ -31,6 +32,21 @@ if [ -n "$offenders" ]; then
 fi
 n_exports="$(nm -D --defined-only "$lib" | awk '{ n = $NF; sub(/@.*/, "", n) } n ~ /^tubedem_/' | wc -l)"
 echo "abi-check: exports OK ($n_exports tubedem_* symbols in $(basename "$lib"))"
+
+# (a') the static library: hidden visibility does not apply to it, so every
+# global symbol it defines meets the symbols of the program it is linked
+# into; they must carry the prefix too (internal ones: tubedem_i_).
+static_lib="$(dirname "$lib")/libtubedem.a"
+if [ -f "$static_lib" ]; then
+  static_bad="$(nm -g --defined-only "$static_lib" 2>/dev/null |
+    awk 'NF >= 3 && $2 ~ /^[A-Z]$/ && $3 !~ /^tubedem_/ { print $3 }' | sort -u)"
+  if [ -n "$static_bad" ]; then
+    echo "abi-check: $static_lib defines global symbols without the tubedem_ prefix:" >&2
+    printf '%s\n' "$static_bad" | sed 's/^/  /' >&2
+    exit 1
+  fi
+  echo "abi-check: static library symbols OK"
+fi
 
 # (b) ABI against the baseline
 if [ ! -f "$TUBEDEM_ABI_BASELINE" ]; then

@@ -61,16 +61,16 @@ tubedem_status tubedem_contact_model_create(const tubedem_contact_law_type *type
     return s;
 
   tubedem_allocator a;
-  td_alloc_init(&a, alloc);
-  tubedem_contact_model *model = td_alloc(&a, sizeof *model);
+  tubedem_i_alloc_init(&a, alloc);
+  tubedem_contact_model *model = tubedem_i_alloc(&a, sizeof *model);
   if (!model)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "contact model: out of memory");
   model->type = type;
   model->alloc = a;
   if (type->params_size > 0) {
-    model->params = td_alloc(&a, type->params_size);
+    model->params = tubedem_i_alloc(&a, type->params_size);
     if (!model->params) {
-      td_free(&a, model, sizeof *model);
+      tubedem_i_free(&a, model, sizeof *model);
       return tubedem_error_set(err, TUBEDEM_E_NOMEM,
                                "contact model parameters (%zu bytes): out of memory",
                                type->params_size);
@@ -90,8 +90,8 @@ void tubedem_contact_model_destroy(tubedem_contact_model *model)
     model->type->destroy(model->params);
   /* Copy the allocator out first: it lives inside the block being freed. */
   tubedem_allocator a = model->alloc;
-  td_free(&a, model->params, model->type->params_size);
-  td_free(&a, model, sizeof *model);
+  tubedem_i_free(&a, model->params, model->type->params_size);
+  tubedem_i_free(&a, model, sizeof *model);
 }
 
 const tubedem_contact_law_type *tubedem_contact_model_get_type(const tubedem_contact_model *model)

@@ -22,7 +22,7 @@ static void default_free(void *p, size_t size, void *user)
   free(p);
 }
 
-void td_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src)
+void tubedem_i_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src)
 {
   if (src && src->alloc && src->free) {
     *dst = *src;
@@ -33,7 +33,7 @@ void td_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src)
   }
 }
 
-void *td_alloc(const tubedem_allocator *a, size_t size)
+void *tubedem_i_alloc(const tubedem_allocator *a, size_t size)
 {
   if (size == 0)
     return NULL;
@@ -43,7 +43,7 @@ void *td_alloc(const tubedem_allocator *a, size_t size)
   return p;
 }
 
-void td_free(const tubedem_allocator *a, void *p, size_t size)
+void tubedem_i_free(const tubedem_allocator *a, void *p, size_t size)
 {
   if (p)
     a->free(p, size, a->user_data);

@@ -5,9 +5,9 @@
 #include "tubedem/base.h"
 
 /* Copy *src (or the default allocator when src is NULL or has no alloc). */
-void td_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src);
+void tubedem_i_alloc_init(tubedem_allocator *dst, const tubedem_allocator *src);
 /* Zeroed, 64-byte aligned memory, or NULL. size 0 gives NULL. */
-void *td_alloc(const tubedem_allocator *a, size_t size);
-void td_free(const tubedem_allocator *a, void *p, size_t size);
+void *tubedem_i_alloc(const tubedem_allocator *a, size_t size);
+void tubedem_i_free(const tubedem_allocator *a, void *p, size_t size);
 
 #endif

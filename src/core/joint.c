@@ -301,16 +301,16 @@ tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, cons
     return s;
 
   tubedem_allocator a;
-  td_alloc_init(&a, alloc);
-  tubedem_joint_law *law = td_alloc(&a, sizeof *law);
+  tubedem_i_alloc_init(&a, alloc);
+  tubedem_joint_law *law = tubedem_i_alloc(&a, sizeof *law);
   if (!law)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law: out of memory");
   law->type = type;
   law->alloc = a;
   if (type->params_size > 0) {
-    law->params = td_alloc(&a, type->params_size);
+    law->params = tubedem_i_alloc(&a, type->params_size);
     if (!law->params) {
-      td_free(&a, law, sizeof *law);
+      tubedem_i_free(&a, law, sizeof *law);
       return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law parameters: out of memory");
     }
     memcpy(law->params, params, type->params_size);
@@ -327,8 +327,8 @@ void tubedem_joint_law_destroy(tubedem_joint_law *law)
   if (law->type->destroy && law->params)
     law->type->destroy(law->params);
   tubedem_allocator a = law->alloc;
-  td_free(&a, law->params, law->type->params_size);
-  td_free(&a, law, sizeof *law);
+  tubedem_i_free(&a, law->params, law->type->params_size);
+  tubedem_i_free(&a, law, sizeof *law);
 }
 
 const tubedem_joint_law_type *tubedem_joint_law_get_type(const tubedem_joint_law *law)

@@ -3,25 +3,25 @@
 
 static tubedem_status linear_check(const void *params, const tubedem_joint_def *def, tubedem_error *err)
 {
-  return td_bending_check(params, def, 0, 3, 1, err);
+  return tubedem_i_bending_check(params, def, 0, 3, 1, err);
 }
 
 static void linear_evaluate(const void *params, const tubedem_joint_def *def, size_t count,
                        const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
                        tubedem_joint_output *out)
 {
-  td_section_evaluate(params, def, 0, count, kin, state_in, state_out, out);
+  tubedem_i_section_evaluate(params, def, 0, count, kin, state_in, state_out, out);
 }
 
 static void linear_bound(const void *params, const tubedem_joint_def *def, double *k_rot, double *c_rot)
 {
-  td_section_stiffness_bound(params, def, 0, k_rot, c_rot);
+  tubedem_i_section_stiffness_bound(params, def, 0, k_rot, c_rot);
 }
 
 static void linear_springs(const void *params, const tubedem_joint_def *def, const void *state,
                       const double beta[2], double *xy)
 {
-  td_section_springs(params, def, 0, state, beta, xy);
+  tubedem_i_section_springs(params, def, 0, state, beta, xy);
 }
 
 static const tubedem_joint_law_type linear_type = {

@@ -26,7 +26,7 @@ tubedem_status tubedem_bending_params_init(tubedem_bending_params *p, size_t str
   return TUBEDEM_OK;
 }
 
-tubedem_status td_bending_check(const void *params, const tubedem_joint_def *def, int features,
+tubedem_status tubedem_i_bending_check(const void *params, const tubedem_joint_def *def, int features,
                                 int min_springs, int spring_multiple, tubedem_error *err)
 {
   const tubedem_bending_params *p = params;

@@ -180,7 +180,7 @@ static void section_state(const tubedem_bending_params *p, const tubedem_joint_d
   }
 }
 
-void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                          void *state_out, tubedem_joint_output *out)
 {
@@ -230,7 +230,7 @@ void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_de
   }
 }
 
-void td_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                         const void *state, const double beta[2], double *xy)
 {
   tubedem_joint_kinematics k;
@@ -257,7 +257,7 @@ void td_section_springs(const tubedem_bending_params *p, const tubedem_joint_def
   section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &s, xy);
 }
 
-void td_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
+void tubedem_i_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
                                 int features, double *k_rot, double *c_rot)
 {
   double r = def->outer_radius;
@@ -274,7 +274,7 @@ void td_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_j
   *c_rot = p->cb * half * f;
 }
 
-void td_buckling_init_state(const void *params, const tubedem_joint_def *def, void *state)
+void tubedem_i_buckling_init_state(const void *params, const tubedem_joint_def *def, void *state)
 {
   (void)params;
   (void)def;

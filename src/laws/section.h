@@ -7,20 +7,20 @@
 enum { TD_SEC_OVAL = 1, TD_SEC_BUCKLE = 2 };
 
 /* Checks of the parameter block for the features a law uses. */
-tubedem_status td_bending_check(const void *params, const tubedem_joint_def *def, int features,
+tubedem_status tubedem_i_bending_check(const void *params, const tubedem_joint_def *def, int features,
                                 int min_springs, int spring_multiple, tubedem_error *err);
 
 /* The kernel body of every built-in law. */
-void td_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                          void *state_out, tubedem_joint_output *out);
 
-void td_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                         const void *state, const double beta[2], double *xy);
 
-void td_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
+void tubedem_i_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
                                 int features, double *k_rot, double *c_rot);
 
-void td_buckling_init_state(const void *params, const tubedem_joint_def *def, void *state);
+void tubedem_i_buckling_init_state(const void *params, const tubedem_joint_def *def, void *state);
 
 #endif

@@ -218,7 +218,7 @@ static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
                              "box_side = %g m: too small for one tube slot of %g x %g m", side,
                              slot_len, pitch);
   size_t per_layer = n_rows * n_slots;
-  size_t *order = td_alloc(&b->alloc, per_layer * sizeof *order);
+  size_t *order = tubedem_i_alloc(&b->alloc, per_layer * sizeof *order);
   if (!order)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "bulk: out of memory");
   /* slots centred in the box */
@@ -301,7 +301,7 @@ static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
     }
     layer++;
   }
-  td_free(&b->alloc, order, per_layer * sizeof *order);
+  tubedem_i_free(&b->alloc, order, per_layer * sizeof *order);
   b->layers = layer;
   b->initial_top = top;
   return s;
@@ -313,8 +313,8 @@ tubedem_status tubedem_bulk_create(const tubedem_bulk_def *def, tubedem_bulk **o
   TD_TRY(td_check_null(err, "out", out));
   TD_TRY(check_def(def, err));
   tubedem_allocator a;
-  td_alloc_init(&a, NULL);
-  tubedem_bulk *b = td_alloc(&a, sizeof *b);
+  tubedem_i_alloc_init(&a, NULL);
+  tubedem_bulk *b = tubedem_i_alloc(&a, sizeof *b);
   if (!b)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "bulk: out of memory");
   b->def = *def;
@@ -409,9 +409,9 @@ void tubedem_bulk_destroy(tubedem_bulk *b)
   tubedem_world_destroy(b->world);
   tubedem_contact_model_destroy(b->contact);
   tubedem_joint_law_destroy(b->law);
-  td_free(&b->alloc, b->samples, b->cap_samples * sizeof *b->samples);
+  tubedem_i_free(&b->alloc, b->samples, b->cap_samples * sizeof *b->samples);
   tubedem_allocator a = b->alloc;
-  td_free(&a, b, sizeof *b);
+  tubedem_i_free(&a, b, sizeof *b);
 }
 
 tubedem_world *tubedem_bulk_world(tubedem_bulk *b) { return b ? b->world : NULL; }
@@ -448,12 +448,12 @@ static tubedem_status record_sample(tubedem_bulk *b)
     return s;
   if (b->n_samples == b->cap_samples) {
     size_t nc = b->cap_samples ? 2 * b->cap_samples : 256;
-    tubedem_bulk_sample *p = td_alloc(&b->alloc, nc * sizeof *p);
+    tubedem_bulk_sample *p = tubedem_i_alloc(&b->alloc, nc * sizeof *p);
     if (!p)
       return TUBEDEM_E_NOMEM;
     if (b->n_samples)
       memcpy(p, b->samples, b->n_samples * sizeof *p);
-    td_free(&b->alloc, b->samples, b->cap_samples * sizeof *p);
+    tubedem_i_free(&b->alloc, b->samples, b->cap_samples * sizeof *p);
     b->samples = p;
     b->cap_samples = nc;
   }
@@ -476,8 +476,8 @@ static tubedem_status damp_spin(tubedem_bulk *b)
 {
   size_t n = 0;
   tubedem_status s = tubedem_world_get_tubes(b->world, NULL, 0, &n);
-  tubedem_tube_id *ids = td_alloc(&b->alloc, (n ? n : 1) * sizeof *ids);
-  tubedem_body_state *seg = td_alloc(&b->alloc, (size_t)b->def.n_segments * sizeof *seg);
+  tubedem_tube_id *ids = tubedem_i_alloc(&b->alloc, (n ? n : 1) * sizeof *ids);
+  tubedem_body_state *seg = tubedem_i_alloc(&b->alloc, (size_t)b->def.n_segments * sizeof *seg);
   if (!ids || !seg)
     s = TUBEDEM_E_NOMEM;
   if (s == TUBEDEM_OK)
@@ -496,8 +496,8 @@ static tubedem_status damp_spin(tubedem_bulk *b)
     if (s == TUBEDEM_OK)
       s = tubedem_tube_set_segments(b->world, ids[t], seg, ns);
   }
-  td_free(&b->alloc, ids, (n ? n : 1) * sizeof *ids);
-  td_free(&b->alloc, seg, (size_t)b->def.n_segments * sizeof *seg);
+  tubedem_i_free(&b->alloc, ids, (n ? n : 1) * sizeof *ids);
+  tubedem_i_free(&b->alloc, seg, (size_t)b->def.n_segments * sizeof *seg);
   return s;
 }
 
@@ -691,13 +691,13 @@ tubedem_status tubedem_bulk_checkpoint_load(tubedem_bulk *b, const char *path, t
                             b->def.n_tubes, (unsigned long long)b->def.seed);
   }
   if (s == TUBEDEM_OK && h.n_samples > b->cap_samples) {
-    tubedem_bulk_sample *p = td_alloc(&b->alloc, h.n_samples * sizeof *p);
+    tubedem_bulk_sample *p = tubedem_i_alloc(&b->alloc, h.n_samples * sizeof *p);
     if (!p)
       s = tubedem_error_set(err, TUBEDEM_E_NOMEM, "bulk checkpoint: out of memory");
     else {
       if (b->n_samples)
         memcpy(p, b->samples, b->n_samples * sizeof *p);
-      td_free(&b->alloc, b->samples, b->cap_samples * sizeof *p);
+      tubedem_i_free(&b->alloc, b->samples, b->cap_samples * sizeof *p);
       b->samples = p;
       b->cap_samples = h.n_samples;
     }

@@ -165,12 +165,12 @@ static int grow(const tubedem_allocator *a, void **p, size_t *cap, size_t need, 
   size_t n = *cap ? *cap : 16;
   while (n < need)
     n *= 2;
-  void *q = td_alloc(a, n * sz);
+  void *q = tubedem_i_alloc(a, n * sz);
   if (!q)
     return 0;
   if (*p && *cap)
     memcpy(q, *p, *cap * sz);
-  td_free(a, *p, *cap * sz);
+  tubedem_i_free(a, *p, *cap * sz);
   *p = q;
   *cap = n;
   return 1;
@@ -246,8 +246,8 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   TD_TRY(td_check_null(err, "out", out));
   TD_TRY(check_world_def(def, err));
   tubedem_allocator a;
-  td_alloc_init(&a, &def->allocator);
-  tubedem_world *w = td_alloc(&a, sizeof *w);
+  tubedem_i_alloc_init(&a, &def->allocator);
+  tubedem_world *w = tubedem_i_alloc(&a, sizeof *w);
   if (!w)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "world: out of memory");
   w->def = *def;
@@ -270,31 +270,31 @@ void tubedem_world_destroy(tubedem_world *w)
   const tubedem_allocator *a = &w->alloc;
   for (size_t i = 0; i < w->n_tubes; i++)
     tubedem_joint_law_destroy(w->tubes[i].own_law);
-  td_free(a, w->tubes, w->cap_tubes * sizeof *w->tubes);
-  td_free(a, w->elements, w->cap_elements * sizeof *w->elements);
+  tubedem_i_free(a, w->tubes, w->cap_tubes * sizeof *w->tubes);
+  tubedem_i_free(a, w->elements, w->cap_elements * sizeof *w->elements);
   for (int k = 0; k < 2; k++) {
-    td_free(a, w->seg[k], w->cap_seg * sizeof *w->seg[k]);
-    td_free(a, w->force[k], w->cap_seg * sizeof *w->force[k]);
-    td_free(a, w->jout[k], w->cap_joint * sizeof *w->jout[k]);
-    td_free(a, w->jstate[k], w->cap_state);
-    td_free(a, w->contacts[k], w->cap_contacts[k] * sizeof *w->contacts[k]);
+    tubedem_i_free(a, w->seg[k], w->cap_seg * sizeof *w->seg[k]);
+    tubedem_i_free(a, w->force[k], w->cap_seg * sizeof *w->force[k]);
+    tubedem_i_free(a, w->jout[k], w->cap_joint * sizeof *w->jout[k]);
+    tubedem_i_free(a, w->jstate[k], w->cap_state);
+    tubedem_i_free(a, w->contacts[k], w->cap_contacts[k] * sizeof *w->contacts[k]);
   }
-  td_free(a, w->mass, w->cap_seg * sizeof *w->mass);
-  td_free(a, w->radius, w->cap_seg * sizeof(double));
-  td_free(a, w->kdent, w->cap_seg * sizeof(double));
-  td_free(a, w->cdent, w->cap_seg * sizeof(double));
-  td_free(a, w->gmass, w->cap_seg * sizeof(double));
-  td_free(a, w->seg_tube, w->cap_seg * sizeof(uint32_t));
-  td_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
-  td_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
-  td_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
-  td_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
-  td_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
-  td_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
-  td_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
+  tubedem_i_free(a, w->mass, w->cap_seg * sizeof *w->mass);
+  tubedem_i_free(a, w->radius, w->cap_seg * sizeof(double));
+  tubedem_i_free(a, w->kdent, w->cap_seg * sizeof(double));
+  tubedem_i_free(a, w->cdent, w->cap_seg * sizeof(double));
+  tubedem_i_free(a, w->gmass, w->cap_seg * sizeof(double));
+  tubedem_i_free(a, w->seg_tube, w->cap_seg * sizeof(uint32_t));
+  tubedem_i_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
+  tubedem_i_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
+  tubedem_i_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
+  tubedem_i_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
+  tubedem_i_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
+  tubedem_i_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
+  tubedem_i_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
   tl_free(w);
   tubedem_allocator copy = w->alloc;
-  td_free(&copy, w, sizeof *w);
+  tubedem_i_free(&copy, w, sizeof *w);
 }
 
 const char *tubedem_world_last_error(const tubedem_world *w) { return w ? w->message : ""; }
@@ -339,17 +339,17 @@ static int grow_set(const tubedem_allocator *a, const td_arr *arr, int count, si
     n *= 2;
   void *fresh[16];
   for (int i = 0; i < count; i++) {
-    fresh[i] = td_alloc(a, n * arr[i].elem);
+    fresh[i] = tubedem_i_alloc(a, n * arr[i].elem);
     if (!fresh[i]) {
       for (int k = 0; k < i; k++)
-        td_free(a, fresh[k], n * arr[k].elem);
+        tubedem_i_free(a, fresh[k], n * arr[k].elem);
       return 0;
     }
   }
   for (int i = 0; i < count; i++) {
     if (*arr[i].ptr && *cap)
       memcpy(fresh[i], *arr[i].ptr, *cap * arr[i].elem);
-    td_free(a, *arr[i].ptr, *cap * arr[i].elem);
+    tubedem_i_free(a, *arr[i].ptr, *cap * arr[i].elem);
     *arr[i].ptr = fresh[i];
   }
   *cap = n;
@@ -929,12 +929,12 @@ static int tl_reserve(tubedem_world *w)
   int nt = w->nthreads < 1 ? 1 : w->nthreads;
   if (nt <= w->cap_tl)
     return 1;
-  td_tl *p = td_alloc(&w->alloc, (size_t)nt * sizeof *p);
+  td_tl *p = tubedem_i_alloc(&w->alloc, (size_t)nt * sizeof *p);
   if (!p)
     return 0;
   if (w->tl)
     memcpy(p, w->tl, (size_t)w->cap_tl * sizeof *p);
-  td_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *p);
+  tubedem_i_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *p);
   w->tl = p;
   w->cap_tl = nt;
   return 1;
@@ -1046,10 +1046,10 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
     nb *= 2;
   uint32_t mask = (uint32_t)(nb - 1);
   if (nb > w->cap_buckets) {
-    uint32_t *p = td_alloc(&w->alloc, (nb + 1) * sizeof *p);
+    uint32_t *p = tubedem_i_alloc(&w->alloc, (nb + 1) * sizeof *p);
     if (!p)
       return TUBEDEM_E_NOMEM;
-    td_free(&w->alloc, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
+    tubedem_i_free(&w->alloc, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
     w->bucket_start = p;
     w->cap_buckets = nb;
   }
@@ -1885,13 +1885,13 @@ static void tl_free(tubedem_world *w)
 {
   for (int t = 0; t < w->cap_tl; t++) {
     td_tl *tl = &w->tl[t];
-    td_free(&w->alloc, tl->hits, tl->cap_hits * sizeof *tl->hits);
-    td_free(&w->alloc, tl->pc, tl->cap_pc * sizeof *tl->pc);
-    td_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
-    td_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
-    td_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
+    tubedem_i_free(&w->alloc, tl->hits, tl->cap_hits * sizeof *tl->hits);
+    tubedem_i_free(&w->alloc, tl->pc, tl->cap_pc * sizeof *tl->pc);
+    tubedem_i_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
+    tubedem_i_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
+    tubedem_i_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
   }
-  td_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
+  tubedem_i_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
   w->tl = NULL;
   w->cap_tl = 0;
 }
