@@ -22,14 +22,14 @@ import time
 BUILD = os.environ.get("TUBEDEM_BUILD_DIR", os.path.join(os.path.dirname(__file__), "..", "build"))
 EXE = os.path.join(BUILD, "tubedem")
 
-# (hidden cause, generator seed). Loading only, 8 mm: the effects below show
-# on loading; plastic_hinge needs unloading and is checked by the library's
-# tests (test_model_file_physics) rather than here, to keep the time down.
-# plastic_denting is not in the list: its extra displacement past a yield
-# force is taken for rig_compliance by this diagnosis (docs/diagnose.md,
-# limits), and a test that is known to fail would prove nothing.
-CASES = [("none", 11), ("rig_compliance", 12), ("seating", 13), ("viscoelastic", 14),
-         ("pre_peak_yield", 15)]
+# (hidden cause, generator seed, unloading). Loading only to 8 mm where the
+# effect shows on loading (half the simulation time); plastic_hinge's
+# permanent set shows only on unloading. plastic_denting is not in the list:
+# its extra displacement past a yield force is taken for other causes by
+# this diagnosis (docs/diagnose.md, limits), and a test known to fail would
+# prove nothing.
+CASES = [("none", 11, False), ("rig_compliance", 12, False), ("seating", 13, False),
+         ("viscoelastic", 14, False), ("pre_peak_yield", 15, False), ("plastic_hinge", 17, True)]
 BUDGET = ["--evals", "150", "--locals", "1", "--ext-evals", "60", "--heldout-evals", "30"]
 
 
@@ -37,12 +37,13 @@ def main():
     only = sys.argv[1:]  # optional: a subset of causes, for development
     failures = []
     with tempfile.TemporaryDirectory() as d:
-        for cause, seed in CASES:
+        for cause, seed, unload in CASES:
             if only and cause not in only:
                 continue
             data = os.path.join(d, cause + ".csv")
-            subprocess.run([EXE, "generate", "--cause", cause, "--seed", str(seed), "--no-unload",
-                            "--quiet", "-o", data], check=True, timeout=300)
+            subprocess.run([EXE, "generate", "--cause", cause, "--seed", str(seed), "--quiet",
+                            "-o", data] + ([] if unload else ["--no-unload"]),
+                           check=True, timeout=300)
             report = os.path.join(d, cause + ".json")
             t0 = time.time()
             p = subprocess.run([EXE, "diagnose", data, "--quiet", "--json", report,
