@@ -63,10 +63,10 @@ typedef struct tubedem_bend_def {
    * Referenced, not copied: they must outlive the call. Default NULL. */
   const tubedem_contact_model *support_contact;
   const tubedem_contact_model *plunger_contact;
-  /* 1: unloading ends as soon as the plunger has lost the tube (force <= 0
-   * after the plunger started moving up), before unload_travel is reached;
-   * the rest of the curve would be zeros. 0: unload to unload_travel.
-   * Default 0. */
+  /* 1: unloading ends once the plunger has lost the tube for good: after
+   * 0.1 mm of upward travel without force (a shorter loss of contact, a
+   * bounce, does not end it), before unload_travel is reached; the rest of
+   * the curve would be zeros. 0: unload to unload_travel. Default 0. */
   int unload_stop_at_zero;
   /* Travel, m, >= 0, over which the upward speed rises from 0 to rate after
    * the turn at max_travel. With tube.inertia_scale >> 1 an instant reversal
