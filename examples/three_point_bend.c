@@ -4,7 +4,8 @@
  * configurations, through tubedem_bend_run().
  *
  *   three_point_bend [--config N|LABEL] [--all] [--rate MM_S] [--travel MM]
- *                    [--unload MM] [--pivot centroid|centre] [--out PREFIX] [--quiet]
+ *                    [--unload MM] [--pivot centroid|centre] [--out PREFIX] [--vtk EVERY]
+ *                    [--quiet]
  *
  * Writes PREFIX.csv (the force-deflection curve) and, when gnuplot is
  * installed, PREFIX.png; prints the peak force and the plunger travel at the
@@ -38,6 +39,8 @@ static void usage(FILE *f)
           "  --dt-fraction F   time step as a fraction of the critical one (default 0.5)\n"
           "  --pivot P         centroid (default) or centre: where the flattened springs act\n"
           "  --out PREFIX      output file prefix (default three_point_bend)\n"
+          "  --vtk EVERY       also write PREFIX.pvd and a .vtp frame every EVERY samples\n"
+          "                    (tube centreline, radius, xi, delta, contact forces; ParaView)\n"
           "  --quiet           no progress on stderr\n"
           "  --help            this text\n");
 }
@@ -133,6 +136,26 @@ static void plot(const char *csv, const char *png, const char *label, double pea
     fprintf(stderr, "three_point_bend: gnuplot failed: no plot\n");
 }
 
+typedef struct vtk_out {
+  tubedem_vtk_series *series;
+  int every, count;
+} vtk_out;
+
+static int on_frame(const tubedem_world *world, const tubedem_bend_sample *sample, void *user)
+{
+  (void)sample;
+  vtk_out *v = user;
+  if (v->count++ % v->every != 0)
+    return 0;
+  tubedem_error err;
+  if (tubedem_vtk_series_write(v->series, world, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "three_point_bend: %s\n", err.message);
+    return 1;
+  }
+  return 0;
+}
+
+static vtk_out *opt_vtk = NULL;
 static double opt_friction = 0.4, opt_gamma_t = 200.0, opt_dt_fraction = 0.5, opt_inertia = 1.0;
 
 static int run_one(int config, double rate, double travel, double unload, int pivot, int quiet,
@@ -145,6 +168,10 @@ static int run_one(int config, double rate, double travel, double unload, int pi
   def.gamma_t = opt_gamma_t;
   def.dt_fraction = opt_dt_fraction;
   def.tube.inertia_scale = opt_inertia;
+  if (opt_vtk) {
+    def.frame = on_frame;
+    def.frame_user_data = opt_vtk;
+  }
   def.rate = rate;
   def.max_travel = travel;
   def.unload_travel = unload;
@@ -166,6 +193,7 @@ int main(int argc, char **argv)
   int config = 0, all = 0, quiet = 0, pivot = TUBEDEM_PIVOT_CENTROID;
   double rate = 1.0, travel = 10.0, unload = -1.0;
   const char *out = "three_point_bend";
+  int vtk_every = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -225,6 +253,15 @@ int main(int argc, char **argv)
         return 2;
       }
       i++;
+    } else if (v && !strcmp(a, "--vtk")) {
+      char *end;
+      long k = strtol(v, &end, 10);
+      if (*end || k < 1 || k > 1000000) {
+        fprintf(stderr, "three_point_bend: --vtk '%s': expected a whole number of samples >= 1\n", v);
+        return 2;
+      }
+      vtk_every = (int)k;
+      i++;
     } else if (v && !strcmp(a, "--out")) {
       out = v;
       i++;
@@ -244,6 +281,23 @@ int main(int argc, char **argv)
     return 1;
   }
   int ok = 1;
+  vtk_out vtk = {NULL, vtk_every, 0};
+  if (vtk_every > 0) {
+    if (all) {
+      fprintf(stderr, "three_point_bend: --vtk works with one configuration, not --all\n");
+      free(samples);
+      return 2;
+    }
+    char pvd[1024];
+    snprintf(pvd, sizeof pvd, "%s.pvd", out);
+    tubedem_error err;
+    if (tubedem_vtk_series_open(pvd, &vtk.series, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "three_point_bend: %s\n", err.message);
+      free(samples);
+      return 1;
+    }
+    opt_vtk = &vtk;
+  }
   int first = all ? 0 : config, last = all ? TUBEDEM_BEND_TABLE2_COUNT - 1 : config;
   if (all)
     printf("%-12s %10s %12s %10s %12s\n", "config", "peak_N", "travel_mm", "4Mp/L_N", "max_delta_mm");
@@ -289,6 +343,10 @@ int main(int argc, char **argv)
       printf("wrote %s\n", csv);
     }
     plot(csv, png, label, res.peak_force, res.peak_travel);
+  }
+  if (vtk.series) {
+    printf("wrote %s.pvd with %zu frames\n", out, tubedem_vtk_series_count(vtk.series));
+    tubedem_vtk_series_close(vtk.series);
   }
   free(samples);
   return ok ? 0 : 1;

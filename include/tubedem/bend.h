@@ -28,6 +28,8 @@ extern "C" {
 
 enum { TUBEDEM_BEND_MAX_JOINTS = 64 };
 
+typedef struct tubedem_bend_sample tubedem_bend_sample; /* below */
+
 typedef struct tubedem_bend_def {
   size_t struct_size;    /* sizeof(tubedem_bend_def), set by _init */
   double span;           /* distance between the support axes, m, > 0. Default 0.2 */
@@ -74,6 +76,13 @@ typedef struct tubedem_bend_def {
    * real tube does not show); a ramp of some tenths of a millimetre lets it
    * follow. 0: instant reversal. Default 0. */
   double unload_ramp;
+  /* Called after each recorded sample with the scene's world (read it: the
+   * tube is its only tube, the elements are the two supports then the
+   * plunger; write VTK frames with tubedem/vtk.h, say) and the sample just
+   * recorded. The world must not be changed. Non-zero return stops the run
+   * (TUBEDEM_E_CALLBACK). May be NULL. Default NULL. */
+  int (*frame)(const tubedem_world *world, const tubedem_bend_sample *sample, void *user_data);
+  void *frame_user_data;
 } tubedem_bend_def;
 
 TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size);
@@ -87,14 +96,14 @@ TUBEDEM_API tubedem_status tubedem_bend_def_table2(tubedem_bend_def *def, int in
 TUBEDEM_API const char *tubedem_bend_table2_label(int index);
 enum { TUBEDEM_BEND_TABLE2_COUNT = 10 };
 
-typedef struct tubedem_bend_sample {
+struct tubedem_bend_sample {
   double time;       /* s since first touch */
   double travel;     /* plunger travel, m, positive down */
   double force;      /* plunger force, N, positive pressing on the tube */
   double deflection; /* mid-span drop of the tube's centreline, m */
   double kinetic;    /* kinetic energy of the tube, J */
   double work;       /* plunger work so far, J */
-} tubedem_bend_sample;
+};
 
 typedef struct tubedem_bend_result {
   size_t struct_size;

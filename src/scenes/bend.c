@@ -309,6 +309,10 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       if (count)
         *count = n < cap ? n : cap;
       next_sample += d->sample_travel;
+      if (d->frame && d->frame(sc.world, &sm, d->frame_user_data)) {
+        s = tubedem_error_set(err, TUBEDEM_E_CALLBACK, "bend: stopped by the frame callback");
+        break;
+      }
       if (d->progress && d->progress(path / total, d->progress_user_data)) {
         s = tubedem_error_set(err, TUBEDEM_E_CALLBACK, "bend: stopped by the progress callback");
         break;
