@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/text.h"
 #include "tubedem/measurement.h"
 
 /* ------------------------------------------------------------------------ */
@@ -31,47 +32,6 @@ static char *dup_range(const char *s, size_t n)
 }
 
 static char *dup_str(const char *s) { return dup_range(s, strlen(s)); }
-
-/* A plain decimal number: [+-]digits[.digits][(e|E)[+-]digits], or with
- * digits only after the point. strtod alone would also take "nan", "inf",
- * hexadecimal and locale-dependent forms, which the format forbids. */
-static int parse_number(const char *s, double *out)
-{
-  const char *p = s;
-  if (*p == '+' || *p == '-')
-    p++;
-  int digits = 0;
-  while (isdigit((unsigned char)*p)) {
-    p++;
-    digits++;
-  }
-  if (*p == '.') {
-    p++;
-    while (isdigit((unsigned char)*p)) {
-      p++;
-      digits++;
-    }
-  }
-  if (!digits)
-    return 0;
-  if (*p == 'e' || *p == 'E') {
-    p++;
-    if (*p == '+' || *p == '-')
-      p++;
-    if (!isdigit((unsigned char)*p))
-      return 0;
-    while (isdigit((unsigned char)*p))
-      p++;
-  }
-  if (*p)
-    return 0;
-  errno = 0;
-  double v = strtod(s, NULL);
-  if (!isfinite(v)) /* overflow to infinity: "1e999" */
-    return 0;
-  *out = v;
-  return 1;
-}
 
 static int is_ident_char(int c) { return isalnum(c) || c == '_' || c == '-' || c == '.'; }
 
@@ -95,16 +55,6 @@ static int valid_key(const char *s)
   return 1;
 }
 
-/* Trim spaces and tabs in place; returns the start. */
-static char *trim(char *s)
-{
-  while (*s == ' ' || *s == '\t')
-    s++;
-  size_t n = strlen(s);
-  while (n && (s[n - 1] == ' ' || s[n - 1] == '\t'))
-    s[--n] = '\0';
-  return s;
-}
 
 /* ------------------------------------------------------------------------ */
 /* Object                                                                   */
@@ -511,15 +461,15 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
                    "line, the last too, to end with a newline)");
       break;
     }
-    char *s = trim(buf);
+    char *s = tubedem_i_trim(buf);
     if (*s == '#') {
       /* "# key = value" before the table; any other '#' line is a comment. */
-      char *body = trim(s + 1);
+      char *body = tubedem_i_trim(s + 1);
       char *eq = strchr(body, '=');
       if (!eq)
         continue;
       *eq = '\0';
-      char *key = trim(body), *value = trim(eq + 1);
+      char *key = tubedem_i_trim(body), *value = tubedem_i_trim(eq + 1);
       if (!valid_key(key))
         continue; /* prose that happens to hold '=' */
       if (in_table) {
@@ -554,7 +504,7 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
         st = PERR(p, "key '%s' has an empty value: expected a number", key);
         break;
       }
-      if (!parse_number(value, &v)) {
+      if (!tubedem_i_parse_number(value, &v)) {
         st = PERR(p, "%s = '%.40s': expected a finite decimal number", key, value);
         break;
       }
@@ -608,7 +558,7 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
           fields[i++] = c + 1;
         }
       for (i = 0; i < nf; i++)
-        fields[i] = trim(fields[i]);
+        fields[i] = tubedem_i_trim(fields[i]);
     }
     if (!in_table) {
       /* the column row; every required key must have come by now */
@@ -661,7 +611,7 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
     for (int c = 1; c < C_COUNT; c++) {
       if (col[c] < 0)
         continue;
-      if (!parse_number(fields[col[c]], &v[c])) {
+      if (!tubedem_i_parse_number(fields[col[c]], &v[c])) {
         st = PERR(p, "%s = '%.40s': expected a finite decimal number", col_names[c],
                   fields[col[c]]);
         break;

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "io/text.h"
 #include "tubedem/host.h"
 #include "tubedem/model_file.h"
 
@@ -75,46 +76,7 @@ tubedem_status tubedem_model_check(const tubedem_model *m, tubedem_error *err)
 /* Text                                                                     */
 /* ------------------------------------------------------------------------ */
 
-static char *trim(char *s)
-{
-  while (*s == ' ' || *s == '\t')
-    s++;
-  size_t n = strlen(s);
-  while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r'))
-    s[--n] = '\0';
-  return s;
-}
 
-static int plain_number(const char *s, double *out)
-{
-  const char *p = s;
-  int digits = 0;
-  if (*p == '+' || *p == '-')
-    p++;
-  while (isdigit((unsigned char)*p))
-    p++, digits++;
-  if (*p == '.')
-    for (p++; isdigit((unsigned char)*p); p++)
-      digits++;
-  if (!digits)
-    return 0;
-  if (*p == 'e' || *p == 'E') {
-    p++;
-    if (*p == '+' || *p == '-')
-      p++;
-    if (!isdigit((unsigned char)*p))
-      return 0;
-    while (isdigit((unsigned char)*p))
-      p++;
-  }
-  if (*p)
-    return 0;
-  double v = strtod(s, NULL);
-  if (!isfinite(v))
-    return 0;
-  *out = v;
-  return 1;
-}
 
 static const char *const base_keys[6] = {"kb_N_m",       "p_ov_per_m2", "theta_b_deg",
                                          "b",            "theta_b2_deg", "b2_rad"};
@@ -166,7 +128,7 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
     if (strlen(line) != n)
       return merr(&p, "a NUL byte: expected text");
     if (p.line == 1) {
-      char *t = trim(line);
+      char *t = tubedem_i_trim(line);
       int v = 0;
       char extra;
       if (sscanf(t, "# tubedem-model %d%c", &v, &extra) == 1 && v > TUBEDEM_MODEL_FORMAT_VERSION)
@@ -176,14 +138,14 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
         return merr(&p, "first line '%.60s': expected exactly '# tubedem-model 1'", t);
       continue;
     }
-    char *s = trim(line);
+    char *s = tubedem_i_trim(line);
     if (!*s || *s == '#')
       continue;
     char *eq = strchr(s, '=');
     if (!eq)
       return merr(&p, "'%.60s': expected 'key = value'", s);
     *eq = '\0';
-    char *key = trim(s), *value = trim(eq + 1);
+    char *key = tubedem_i_trim(s), *value = tubedem_i_trim(eq + 1);
     if (!*value)
       return merr(&p, "key '%s' has an empty value: expected a value", key);
     if (!strcmp(key, "law")) {
@@ -203,7 +165,7 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
         char *comma = strchr(save, ',');
         if (comma)
           *comma = '\0';
-        char *id = trim(save);
+        char *id = tubedem_i_trim(save);
         int e = tubedem_extension_find(id);
         if (e < 0)
           return merr(&p, "extension '%s': expected one of rig_compliance, seating, "
@@ -227,7 +189,7 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
     if (bk >= 0) {
       if (seen_base[bk]++)
         return merr(&p, "key '%s' repeats: expected each key once", key);
-      if (!plain_number(value, &v))
+      if (!tubedem_i_parse_number(value, &v))
         return merr(&p, "%s = '%.40s': expected a finite decimal number", key, value);
       vals[bk] = v;
       continue;
@@ -251,7 +213,7 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
       tubedem_extension_param(e, k, &pi);
       if (seen_ext[e][k]++)
         return merr(&p, "key '%s.%s' repeats: expected each key once", key, pk);
-      if (!plain_number(value, &v))
+      if (!tubedem_i_parse_number(value, &v))
         return merr(&p, "%s.%s = '%.40s': expected a finite decimal number", key, pk, value);
       if (!(v * pi.to_si >= pi.lo && v * pi.to_si <= pi.hi))
         return merr(&p, "%s.%s = %s: expected %g ... %g", key, pk, value, pi.lo / pi.to_si,

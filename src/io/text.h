@@ -1,0 +1,15 @@
+/* Internal: the text parsing that the library's file formats share. */
+#ifndef TUBEDEM_IO_TEXT_H
+#define TUBEDEM_IO_TEXT_H
+
+/* A plain decimal number, [+-]digits[.digits][(e|E)[+-]digits], with at
+ * least one digit in the mantissa, finite, and nothing after it: 1 and *out
+ * set, or 0 and *out untouched. strtod alone would also take "nan", "inf",
+ * hexadecimal and locale-dependent forms, which the formats forbid. */
+int tubedem_i_parse_number(const char *s, double *out);
+
+/* Trim spaces, tabs and a trailing carriage return in place; returns the
+ * first character kept. */
+char *tubedem_i_trim(char *s);
+
+#endif
