@@ -73,6 +73,10 @@ double fit_residuals_profiled(fit_data *fd, tubedem_model *model, const int *mas
  * differences of each test's force, pooled by the median over tests. */
 double fit_estimate_noise(const tubedem_measurement *m);
 
+/* y at q on a branch with non-decreasing x (n >= 1), by linear
+ * interpolation, clamped at the ends. */
+double fit_interp(const double *x, const double *y, size_t n, double q);
+
 /* The baseline's six free parameters and an extension's, with bounds. */
 int fit_params_baseline(const fit_data *fd, fit_param *p);
 /* kb of the beam estimate 2 E I / (N r^2 S) of a bend def, N/m. */

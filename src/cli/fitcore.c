@@ -127,7 +127,7 @@ void fit_data_free(fit_data *fd)
 }
 
 /* y at q on a branch with non-decreasing x (n >= 1), clamped at the ends. */
-static double interp(const double *x, const double *y, size_t n, double q)
+double fit_interp(const double *x, const double *y, size_t n, double q)
 {
   if (q <= x[0])
     return y[0];
@@ -205,7 +205,7 @@ static void predict_from_run(const raw_run *r, const tubedem_model *model, const
     ly[nl++] = r->force[j];
   }
   for (size_t k = 0; k <= ft->i_turn && k < t->n; k++)
-    pred[k] = interp(lx, ly, nl, t->displacement[k]);
+    pred[k] = fit_interp(lx, ly, nl, t->displacement[k]);
   if (ft->i_turn + 1 >= t->n)
     return;
   run = INFINITY;
@@ -223,7 +223,7 @@ static void predict_from_run(const raw_run *r, const tubedem_model *model, const
     uy[b] = ty;
   }
   for (size_t k = ft->i_turn + 1; k < t->n; k++)
-    pred[k] = t->displacement[k] < lowest ? end_force : interp(ux, uy, nu, t->displacement[k]);
+    pred[k] = t->displacement[k] < lowest ? end_force : fit_interp(ux, uy, nu, t->displacement[k]);
 }
 
 int fit_predict_test(const fit_data *fd, size_t i, const tubedem_model *model, double *pred,

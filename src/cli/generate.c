@@ -98,23 +98,6 @@ static double gauss(void)
   return sqrt(-2.0 * log(u[0])) * cos(2.0 * 3.14159265358979323846 * u[1]);
 }
 
-static double interp_branch(const double *x, const double *y, size_t n, double q)
-{
-  if (q <= x[0])
-    return y[0];
-  if (q >= x[n - 1])
-    return y[n - 1];
-  size_t lo = 0, hi = n - 1;
-  while (hi - lo > 1) {
-    size_t mid = (lo + hi) / 2;
-    if (x[mid] <= q)
-      lo = mid;
-    else
-      hi = mid;
-  }
-  double w = x[hi] > x[lo] ? (q - x[lo]) / (x[hi] - x[lo]) : 0;
-  return y[lo] + w * (y[hi] - y[lo]);
-}
 
 int cmd_generate(int argc, char **argv)
 {
@@ -247,7 +230,7 @@ int cmd_generate(int argc, char **argv)
       for (double q = 0; q <= dtop + 1e-12 && nm < nmax; q += h) {
         mt[nm] = path / rate;
         md[nm] = q;
-        mf[nm++] = interp_branch(bx, by, nl, q);
+        mf[nm++] = fit_interp(bx, by, nl, q);
         path += h;
       }
       if (unload) {
@@ -269,7 +252,7 @@ int cmd_generate(int argc, char **argv)
         for (; q >= qend - 1e-12 && nm < nmax; q -= h) {
           mt[nm] = path / rate;
           md[nm] = q;
-          mf[nm++] = q < lowest ? 0.0 : interp_branch(bx, by, nu, q);
+          mf[nm++] = q < lowest ? 0.0 : fit_interp(bx, by, nu, q);
           path += h;
         }
       }
