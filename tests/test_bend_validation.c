@@ -241,17 +241,7 @@ static void test_energy_conservation(void **st)
      * 1.21 deg, so that the swing (whose waves may bend one joint more than
      * the arc did) stays elastic; checked at the end */
     tubedem_body_state s[7];
-    double S = td.length / 7, angle = 6 * 0.02, x = 0, z = 0;
-    for (int i = 0; i < 7; i++) {
-      double a = -0.5 * angle + angle * i / 6.0;
-      double h = 0.5 * (0.5 * TH_PI - a);
-      memset(&s[i], 0, sizeof s[i]);
-      th_q_set(s[i].rot, cos(h), 0, sin(h), 0);
-      s[i].pos[0] = x + 0.5 * S * cos(a);
-      s[i].pos[2] = z + 0.5 * S * sin(a);
-      x += S * cos(a);
-      z += S * sin(a);
-    }
+    th_arc_states(s, 7, td.length / 7, 0.02);
     TH_ASSERT_OK(tubedem_tube_set_segments(w, id, s, 7));
     double crit;
     TH_ASSERT_OK(tubedem_world_critical_dt(w, &crit));

@@ -495,4 +495,24 @@ static inline tubedem_joint_output th_eval1(const tubedem_joint_law *law, const 
   return out;
 }
 
+/*
+ * A tube of n segments of length S bent into a circular arc in the x-z
+ * plane: segment i tilted by (i - (n - 1)/2) step about y, so consecutive
+ * segments meet at their disks with a relative angle `step`; at rest.
+ */
+static inline void th_arc_states(tubedem_body_state *s, int n, double S, double step)
+{
+  double x = 0, z = 0;
+  for (int i = 0; i < n; i++) {
+    double a = (i - 0.5 * (n - 1)) * step;
+    double h = 0.5 * (0.5 * TH_PI - a); /* body z along (cos a, 0, sin a) */
+    memset(&s[i], 0, sizeof s[i]);
+    th_q_set(s[i].rot, cos(h), 0, sin(h), 0);
+    s[i].pos[0] = x + 0.5 * S * cos(a);
+    s[i].pos[2] = z + 0.5 * S * sin(a);
+    x += S * cos(a);
+    z += S * sin(a);
+  }
+}
+
 #endif /* TUBEDEM_TEST_HELPERS_H */

@@ -126,17 +126,7 @@ static void bend_tube(tubedem_world *w, tubedem_tube_id id, double angle)
   TH_ASSERT_OK(tubedem_tube_get_info(w, id, &info));
   tubedem_body_state s[64];
   int n = info.n_segments;
-  double S = info.segment_length, x = 0, z = 0;
-  for (int i = 0; i < n; i++) {
-    double a = -0.5 * angle + angle * (i + 0.5) / n;
-    double h = 0.5 * (0.5 * TH_PI - a);
-    memset(&s[i], 0, sizeof s[i]);
-    th_q_set(s[i].rot, cos(h), 0, sin(h), 0);
-    s[i].pos[0] = x + 0.5 * S * cos(a);
-    s[i].pos[2] = z + 0.5 * S * sin(a);
-    x += S * cos(a);
-    z += S * sin(a);
-  }
+  th_arc_states(s, n, info.segment_length, angle / n);
   TH_ASSERT_OK(tubedem_tube_set_segments(w, id, s, (size_t)n));
 }
 
