@@ -127,7 +127,7 @@ static void plot(const char *csv, const char *png, const char *label, double pea
           "set datafile separator ','\n"
           "set title 'Three-point bend, %s (tubedem)'\n"
           "set xlabel 'plunger travel (mm)'\nset ylabel 'plunger force (N)'\n"
-          "set grid\nset key bottom right\n"
+          "set grid\nset key top left\n"
           "set label 1 sprintf('peak %%.1f N at %%.2f mm', %g, %g) at %g, %g offset 1,1\n"
           "plot '%s' skip 2 using 1:2 with lines lw 2 title 'simulation', "
           "'-' using 1:2 with points pt 7 ps 1.5 title 'peak'\n%g,%g\ne\n",
