@@ -242,6 +242,10 @@ TUBEDEM_API tubedem_status tubedem_world_add_element(tubedem_world *world,
                                                      const tubedem_element_def *def,
                                                      tubedem_element_id *id);
 TUBEDEM_API tubedem_status tubedem_world_remove_element(tubedem_world *world, tubedem_element_id id);
+/* Prescribe an element's velocity and angular velocity (NULL: zero). It acts
+ * from the next step on; the forces of the last step are kept for that step's
+ * first half kick (a velocity-dependent contact force sees the new velocity at
+ * the step's force evaluation). */
 TUBEDEM_API tubedem_status tubedem_element_set_velocity(tubedem_world *world, tubedem_element_id id,
                                                         const double velocity[3],
                                                         const double omega[3]);

@@ -763,7 +763,10 @@ tubedem_status tubedem_element_set_velocity(tubedem_world *w, tubedem_element_id
     return world_from_err(w, &err);
   v3_copy(e->state[0].vel, velocity);
   v3_copy(e->state[0].omega, omega);
-  w->dirty = 1;
+  /* Not dirty: the forces stored from the last step stand for the first half
+   * kick of the next one (the new velocity acts from that step on, like any
+   * prescription that changes between steps). Recomputing them would double
+   * the cost of every step of a ramped plunger. */
   return TUBEDEM_OK;
 }
 
