@@ -386,12 +386,11 @@ static tubedem_status perr(parser *p, const char *fmt, ...) TUBEDEM_PRINTF(2, 3)
 
 static tubedem_status perr(parser *p, const char *fmt, ...)
 {
-  char what[TUBEDEM_ERROR_MESSAGE_SIZE];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(what, sizeof what, fmt, ap);
+  tubedem_status s = tubedem_i_line_error(p->err, p->name, p->line, fmt, ap);
   va_end(ap);
-  return tubedem_error_set(p->err, TUBEDEM_E_PARSE, "%s:%d: %s", p->name, p->line, what);
+  return s;
 }
 
 /* Close the test being read: copy its samples into the object. */

@@ -90,12 +90,11 @@ typedef struct mparse {
 static tubedem_status merr(mparse *p, const char *fmt, ...) TUBEDEM_PRINTF(2, 3);
 static tubedem_status merr(mparse *p, const char *fmt, ...)
 {
-  char what[TUBEDEM_ERROR_MESSAGE_SIZE];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(what, sizeof what, fmt, ap);
+  tubedem_status s = tubedem_i_line_error(p->err, p->name, p->line, fmt, ap);
   va_end(ap);
-  return tubedem_error_set(p->err, TUBEDEM_E_PARSE, "%s:%d: %s", p->name, p->line, what);
+  return s;
 }
 
 tubedem_status tubedem_model_parse(const char *text, size_t len, const char *name,

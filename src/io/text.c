@@ -1,5 +1,6 @@
 /* Text parsing shared by the measurement and model file formats. */
 #include <ctype.h>
+#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -45,4 +46,12 @@ char *tubedem_i_trim(char *s)
   while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r'))
     s[--n] = '\0';
   return s;
+}
+
+tubedem_status tubedem_i_line_error(tubedem_error *err, const char *name, int line, const char *fmt,
+                                    va_list ap)
+{
+  char what[TUBEDEM_ERROR_MESSAGE_SIZE];
+  vsnprintf(what, sizeof what, fmt, ap);
+  return tubedem_error_set(err, TUBEDEM_E_PARSE, "%s:%d: %s", name, line, what);
 }

@@ -12,4 +12,13 @@ int tubedem_i_parse_number(const char *s, double *out);
  * first character kept. */
 char *tubedem_i_trim(char *s);
 
+#include <stdarg.h>
+
+#include "tubedem/base.h"
+
+/* TUBEDEM_E_PARSE with the message "NAME:LINE: <fmt formatted>", the form
+ * every file error of the library takes. */
+tubedem_status tubedem_i_line_error(tubedem_error *err, const char *name, int line, const char *fmt,
+                                    va_list ap);
+
 #endif
