@@ -164,6 +164,19 @@ foreach(_t tubedem_shared tubedem_static)
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${_t} PRIVATE -fno-semantic-interposition)
   endif()
+  # No auto-vectorisation in the library: the kernels write a body's or a
+  # joint's fields one double at a time and read them back soon after, and
+  # the vectoriser turns those reads into 16-byte loads that straddle two
+  # 8-byte stores, which no x86 core forwards from the store buffer (a stall
+  # of a dozen cycles each). Measured with bench/ on gcc 12: the bending
+  # test's step 19% and the bulk pile's 15% faster without it. Results are
+  # bit-identical either way (the vectoriser never reassociates without
+  # -ffast-math).
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${_t} PRIVATE -fno-tree-vectorize)
+  elseif(CMAKE_C_COMPILER_ID MATCHES "Clang")
+    target_compile_options(${_t} PRIVATE -fno-vectorize -fno-slp-vectorize)
+  endif()
   if(TUBEDEM_OPENMP_USED)
     target_link_libraries(${_t} PRIVATE OpenMP::OpenMP_C)
   endif()
