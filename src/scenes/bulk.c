@@ -203,6 +203,33 @@ static tubedem_status add_plane(tubedem_bulk *b, const double pos[3], const doub
   return tubedem_world_add_element(b->world, &ed, id);
 }
 
+/* A tube drawn by place_tubes(), before it goes into the world. */
+typedef struct td_placed {
+  tubedem_tube_def def;
+  uint64_t key; /* Morton code of the centre's (x, y) cell */
+  double z;
+  size_t index; /* draw order: the last tie-break, so the sort is total */
+} td_placed;
+
+/* Interleave the bits of x and y (x in the even bits). */
+static uint64_t morton2(uint32_t x, uint32_t y)
+{
+  uint64_t k = 0;
+  for (int i = 0; i < 32; i++)
+    k |= (uint64_t)((x >> i) & 1u) << (2 * i) | (uint64_t)((y >> i) & 1u) << (2 * i + 1);
+  return k;
+}
+
+static int placed_cmp(const void *pa, const void *pb)
+{
+  const td_placed *a = pa, *b = pb;
+  if (a->key != b->key)
+    return a->key < b->key ? -1 : 1;
+  if (a->z != b->z)
+    return a->z < b->z ? -1 : 1;
+  return a->index < b->index ? -1 : (a->index > b->index);
+}
+
 /* Place the tubes: layers of slots, each slot a rectangle that holds one
  * tube's footprint whatever its draw, so that no two capsules can meet. */
 static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
@@ -219,8 +246,14 @@ static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
                              slot_len, pitch);
   size_t per_layer = n_rows * n_slots;
   size_t *order = tubedem_i_alloc(&b->alloc, per_layer * sizeof *order);
-  if (!order)
+  td_placed *all = tubedem_i_alloc(&b->alloc, (size_t)d->n_tubes * sizeof *all);
+  if (!order || !all) {
+    tubedem_i_free(&b->alloc, order, per_layer * sizeof *order);
+    tubedem_i_free(&b->alloc, all, (size_t)d->n_tubes * sizeof *all);
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "bulk: out of memory");
+  }
+  /* curve cells of half a tube length */
+  const double cell = 0.25 * (d->length_min + d->length_max);
   /* slots centred in the box */
   const double x0 = 0.5 * (side - (double)n_slots * slot_len);
   const double y0 = 0.5 * (side - (double)n_rows * pitch);
@@ -288,20 +321,35 @@ static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
       c[2] = z;
       for (int i = 0; i < 3; i++)
         td.origin[i] = c[i] - 0.5 * L * td.axis[i];
-      s = tubedem_world_add_tube(b->world, &td, NULL);
-      if (s != TUBEDEM_OK) {
-        s = world_fail(b->world, s, err, "adding a tube");
-        break;
-      }
+      td_placed *pl = &all[placed];
+      pl->def = td;
+      pl->key = morton2((uint32_t)floor(c[0] / cell), (uint32_t)floor(c[1] / cell));
+      pl->z = z;
+      pl->index = placed;
       if (z + rad > top)
         top = z + rad;
-      tubedem_tube_info ti;
-      tubedem_tube_derive(&td, &ti, NULL);
-      b->total_mass += ti.gravity_mass * ti.n_segments;
     }
     layer++;
   }
   tubedem_i_free(&b->alloc, order, per_layer * sizeof *order);
+  /* Into the world in space-filling-curve order of the tubes' centres
+   * (then by height), not in the order drawn: tubes that will touch get
+   * nearby segment indices, so a step's contacts read nearby memory. At
+   * N = 10^4 the drawn order (slots shuffled within a layer) spreads a
+   * contact's two segments over tens of MB. The scene is the same either
+   * way; only the numbering changes. */
+  qsort(all, placed, sizeof *all, placed_cmp);
+  for (size_t k = 0; k < placed && s == TUBEDEM_OK; k++) {
+    s = tubedem_world_add_tube(b->world, &all[k].def, NULL);
+    if (s != TUBEDEM_OK) {
+      s = world_fail(b->world, s, err, "adding a tube");
+      break;
+    }
+    tubedem_tube_info ti;
+    tubedem_tube_derive(&all[k].def, &ti, NULL);
+    b->total_mass += ti.gravity_mass * ti.n_segments;
+  }
+  tubedem_i_free(&b->alloc, all, (size_t)d->n_tubes * sizeof *all);
   b->layers = layer;
   b->initial_top = top;
   return s;

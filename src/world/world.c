@@ -42,6 +42,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "world/body_kernels.h"
 #include "tubedem/world.h"
 
 typedef struct td_tube {
@@ -64,6 +65,17 @@ typedef struct td_element {
 typedef struct td_pair {
   uint32_t a, b; /* segment indices, a < b */
 } td_pair;
+
+/* A segment as the broad phase scans it: what the bounding-sphere test
+ * needs, copied in bucket order so that a bucket's segments sit together in
+ * memory instead of scattered over the segment arrays. */
+typedef struct td_item {
+  double pos[3];
+  double reach;    /* bounding radius */
+  int32_t cell[3];
+  uint32_t seg;
+  uint32_t tube;
+} td_item;
 
 typedef struct td_contact {
   tubedem_contact_record rec;
@@ -93,6 +105,7 @@ struct tubedem_world {
   tubedem_body_state *seg[2];
   tubedem_body_force *force[2];
   tubedem_body_mass *mass;
+  td_body_inv *minv; /* mass prepared for the integrator (body_kernels.h) */
   double *radius, *kdent, *cdent, *gmass;
   uint32_t *seg_tube; /* tube slot of each segment */
 
@@ -109,9 +122,14 @@ struct tubedem_world {
   /* broad phase scratch */
   td_pair *pairs;
   size_t n_pairs, cap_pairs;
-  uint32_t *bucket_start, *bucket_items;
+  uint32_t *bucket_start;
+  td_item *bucket_items;
   int32_t *cell; /* 3 per segment */
   size_t cap_buckets, cap_items;
+  /* a dense grid over the cells the segments occupy (1 cell of padding all
+   * round) when it is small enough, else hashed buckets (dense_n[0] == 0) */
+  int32_t dense_lo[3];
+  uint32_t dense_n[3];
 
   int dirty;      /* the stored forces are not those of the committed state */
   double crit_dt; /* cached; NAN when stale */
@@ -280,6 +298,7 @@ void tubedem_world_destroy(tubedem_world *w)
     tubedem_i_free(a, w->contacts[k], w->cap_contacts[k] * sizeof *w->contacts[k]);
   }
   tubedem_i_free(a, w->mass, w->cap_seg * sizeof *w->mass);
+  tubedem_i_free(a, w->minv, w->cap_seg * sizeof *w->minv);
   tubedem_i_free(a, w->radius, w->cap_seg * sizeof(double));
   tubedem_i_free(a, w->kdent, w->cap_seg * sizeof(double));
   tubedem_i_free(a, w->cdent, w->cap_seg * sizeof(double));
@@ -288,7 +307,7 @@ void tubedem_world_destroy(tubedem_world *w)
   tubedem_i_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
   tubedem_i_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
   tubedem_i_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
-  tubedem_i_free(a, w->bucket_items, w->cap_items * sizeof(uint32_t));
+  tubedem_i_free(a, w->bucket_items, w->cap_items * sizeof *w->bucket_items);
   tubedem_i_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
   tubedem_i_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
   tubedem_i_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
@@ -366,14 +385,14 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->kdent, sizeof(double)},         {(void **)&w->cdent, sizeof(double)},
       {(void **)&w->gmass, sizeof(double)},         {(void **)&w->seg_tube, sizeof(uint32_t)},
       {(void **)&w->cell, 3 * sizeof(int32_t)},     {(void **)&w->ref, 6 * sizeof(double)},
-      {(void **)&w->ends, 6 * sizeof(double)},
+      {(void **)&w->ends, 6 * sizeof(double)},      {(void **)&w->minv, sizeof *w->minv},
   };
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
       {(void **)&w->jout[1], sizeof *w->jout[1]},
   };
   const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
-  return grow_set(&w->alloc, segs, 13, &w->cap_seg, w->n_seg + ns, 64) &&
+  return grow_set(&w->alloc, segs, 14, &w->cap_seg, w->n_seg + ns, 64) &&
          grow_set(&w->alloc, joints, 2, &w->cap_joint, w->n_joint + nj, 64) &&
          grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
 }
@@ -447,9 +466,12 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
   t->state_size = ss;
   tubedem_tube_initial_states(def, &w->seg[0][t->seg0], ns);
   tubedem_body_mass bm = {info.segment_mass, info.inertia_axial, info.inertia_transverse};
+  td_body_inv bi;
+  td_body_prepare(&bm, &bi);
   for (size_t i = 0; i < ns; i++) {
     size_t k = t->seg0 + i;
     w->mass[k] = bm;
+    w->minv[k] = bi;
     w->radius[k] = info.outer_radius;
     w->kdent[k] = info.k_radial;
     w->cdent[k] = info.c_radial;
@@ -490,6 +512,7 @@ tubedem_status tubedem_world_remove_tube(tubedem_world *w, tubedem_tube_id id)
   memmove(&w->seg[0][s0], &w->seg[0][s0 + ns], tail_s * sizeof w->seg[0][0]);
   memmove(&w->force[0][s0], &w->force[0][s0 + ns], tail_s * sizeof w->force[0][0]);
   memmove(&w->mass[s0], &w->mass[s0 + ns], tail_s * sizeof w->mass[0]);
+  memmove(&w->minv[s0], &w->minv[s0 + ns], tail_s * sizeof w->minv[0]);
   memmove(&w->radius[s0], &w->radius[s0 + ns], tail_s * sizeof(double));
   memmove(&w->kdent[s0], &w->kdent[s0 + ns], tail_s * sizeof(double));
   memmove(&w->cdent[s0], &w->cdent[s0 + ns], tail_s * sizeof(double));
@@ -912,13 +935,6 @@ static int tl_grow(tubedem_world *w, void **p, size_t *cap, size_t need, size_t 
   return ok;
 }
 
-static void axis_of(const double *q, double *n)
-{
-  double w = q[0], x = q[1], y = q[2], z = q[3];
-  n[0] = 2 * (x * z + w * y);
-  n[1] = 2 * (y * z - w * x);
-  n[2] = 1 - 2 * (x * x + y * y);
-}
 
 static uint32_t cell_hash(int32_t x, int32_t y, int32_t z, uint32_t mask)
 {
@@ -948,53 +964,87 @@ static double bounding_radius(const tubedem_world *w, size_t i)
   return 0.5 * w->tubes[w->seg_tube[i]].info.segment_length + w->radius[i];
 }
 
+/* Bucket of a cell: its index in the dense grid, or its hash. */
+static uint32_t cell_bucket(const tubedem_world *w, int32_t x, int32_t y, int32_t z)
+{
+  if (w->dense_n[0] == 0)
+    return cell_hash(x, y, z, (uint32_t)(w->n_buckets - 1));
+  return (uint32_t)(x - w->dense_lo[0]) +
+         w->dense_n[0] * ((uint32_t)(y - w->dense_lo[1]) + w->dense_n[1] * (uint32_t)(z - w->dense_lo[2]));
+}
+
+/* Candidate k of bucket scans for segment i: appended to tl->cand when it is
+ * a later segment, not a joined neighbour, within reach. 0 on no memory. */
+static inline int consider(tubedem_world *w, td_tl *tl, size_t *nc, const td_item *it, size_t i,
+                           uint32_t ti, const double *pi, double ri, double reach_pad)
+{
+  uint32_t j = it->seg;
+  if (j <= i)
+    return 1;
+  if (it->tube == ti && (!w->def.self_contact || j - i <= 1))
+    return 1; /* neighbours are joined, not in contact */
+  double d[3];
+  v3_sub(d, it->pos, pi);
+  double reach = ri + it->reach + reach_pad;
+  if (v3_dot(d, d) > reach * reach)
+    return 1;
+  if (!tl_grow(w, (void **)&tl->cand, &tl->cap_cand, *nc + 1, sizeof *tl->cand))
+    return 0;
+  tl->cand[(*nc)++] = j;
+  return 1;
+}
+
 /*
  * Pair list build, thread t's share of segments i: every j > i whose
  * capsule comes within skin + contact_margin of i's (after the
- * bounding-sphere test against the hashed grid), sorted by j, so that the
- * concatenation over threads is sorted by (i, j).
+ * bounding-sphere test against the grid's 27 neighbour cells), sorted by j,
+ * so that the concatenation over threads is sorted by (i, j). In a dense
+ * grid the three cells along x of each (y, z) row are consecutive buckets:
+ * nine contiguous runs of items.
  */
 static void build_pairs_part(tubedem_world *w, int t, int nt)
 {
   td_tl *tl = &w->tl[t];
   tl->n_pairs = 0;
   const tubedem_body_state *seg = w->seg[1];
-  const uint32_t *start = w->bucket_start, *items = w->bucket_items;
-  const uint32_t mask = (uint32_t)(w->n_buckets - 1);
+  const uint32_t *start = w->bucket_start;
+  const td_item *items = w->bucket_items;
+  const int dense = w->dense_n[0] != 0;
   const double reach_pad = w->def.contact_margin + w->skin;
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   for (size_t i = lo; i < hi && tl->status == TUBEDEM_OK; i++) {
     const int32_t *ci = &w->cell[3 * i];
     uint32_t ti = w->seg_tube[i];
+    const double *pi = seg[i].pos;
     double ri = bounding_radius(w, i);
     size_t nc = 0;
-    for (int dx = -1; dx <= 1; dx++)
-      for (int dy = -1; dy <= 1; dy++)
-        for (int dz = -1; dz <= 1; dz++) {
-          int32_t cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
-          uint32_t b = cell_hash(cx, cy, cz, mask);
-          for (uint32_t k = start[b]; k < start[b + 1]; k++) {
-            uint32_t j = items[k];
-            if (j <= i)
-              continue;
-            const int32_t *cj = &w->cell[3 * j];
-            if (cj[0] != cx || cj[1] != cy || cj[2] != cz)
-              continue; /* another cell sharing the bucket */
-            if (w->seg_tube[j] == ti && (!w->def.self_contact || j - i <= 1))
-              continue; /* neighbours are joined, not in contact */
-            double d[3];
-            v3_sub(d, seg[j].pos, seg[i].pos);
-            double reach = ri + bounding_radius(w, j) + reach_pad;
-            if (v3_dot(d, d) > reach * reach)
-              continue;
-            if (!tl_grow(w, (void **)&tl->cand, &tl->cap_cand, nc + 1, sizeof *tl->cand)) {
+    for (int dz = -1; dz <= 1; dz++)
+      for (int dy = -1; dy <= 1; dy++) {
+        int32_t cy = ci[1] + dy, cz = ci[2] + dz;
+        if (dense) {
+          uint32_t b = cell_bucket(w, ci[0] - 1, cy, cz);
+          for (uint32_t k = start[b]; k < start[b + 3]; k++)
+            if (!consider(w, tl, &nc, &items[k], i, ti, pi, ri, reach_pad)) {
               tl->status = TUBEDEM_E_NOMEM;
               return;
             }
-            tl->cand[nc++] = j;
+          continue;
+        }
+        for (int dx = -1; dx <= 1; dx++) {
+          int32_t cx = ci[0] + dx;
+          uint32_t b = cell_bucket(w, cx, cy, cz);
+          for (uint32_t k = start[b]; k < start[b + 1]; k++) {
+            const td_item *it = &items[k];
+            if (it->cell[0] != cx || it->cell[1] != cy || it->cell[2] != cz)
+              continue; /* another cell sharing the bucket */
+            if (!consider(w, tl, &nc, it, i, ti, pi, ri, reach_pad)) {
+              tl->status = TUBEDEM_E_NOMEM;
+              return;
+            }
           }
         }
+      }
     /* a few dozen candidates: insertion sort */
     for (size_t a = 1; a < nc; a++) {
       uint32_t v = tl->cand[a];
@@ -1044,40 +1094,68 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
   }
   w->skin = w->def.contact_skin > 0 ? w->def.contact_skin : 0.25 * rmin;
   double h = 2.0 * rmax + w->def.contact_margin + w->skin;
-  size_t nb = 1;
-  while (nb < 2 * n)
-    nb *= 2;
-  uint32_t mask = (uint32_t)(nb - 1);
-  if (nb > w->cap_buckets) {
-    uint32_t *p = tubedem_i_alloc(&w->alloc, (nb + 1) * sizeof *p);
+  double inv = 1.0 / h;
+  int32_t clo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, chi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
+  for (size_t i = 0; i < n; i++)
+    for (int k = 0; k < 3; k++) {
+      double c = floor(seg[i].pos[k] * inv);
+      if (c > 1e9) c = 1e9;
+      if (!(c >= -1e9)) c = -1e9; /* NaN too: the step fails later, cleanly */
+      int32_t ic = (int32_t)c;
+      w->cell[3 * i + k] = ic;
+      if (ic < clo[k]) clo[k] = ic;
+      if (ic > chi[k]) chi[k] = ic;
+    }
+  /* Dense when the padded box of occupied cells has at most 4 cells per
+   * segment (a pile, a bale: most scenes); hashed otherwise (a few tubes
+   * flying apart), so memory stays O(N) either way. */
+  double cells = 1.0;
+  for (int k = 0; k < 3; k++)
+    cells *= (double)chi[k] - (double)clo[k] + 3.0;
+  size_t nb;
+  if (cells <= 4.0 * (double)n + 64.0) {
+    for (int k = 0; k < 3; k++) {
+      w->dense_lo[k] = clo[k] - 1;
+      w->dense_n[k] = (uint32_t)(chi[k] - clo[k] + 3);
+    }
+    nb = (size_t)cells;
+  } else {
+    w->dense_n[0] = w->dense_n[1] = w->dense_n[2] = 0;
+    nb = 1;
+    while (nb < 2 * n)
+      nb *= 2;
+  }
+  /* +2: a dense row scan reads start[b + 3] for the last x cell */
+  if (nb + 2 > w->cap_buckets) {
+    uint32_t *p = tubedem_i_alloc(&w->alloc, (nb + 3) * sizeof *p);
     if (!p)
       return TUBEDEM_E_NOMEM;
     tubedem_i_free(&w->alloc, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
     w->bucket_start = p;
-    w->cap_buckets = nb;
+    w->cap_buckets = nb + 2;
   }
-  if (!grow(&w->alloc, (void **)&w->bucket_items, &w->cap_items, n, sizeof(uint32_t)))
+  if (!grow(&w->alloc, (void **)&w->bucket_items, &w->cap_items, n, sizeof *w->bucket_items))
     return TUBEDEM_E_NOMEM;
   w->n_buckets = nb;
-  uint32_t *start = w->bucket_start, *items = w->bucket_items;
-  memset(start, 0, (nb + 1) * sizeof *start);
-  double inv = 1.0 / h;
-  for (size_t i = 0; i < n; i++) {
-    for (int k = 0; k < 3; k++) {
-      double c = floor(seg[i].pos[k] * inv);
-      if (c > 1e9) c = 1e9;
-      if (c < -1e9) c = -1e9;
-      w->cell[3 * i + k] = (int32_t)c;
-    }
-    start[cell_hash(w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2], mask) + 1]++;
-  }
-  for (size_t b = 0; b < nb; b++)
+  uint32_t *start = w->bucket_start;
+  td_item *items = w->bucket_items;
+  memset(start, 0, (nb + 3) * sizeof *start);
+  for (size_t i = 0; i < n; i++)
+    start[cell_bucket(w, w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2]) + 1]++;
+  for (size_t b = 0; b < nb + 2; b++)
     start[b + 1] += start[b];
   for (size_t i = 0; i < n; i++) {
-    uint32_t b = cell_hash(w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2], mask);
-    items[start[b]++] = (uint32_t)i;
+    uint32_t b = cell_bucket(w, w->cell[3 * i], w->cell[3 * i + 1], w->cell[3 * i + 2]);
+    td_item *it = &items[start[b]++];
+    v3_copy(it->pos, seg[i].pos);
+    it->reach = bounding_radius(w, i);
+    it->cell[0] = w->cell[3 * i];
+    it->cell[1] = w->cell[3 * i + 1];
+    it->cell[2] = w->cell[3 * i + 2];
+    it->seg = (uint32_t)i;
+    it->tube = w->seg_tube[i];
   }
-  for (size_t b = nb; b > 0; b--)
+  for (size_t b = nb + 2; b > 0; b--)
     start[b] = start[b - 1];
   start[0] = 0;
 
@@ -1103,7 +1181,7 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
   /* where every segment was, to tell when the list may miss a contact */
   for (size_t i = 0; i < n; i++) {
     v3_copy(&w->ref[6 * i], seg[i].pos);
-    axis_of(seg[i].rot, &w->ref[6 * i + 3]);
+    td_axis_of(seg[i].rot, &w->ref[6 * i + 3]);
   }
   w->pairs_valid = 1;
   w->n_builds++;
@@ -1118,7 +1196,7 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
 static double moved_measure(const tubedem_world *w, size_t i, const tubedem_body_state *s)
 {
   double n[3], dp[3], dn[3];
-  axis_of(s->rot, n);
+  td_axis_of(s->rot, n);
   v3_sub(dp, s->pos, &w->ref[6 * i]);
   v3_sub(dn, n, &w->ref[6 * i + 3]);
   double hs = 0.5 * w->tubes[w->seg_tube[i]].info.segment_length;
@@ -1141,7 +1219,7 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
   switch (el->def.kind) {
   case TUBEDEM_ELEMENT_PLANE: {
     double n[3];
-    axis_of(es->rot, n);
+    td_axis_of(es->rot, n);
     return tubedem_geometry_plane_capsule(es->pos, n, p0, p1, r, margin, g);
   }
   case TUBEDEM_ELEMENT_CYLINDER: {
@@ -1186,7 +1264,7 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
        * segments, its axis one or two). The slack keeps round-off from ever
        * skipping a call that would have found a contact. */
       double n[3], perp[3];
-      axis_of(es->rot, n);
+      td_axis_of(es->rot, n);
       double along = v3_dot(dc, n), hl = el->def.half_length;
       along = along < -hl ? -hl : (along > hl ? hl : along);
       for (int i = 0; i < 3; i++)
@@ -1392,7 +1470,7 @@ static tubedem_status compute_forces(tubedem_world *w, double moved)
     else if (el->def.kind == TUBEDEM_ELEMENT_BOX)
       ec[3] = v3_norm(el->def.half_extents);
     else
-      axis_of(el->state[1].rot, ec);
+      td_axis_of(el->state[1].rot, ec);
   }
   int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
   w->rebuild_now = tube_contacts && pairs_stale(w, moved);
@@ -1742,11 +1820,14 @@ static void drift_part(tubedem_world *w, int t, int nt)
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   for (size_t i = lo; i < hi; i++) {
-    s1[i] = s0[i];
-    tubedem_body_kick(&s1[i], &f0[i], &w->mass[i], h);
-    tubedem_body_drift(&s1[i], &w->mass[i], dt);
+    /* on a local copy, written out once: the inlined kernels keep it in
+     * registers (host.h's kick and drift, the same functions) */
+    tubedem_body_state s = s0[i];
+    td_body_kick(&s, &f0[i], &w->minv[i], h);
+    td_body_drift(&s, &w->minv[i], dt);
+    s1[i] = s;
     if (track) {
-      double m = moved_measure(w, i, &s1[i]);
+      double m = moved_measure(w, i, &s);
       if (!(m <= moved))
         moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
     }
@@ -1765,7 +1846,7 @@ static void kick_part(tubedem_world *w, int t, int nt)
   share(w->n_seg, t, nt, &lo, &hi);
   w->tl[t].bad = SIZE_MAX;
   for (size_t i = lo; i < hi; i++) {
-    tubedem_body_kick(&s1[i], &f1[i], &w->mass[i], h);
+    td_body_kick(&s1[i], &f1[i], &w->minv[i], h);
     if (w->tl[t].bad == SIZE_MAX && !body_finite(&s1[i], &f1[i]))
       w->tl[t].bad = i;
   }
@@ -1920,7 +2001,7 @@ double tubedem_world_top(const tubedem_world *w)
   for (size_t i = 0; i < w->n_seg; i++) {
     const tubedem_body_state *s = &w->seg[0][i];
     double n[3];
-    axis_of(s->rot, n);
+    td_axis_of(s->rot, n);
     double z = s->pos[2] + 0.5 * w->tubes[w->seg_tube[i]].info.segment_length * fabs(n[2]) +
                w->radius[i];
     if (z > top)
@@ -1939,7 +2020,7 @@ double tubedem_world_max_speed(const tubedem_world *w)
     /* a material point's speed is at most |v| + |w_perp| S/2 + |w_axial| r:
      * spin about the axis moves the surface by r, not by S/2 */
     double n[3], wp[3];
-    axis_of(s->rot, n);
+    td_axis_of(s->rot, n);
     double wa = v3_dot(s->omega, n);
     v3_copy(wp, s->omega);
     v3_axpy(wp, -wa, n);
@@ -1967,12 +2048,14 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   size_t bytes = sizeof *w;
   bytes += w->cap_tubes * sizeof *w->tubes + w->cap_elements * sizeof *w->elements;
   bytes += w->cap_seg * (2 * sizeof(tubedem_body_state) + 2 * sizeof(tubedem_body_force) +
-                         sizeof(tubedem_body_mass) + 5 * sizeof(double) + sizeof(uint32_t) +
+                         sizeof(tubedem_body_mass) + sizeof(td_body_inv) + 5 * sizeof(double) +
+                         sizeof(uint32_t) +
                          3 * sizeof(int32_t) + 12 * sizeof(double));
   bytes += w->cap_joint * 2 * sizeof(tubedem_joint_output);
   bytes += 2 * w->cap_state;
   bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
-  bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1 + w->cap_items) * sizeof(uint32_t);
+  bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1) * sizeof(uint32_t) +
+           w->cap_items * sizeof(td_item);
   bytes += w->cap_elem_cache * sizeof(double);
   for (int t = 0; t < w->cap_tl; t++) {
     const td_tl *tl = &w->tl[t];
