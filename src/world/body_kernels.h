@@ -31,23 +31,38 @@ static inline void td_axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
-/* A body's mass properties as the kernels use them: the divisions done
- * once. The world keeps one per segment; the public kick and drift prepare
- * theirs per call with this same function, so both give the same bits. */
+/* Field by field, not as a struct assignment: GCC copies a struct with
+ * 16-byte moves, and a 16-byte load of two doubles just stored one at a time
+ * cannot be forwarded from the store buffer (a stall of a dozen cycles per
+ * load, the largest single cost of the drift before this). */
+static inline void td_body_copy(tubedem_body_state *restrict d, const tubedem_body_state *restrict s)
+{
+  for (int i = 0; i < 3; i++) {
+    d->pos[i] = s->pos[i];
+    d->vel[i] = s->vel[i];
+    d->omega[i] = s->omega[i];
+  }
+  for (int i = 0; i < 4; i++)
+    d->rot[i] = s->rot[i];
+}
+
+/* A body's mass properties as the kernels use them for a half step h: the
+ * divisions done once. The world keeps one per segment for its current dt;
+ * the public kick and drift prepare theirs per call with this same function
+ * (the same divisions as the kick used to do inline), so both give the same
+ * bits. */
 typedef struct td_body_inv {
-  double inv_mass;  /* 1/m, 1/kg */
-  double inv_trans; /* 1/I1, 1/(kg m^2) */
-  double inv_diff;  /* 1/I3 - 1/I1 */
-  double rho;       /* I3 / I1 */
-  int kinematic;    /* infinite mass: moved by prescription only */
+  double hm, ht, ha; /* h / m, h / I1, h / I3 */
+  double rho;        /* I3 / I1 */
+  int kinematic;     /* infinite mass: moved by prescription only */
 } td_body_inv;
 
-static inline void td_body_prepare(const tubedem_body_mass *m, td_body_inv *p)
+static inline void td_body_prepare(const tubedem_body_mass *m, double h, td_body_inv *p)
 {
   p->kinematic = !isfinite(m->mass);
-  p->inv_mass = 1.0 / m->mass;
-  p->inv_trans = 1.0 / m->inertia_transverse;
-  p->inv_diff = 1.0 / m->inertia_axial - p->inv_trans;
+  p->hm = h / m->mass;
+  p->ht = h / m->inertia_transverse;
+  p->ha = h / m->inertia_axial;
   p->rho = m->inertia_axial / m->inertia_transverse;
 }
 
@@ -57,16 +72,16 @@ static inline void td_body_prepare(const tubedem_body_mass *m, td_body_inv *p)
  * L = L(omega) + h tau; omega = omega(L), without the round trip through L.
  */
 static inline void td_body_kick(tubedem_body_state *s, const tubedem_body_force *f,
-                                const td_body_inv *m, double h)
+                                const td_body_inv *m)
 {
   if (m->kinematic)
     return;
-  const double hm = h * m->inv_mass, ht = h * m->inv_trans;
+  const double hm = m->hm, ht = m->ht;
   for (int i = 0; i < 3; i++)
     s->vel[i] += hm * f->force[i];
   double n[3];
   td_axis_of(s->rot, n);
-  const double k = h * m->inv_diff * v3_dot(f->torque, n);
+  const double k = (m->ha - ht) * v3_dot(f->torque, n);
   for (int i = 0; i < 3; i++)
     s->omega[i] += ht * f->torque[i] + k * n[i];
 }

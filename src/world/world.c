@@ -105,7 +105,8 @@ struct tubedem_world {
   tubedem_body_state *seg[2];
   tubedem_body_force *force[2];
   tubedem_body_mass *mass;
-  td_body_inv *minv; /* mass prepared for the integrator (body_kernels.h) */
+  td_body_inv *minv; /* masses prepared for the integrator's half step minv_h */
+  double minv_h;      /* NAN: stale (tubes added, dt changed) */
   double *radius, *kdent, *cdent, *gmass;
   uint32_t *seg_tube; /* tube slot of each segment */
 
@@ -139,7 +140,9 @@ struct tubedem_world {
   int nthreads;           /* resolved from def.threads */
   struct td_tl *tl;       /* per-thread scratch, cap_tl entries */
   int cap_tl;
-  double *elem_cache;     /* 4 per element: plane normal, bounding radius */
+  double *elem_cache;     /* TD_EC per element, once per force evaluation: axis
+                           * (a plane's normal), bounding radius, and a
+                           * cylinder's axis ends */
   size_t cap_elem_cache;
 
   /* Verlet list of tube-tube pairs (pairs[], n_pairs): every pair whose
@@ -158,6 +161,8 @@ struct tubedem_world {
 
 static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
     TUBEDEM_PRINTF(3, 4);
+
+enum { TD_EC = 10 }; /* doubles per element in elem_cache */
 
 static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
 {
@@ -466,12 +471,9 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
   t->state_size = ss;
   tubedem_tube_initial_states(def, &w->seg[0][t->seg0], ns);
   tubedem_body_mass bm = {info.segment_mass, info.inertia_axial, info.inertia_transverse};
-  td_body_inv bi;
-  td_body_prepare(&bm, &bi);
   for (size_t i = 0; i < ns; i++) {
     size_t k = t->seg0 + i;
     w->mass[k] = bm;
-    w->minv[k] = bi;
     w->radius[k] = info.outer_radius;
     w->kdent[k] = info.k_radial;
     w->cdent[k] = info.c_radial;
@@ -488,6 +490,7 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
   if (slot == w->n_tubes)
     w->n_tubes++;
   w->crit_dt = NAN;
+  w->minv_h = NAN;
   w->dirty = 1;
   w->pairs_valid = 0;
   if (id) {
@@ -1213,20 +1216,15 @@ static int pairs_stale(const tubedem_world *w, double moved)
 }
 
 /* Geometry of element e against segment k; 1 if they touch. */
-static int element_geometry(const td_element *el, const tubedem_body_state *es, const double *p0,
-                            const double *p1, double r, double margin, tubedem_contact_geometry *g)
+static int element_geometry(const td_element *el, const tubedem_body_state *es, const double *ec,
+                            const double *p0, const double *p1, double r, double margin,
+                            tubedem_contact_geometry *g)
 {
   switch (el->def.kind) {
-  case TUBEDEM_ELEMENT_PLANE: {
-    double n[3];
-    td_axis_of(es->rot, n);
-    return tubedem_geometry_plane_capsule(es->pos, n, p0, p1, r, margin, g);
-  }
-  case TUBEDEM_ELEMENT_CYLINDER: {
-    double a0[3], a1[3];
-    tubedem_body_segment_ends(es, el->def.half_length, a0, a1);
-    return tubedem_geometry_capsule_capsule(a0, a1, el->def.radius, p0, p1, r, margin, g);
-  }
+  case TUBEDEM_ELEMENT_PLANE:
+    return tubedem_geometry_plane_capsule(es->pos, ec, p0, p1, r, margin, g);
+  case TUBEDEM_ELEMENT_CYLINDER:
+    return tubedem_geometry_capsule_capsule(ec + 4, ec + 7, el->def.radius, p0, p1, r, margin, g);
   default:
     return tubedem_geometry_box_capsule(es->pos, es->rot, el->def.half_extents, p0, p1, r, margin, g);
   }
@@ -1247,7 +1245,7 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
     if (!(el->generation & 1u))
       continue;
     const tubedem_body_state *es = &el->state[1];
-    const double *ec = &w->elem_cache[4 * ei];
+    const double *ec = &w->elem_cache[TD_EC * ei];
     double dc[3];
     v3_sub(dc, seg[k].pos, es->pos);
     /* bounding spheres first: most segment-element pairs are far apart */
@@ -1263,8 +1261,8 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
        * the capsule calls of a bending test (a support's sphere reaches three
        * segments, its axis one or two). The slack keeps round-off from ever
        * skipping a call that would have found a contact. */
-      double n[3], perp[3];
-      td_axis_of(es->rot, n);
+      const double *n = ec;
+      double perp[3];
       double along = v3_dot(dc, n), hl = el->def.half_length;
       along = along < -hl ? -hl : (along > hl ? hl : along);
       for (int i = 0; i < 3; i++)
@@ -1287,7 +1285,7 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
       if (parts == 2)
         q0 = q1 = part == 0 ? p0 : p1;
       tubedem_contact_geometry geo;
-      if (!element_geometry(el, es, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
+      if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
         continue;
       tubedem_contact_input in;
       tubedem_contact_output out;
@@ -1457,20 +1455,25 @@ static tubedem_status compute_forces(tubedem_world *w, double moved)
     return TUBEDEM_E_NOMEM;
   const int nt = w->nthreads;
   /* element normals (planes) and bounding radii, once per step */
-  if (!grow(&w->alloc, (void **)&w->elem_cache, &w->cap_elem_cache, 4 * w->n_elements + 4,
+  if (!grow(&w->alloc, (void **)&w->elem_cache, &w->cap_elem_cache, TD_EC * w->n_elements + TD_EC,
             sizeof(double)))
     return TUBEDEM_E_NOMEM;
   for (size_t ei = 0; ei < w->n_elements; ei++) {
     const td_element *el = &w->elements[ei];
-    double *ec = &w->elem_cache[4 * ei];
-    v3_set(ec, 0, 0, 0);
-    ec[3] = 0;
-    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER)
+    double *ec = &w->elem_cache[TD_EC * ei];
+    for (int k = 0; k < TD_EC; k++)
+      ec[k] = 0.0;
+    td_axis_of(el->state[1].rot, ec);
+    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
       ec[3] = el->def.half_length + el->def.radius;
-    else if (el->def.kind == TUBEDEM_ELEMENT_BOX)
+      /* as tubedem_body_segment_ends() computes them */
+      for (int k = 0; k < 3; k++) {
+        ec[4 + k] = el->state[1].pos[k] - el->def.half_length * ec[k];
+        ec[7 + k] = el->state[1].pos[k] + el->def.half_length * ec[k];
+      }
+    } else if (el->def.kind == TUBEDEM_ELEMENT_BOX) {
       ec[3] = v3_norm(el->def.half_extents);
-    else
-      td_axis_of(el->state[1].rot, ec);
+    }
   }
   int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
   w->rebuild_now = tube_contacts && pairs_stale(w, moved);
@@ -1738,16 +1741,18 @@ static tubedem_status stability_check(tubedem_world *w)
 }
 
 /* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
- * tells whether all of them are finite, without a branch per value. */
+ * tells whether all of them are finite, without a branch per value. Summed
+ * as a tree (depth 5), not a chain of 19 dependent additions: this runs for
+ * every body every step. */
+static inline double nf(double x) { return x - x; }
 static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
 {
-  double z = 0;
-  for (int i = 0; i < 3; i++)
-    z += (s->pos[i] - s->pos[i]) + (s->vel[i] - s->vel[i]) + (s->omega[i] - s->omega[i]) +
-         (f->force[i] - f->force[i]) + (f->torque[i] - f->torque[i]);
-  for (int i = 0; i < 4; i++)
-    z += s->rot[i] - s->rot[i];
-  return z == 0.0;
+  double a = (nf(s->pos[0]) + nf(s->pos[1])) + (nf(s->pos[2]) + nf(s->vel[0]));
+  double b = (nf(s->vel[1]) + nf(s->vel[2])) + (nf(s->omega[0]) + nf(s->omega[1]));
+  double c = (nf(s->omega[2]) + nf(s->rot[0])) + (nf(s->rot[1]) + nf(s->rot[2]));
+  double d = (nf(s->rot[3]) + nf(f->force[0])) + (nf(f->force[1]) + nf(f->force[2]));
+  double e = (nf(f->torque[0]) + nf(f->torque[1])) + nf(f->torque[2]);
+  return ((a + b) + (c + d)) + e == 0.0;
 }
 
 static void swap_ptr(void **a, void **b)
@@ -1811,7 +1816,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
  * on the way), and the largest displacement since the pair list was built. */
 static void drift_part(tubedem_world *w, int t, int nt)
 {
-  const double dt = w->def.dt, h = 0.5 * dt;
+  const double dt = w->def.dt;
   const tubedem_body_state *s0 = w->seg[0];
   tubedem_body_state *s1 = w->seg[1];
   const tubedem_body_force *f0 = w->force[0];
@@ -1822,10 +1827,11 @@ static void drift_part(tubedem_world *w, int t, int nt)
   for (size_t i = lo; i < hi; i++) {
     /* on a local copy, written out once: the inlined kernels keep it in
      * registers (host.h's kick and drift, the same functions) */
-    tubedem_body_state s = s0[i];
-    td_body_kick(&s, &f0[i], &w->minv[i], h);
+    tubedem_body_state s;
+    td_body_copy(&s, &s0[i]);
+    td_body_kick(&s, &f0[i], &w->minv[i]);
     td_body_drift(&s, &w->minv[i], dt);
-    s1[i] = s;
+    td_body_copy(&s1[i], &s);
     if (track) {
       double m = moved_measure(w, i, &s);
       if (!(m <= moved))
@@ -1839,14 +1845,13 @@ static void drift_part(tubedem_world *w, int t, int nt)
  * that left finite values. */
 static void kick_part(tubedem_world *w, int t, int nt)
 {
-  const double h = 0.5 * w->def.dt;
   tubedem_body_state *s1 = w->seg[1];
   const tubedem_body_force *f1 = w->force[1];
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   w->tl[t].bad = SIZE_MAX;
   for (size_t i = lo; i < hi; i++) {
-    td_body_kick(&s1[i], &f1[i], &w->minv[i], h);
+    td_body_kick(&s1[i], &f1[i], &w->minv[i]);
     if (w->tl[t].bad == SIZE_MAX && !body_finite(&s1[i], &f1[i]))
       w->tl[t].bad = i;
   }
@@ -1862,6 +1867,11 @@ static tubedem_status step_once(tubedem_world *w)
   for (int t = 0; t < nt; t++) {
     w->tl[t].moved = 0;
     w->tl[t].bad = SIZE_MAX;
+  }
+  if (!(w->minv_h == 0.5 * dt)) {
+    for (size_t i = 0; i < w->n_seg; i++)
+      td_body_prepare(&w->mass[i], 0.5 * dt, &w->minv[i]);
+    w->minv_h = 0.5 * dt;
   }
   run_parallel(w, drift_part);
   double moved = w->pairs_valid ? 0.0 : INFINITY;
