@@ -371,6 +371,132 @@ static void test_host_matches_world(void **st)
   tubedem_joint_law_destroy(law);
 }
 
+/* Two tubes, one dropped across the other onto a plane: the host's loop of
+ * public kernels with tube-tube contacts (all pairs a < b that are not joined
+ * neighbours, in (a, b) order, as host.h documents) against the world's step,
+ * which scatters them per segment on its threads. */
+static void test_host_matches_world_contacts(void **st)
+{
+  (void)st;
+  tubedem_bending_params p = th_params_default();
+  tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_combined(), &p);
+  tubedem_contact_params cp;
+  tubedem_contact_params_init(&cp, sizeof cp);
+  tubedem_contact_model *cm = NULL;
+  TH_ASSERT_OK(tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, NULL));
+  tubedem_world_def wd;
+  TH_ASSERT_OK(tubedem_world_def_init(&wd, sizeof wd));
+  wd.dt = 1e-6;
+  wd.tube_contact = cm;
+  wd.threads = 2; /* the per-segment scatter split over threads */
+  tubedem_world *w = NULL;
+  TH_ASSERT_OK(tubedem_world_create(&wd, &w, NULL));
+  tubedem_element_def ed;
+  tubedem_element_def_init(&ed, sizeof ed);
+  ed.contact = cm;
+  tubedem_element_id el;
+  TH_ASSERT_OK(tubedem_world_add_element(w, &ed, &el));
+  enum { N = 7, T = 2, NS = T * N };
+  tubedem_tube_def td = tube_def(law);
+  td.damping_ratio = 0.1;
+  tubedem_tube_id id[T];
+  tubedem_tube_info info[T];
+  /* A along x resting just above the plane, B along y across A's middle,
+   * falling onto it */
+  const double r = 0.5 * td.outer_diameter, L = td.length;
+  td.origin[2] = r + 1e-4;
+  TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id[0]));
+  td.axis[0] = 0, td.axis[1] = 1;
+  td.origin[0] = 0.5 * L, td.origin[1] = -0.5 * L, td.origin[2] = 3 * r + 2e-4;
+  td.velocity[2] = -0.5;
+  TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id[1]));
+  tubedem_body_state seg[NS];
+  for (int t = 0; t < T; t++) {
+    TH_ASSERT_OK(tubedem_tube_get_info(w, id[t], &info[t]));
+    assert_int_equal(info[t].n_segments, N);
+    TH_ASSERT_OK(tubedem_tube_get_segments(w, id[t], &seg[t * N], N));
+  }
+  size_t ss = tubedem_joint_law_state_size(info[0].law);
+  unsigned char state[T][(N - 1) * 64];
+  assert_true(ss * (N - 1) <= sizeof state[0]);
+  for (int t = 0; t < T; t++)
+    TH_ASSERT_OK(tubedem_joint_law_init_states(info[t].law, &info[t].joint, N - 1, state[t]));
+  tubedem_body_mass m = {info[0].segment_mass, info[0].inertia_axial, info[0].inertia_transverse};
+  const double S = info[0].segment_length, kd = info[0].k_radial, cd = info[0].c_radial;
+  tubedem_body_force f[NS];
+  tubedem_joint_input jin[N - 1];
+  tubedem_joint_output jout[N - 1];
+  tubedem_body_state plane;
+  TH_ASSERT_OK(tubedem_element_get_state(w, el, &plane));
+  const double g[3] = {0, 0, -9.81}, dt = 1e-6, normal[3] = {0, 0, 1};
+  int crossed = 0;
+  enum { STEPS = 6000 };
+  for (int step = 0; step <= STEPS; step++) {
+    if (step > 0)
+      for (int i = 0; i < NS; i++) {
+        tubedem_body_kick(&seg[i], &f[i], &m, 0.5 * dt);
+        tubedem_body_drift(&seg[i], &m, dt);
+      }
+    for (int i = 0; i < NS; i++) {
+      th_scale(f[i].force, g, info[0].gravity_mass);
+      th_v3_set(f[i].torque, 0, 0, 0);
+    }
+    for (int t = 0; t < T; t++)
+      assert_int_equal(tubedem_tube_joint_forces(&info[t], N, &seg[t * N], state[t], state[t], jin,
+                                                 jout, &f[t * N]),
+                       TUBEDEM_OK);
+    double ends[NS][6];
+    for (int k = 0; k < NS; k++)
+      tubedem_body_segment_ends(&seg[k], 0.5 * S, ends[k], ends[k] + 3);
+    for (int k = 0; k < NS; k++)
+      for (int part = 0; part < 2; part++) {
+        const double *q = ends[k] + 3 * part;
+        tubedem_contact_geometry geo;
+        if (!tubedem_geometry_plane_capsule(plane.pos, normal, q, q, r, 0.0, &geo) ||
+            !(geo.overlap > 0))
+          continue;
+        tubedem_contact_input in;
+        tubedem_contact_output out;
+        tubedem_contact_input_make(&geo, &plane, INFINITY, INFINITY, INFINITY, 0.0, &seg[k], r,
+                                   m.mass, 0.5 * kd, 0.5 * cd, &in);
+        TH_ASSERT_OK(tubedem_contact_evaluate(cm, 1, &in, &out));
+        tubedem_body_force fe;
+        memset(&fe, 0, sizeof fe);
+        tubedem_contact_scatter(&in, &out, &plane, &seg[k], &fe, &f[k]);
+      }
+    for (int a = 0; a < NS; a++)
+      for (int b = a + 1; b < NS; b++) {
+        if (a / N == b / N && b - a <= 1)
+          continue; /* joined neighbours */
+        tubedem_contact_geometry geo;
+        if (!tubedem_geometry_capsule_capsule(ends[a], ends[a] + 3, r, ends[b], ends[b] + 3, r, 0.0,
+                                              &geo) ||
+            !(geo.overlap > 0))
+          continue;
+        crossed |= a / N != b / N;
+        tubedem_contact_input in;
+        tubedem_contact_output out;
+        tubedem_contact_input_make(&geo, &seg[a], r, m.mass, kd, cd, &seg[b], r, m.mass, kd, cd,
+                                   &in);
+        TH_ASSERT_OK(tubedem_contact_evaluate(cm, 1, &in, &out));
+        tubedem_contact_scatter(&in, &out, &seg[a], &seg[b], &f[a], &f[b]);
+      }
+    if (step > 0)
+      for (int i = 0; i < NS; i++)
+        tubedem_body_kick(&seg[i], &f[i], &m, 0.5 * dt);
+  }
+  assert_true(crossed); /* the tubes did meet */
+  TH_ASSERT_OK(tubedem_world_step(w, STEPS));
+  for (int t = 0; t < T; t++) {
+    tubedem_body_state ws[N];
+    TH_ASSERT_OK(tubedem_tube_get_segments(w, id[t], ws, N));
+    assert_memory_equal(ws, &seg[t * N], sizeof ws);
+  }
+  tubedem_world_destroy(w);
+  tubedem_contact_model_destroy(cm);
+  tubedem_joint_law_destroy(law);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -378,6 +504,7 @@ int main(void)
       cmocka_unit_test(test_stale_handles),       cmocka_unit_test(test_callbacks_and_lock),
       cmocka_unit_test(test_unstable_step_refused), cmocka_unit_test(test_critical_dt_is_safe),
       cmocka_unit_test(test_rest_on_plane),       cmocka_unit_test(test_host_matches_world),
+      cmocka_unit_test(test_host_matches_world_contacts),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -31,6 +31,21 @@ static inline void td_axis_of(const double *q, double *n)
   n[2] = 1 - 2 * (x * x + y * y);
 }
 
+/* One body's share of a contact force f at point p: sign +1 for body b
+ * (the force acts on it), -1 for body a. tubedem_contact_scatter() is this
+ * for b then a; the world's step calls it per segment, for its contacts in
+ * pair order, so that threads own disjoint segments and the sums come out
+ * in the same order (and bits) as the public kernel's serial loop. */
+static inline void td_contact_scatter_one(const double *p, const double *force, double sign,
+                                          const tubedem_body_state *s, tubedem_body_force *f)
+{
+  double r[3], t[3];
+  v3_axpy(f->force, sign, force);
+  v3_sub(r, p, s->pos);
+  v3_cross(t, r, force);
+  v3_axpy(f->torque, sign, t);
+}
+
 /* Field by field, not as a struct assignment: GCC copies a struct with
  * 16-byte moves, and a 16-byte load of two doubles just stored one at a time
  * cannot be forwarded from the store buffer (a stall of a dozen cycles per

@@ -15,6 +15,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "world/body_kernels.h"
 
 static int is_builtin(const tubedem_joint_law_type *t)
 {
@@ -308,15 +309,7 @@ void tubedem_contact_scatter(const tubedem_contact_input *in, const tubedem_cont
                              const tubedem_body_state *a, const tubedem_body_state *b,
                              tubedem_body_force *fa, tubedem_body_force *fb)
 {
-  double r[3], t[3];
-  v3_axpy(fb->force, 1.0, o->force);
-  v3_sub(r, in->point, b->pos);
-  v3_cross(t, r, o->force);
-  v3_axpy(fb->torque, 1.0, t);
-  if (fa && a) {
-    v3_axpy(fa->force, -1.0, o->force);
-    v3_sub(r, in->point, a->pos);
-    v3_cross(t, r, o->force);
-    v3_axpy(fa->torque, -1.0, t);
-  }
+  td_contact_scatter_one(in->point, o->force, 1.0, b, fb);
+  if (fa && a)
+    td_contact_scatter_one(in->point, o->force, -1.0, a, fa);
 }

@@ -66,6 +66,13 @@ typedef struct td_pair {
   uint32_t a, b; /* segment indices, a < b */
 } td_pair;
 
+/* A tube-tube contact's force where the scatter finds it. */
+typedef struct td_pslot {
+  double point[3];
+  double force[3]; /* on body b */
+  int on;
+} td_pslot;
+
 /* A segment as the broad phase scans it: what the bounding-sphere test
  * needs, copied in bucket order so that a bucket's segments sit together in
  * memory instead of scattered over the segment arrays. */
@@ -123,6 +130,13 @@ struct tubedem_world {
   /* broad phase scratch */
   td_pair *pairs;
   size_t n_pairs, cap_pairs;
+  /* per pair of the list, this evaluation's contact (on = 0: not touching),
+   * and each segment's pairs in pair order (CSR: seg_pairs[seg_pairs_start[i]
+   * ...]), so that threads scatter onto the segments they own */
+  td_pslot *pslot;
+  size_t cap_pslot;
+  uint32_t *seg_pairs_start, *seg_pairs;
+  size_t cap_spstart, cap_sp;
   uint32_t *bucket_start;
   td_item *bucket_items;
   int32_t *cell; /* 3 per segment */
@@ -132,6 +146,7 @@ struct tubedem_world {
   int32_t dense_lo[3];
   uint32_t dense_n[3];
 
+  int finish_kick; /* compute_forces() ends with the second half kick */
   int dirty;      /* the stored forces are not those of the committed state */
   double crit_dt; /* cached; NAN when stale */
   tubedem_status crit_status;
@@ -311,6 +326,9 @@ void tubedem_world_destroy(tubedem_world *w)
   tubedem_i_free(a, w->seg_tube, w->cap_seg * sizeof(uint32_t));
   tubedem_i_free(a, w->cell, w->cap_seg * 3 * sizeof(int32_t));
   tubedem_i_free(a, w->pairs, w->cap_pairs * sizeof *w->pairs);
+  tubedem_i_free(a, w->pslot, w->cap_pslot * sizeof *w->pslot);
+  tubedem_i_free(a, w->seg_pairs_start, w->cap_spstart * sizeof(uint32_t));
+  tubedem_i_free(a, w->seg_pairs, w->cap_sp * sizeof(uint32_t));
   tubedem_i_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
   tubedem_i_free(a, w->bucket_items, w->cap_items * sizeof *w->bucket_items);
   tubedem_i_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
@@ -872,6 +890,7 @@ typedef struct td_tl {
   size_t n_hits, cap_hits;
   td_contact *pc; /* tube-tube contacts of this thread's share of the pair list, in order */
   size_t n_pc, cap_pc;
+  size_t pc_off; /* where they go in the world's list */
   td_pair *pairs; /* pair-list build: pairs (i, j) of this thread's i range, sorted */
   size_t n_pairs, cap_pairs;
   uint32_t *cand; /* candidates of one segment during the build */
@@ -1181,6 +1200,26 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
       memcpy(&w->pairs[w->n_pairs], w->tl[t].pairs, w->tl[t].n_pairs * sizeof *w->pairs);
     w->n_pairs += w->tl[t].n_pairs;
   }
+  /* each segment's pairs, in pair order (a counting sort by segment) */
+  if (!grow(&w->alloc, (void **)&w->pslot, &w->cap_pslot, w->n_pairs, sizeof *w->pslot) ||
+      !grow(&w->alloc, (void **)&w->seg_pairs_start, &w->cap_spstart, n + 1, sizeof(uint32_t)) ||
+      !grow(&w->alloc, (void **)&w->seg_pairs, &w->cap_sp, 2 * w->n_pairs, sizeof(uint32_t)))
+    return TUBEDEM_E_NOMEM;
+  uint32_t *sps = w->seg_pairs_start;
+  memset(sps, 0, (n + 1) * sizeof *sps);
+  for (size_t p = 0; p < w->n_pairs; p++) {
+    sps[w->pairs[p].a + 1]++;
+    sps[w->pairs[p].b + 1]++;
+  }
+  for (size_t i = 0; i < n; i++)
+    sps[i + 1] += sps[i];
+  for (size_t p = 0; p < w->n_pairs; p++) {
+    w->seg_pairs[sps[w->pairs[p].a]++] = (uint32_t)p;
+    w->seg_pairs[sps[w->pairs[p].b]++] = (uint32_t)p;
+  }
+  for (size_t i = n; i > 0; i--)
+    sps[i] = sps[i - 1];
+  sps[0] = 0;
   /* where every segment was, to tell when the list may miss a contact */
   for (size_t i = 0; i < n; i++) {
     v3_copy(&w->ref[6 * i], seg[i].pos);
@@ -1391,6 +1430,8 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   for (size_t p = lo; p < hi; p++) {
     uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
     tubedem_contact_geometry geo;
+    td_pslot *slot = &w->pslot[p];
+    slot->on = 0;
     if (!tubedem_geometry_capsule_capsule(&w->ends[6 * a], &w->ends[6 * a + 3], w->radius[a],
                                           &w->ends[6 * b], &w->ends[6 * b + 3], w->radius[b],
                                           margin, &geo) ||
@@ -1410,6 +1451,9 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
       tl->status = TUBEDEM_E_NOMEM;
       return;
     }
+    v3_copy(slot->point, in.point);
+    v3_copy(slot->force, out.force);
+    slot->on = 1;
     td_contact *c = &tl->pc[tl->n_pc++];
     c->rec.body_a = (int32_t)a;
     c->rec.body_b = (int32_t)b;
@@ -1442,6 +1486,58 @@ static void pairs_part(tubedem_world *w, int t, int nt)
   pair_contacts_part(w, t, nt);
 }
 
+/* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
+ * tells whether all of them are finite, without a branch per value. Summed
+ * as a tree (depth 5), not a chain of 19 dependent additions: this runs for
+ * every body every step. */
+static inline double nf(double x) { return x - x; }
+static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
+{
+  double a = (nf(s->pos[0]) + nf(s->pos[1])) + (nf(s->pos[2]) + nf(s->vel[0]));
+  double b = (nf(s->vel[1]) + nf(s->vel[2])) + (nf(s->omega[0]) + nf(s->omega[1]));
+  double c = (nf(s->omega[2]) + nf(s->rot[0])) + (nf(s->rot[1]) + nf(s->rot[2]));
+  double d = (nf(s->rot[3]) + nf(f->force[0])) + (nf(f->force[1]) + nf(f->force[2]));
+  double e = (nf(f->torque[0]) + nf(f->torque[1])) + nf(f->torque[2]);
+  return ((a + b) + (c + d)) + e == 0.0;
+}
+
+/*
+ * Thread t's end of a force evaluation: its tube-tube contact records into
+ * the world's list at its offset, then for each segment it owns the
+ * tube-tube contacts in pair order (the order of the public kernels' serial
+ * loop, so the same sums), then, when the step asks, the second half kick
+ * and the finiteness check. The segment range is the drift's and the
+ * kick's, so a thread touches the rows it already has in cache.
+ */
+static void finish_part(tubedem_world *w, int t, int nt)
+{
+  td_tl *tl = &w->tl[t];
+  if (tl->n_pc)
+    memcpy(w->contacts[1] + tl->pc_off, tl->pc, tl->n_pc * sizeof *tl->pc);
+  tubedem_body_state *s1 = w->seg[1];
+  tubedem_body_force *f = w->force[1];
+  const uint32_t *sps = w->seg_pairs_start, *sp = w->seg_pairs;
+  const int scatter = w->n_pairs > 0, kick = w->finish_kick;
+  size_t lo, hi;
+  share(w->n_seg, t, nt, &lo, &hi);
+  tl->bad = SIZE_MAX;
+  for (size_t i = lo; i < hi; i++) {
+    if (scatter) {
+      for (uint32_t k = sps[i]; k < sps[i + 1]; k++) {
+        const td_pslot *sl = &w->pslot[sp[k]];
+        if (sl->on)
+          td_contact_scatter_one(sl->point, sl->force, w->pairs[sp[k]].b == i ? 1.0 : -1.0, &s1[i],
+                                 &f[i]);
+      }
+    }
+    if (kick) {
+      td_body_kick(&s1[i], &f[i], &w->minv[i]);
+      if (tl->bad == SIZE_MAX && !body_finite(&s1[i], &f[i]))
+        tl->bad = i;
+    }
+  }
+}
+
 /*
  * All forces at the trial state seg[1]: gravity, joints (updating trial
  * joint states), element contacts, tube-tube contacts, added onto each body
@@ -1449,7 +1545,7 @@ static void pairs_part(tubedem_world *w, int t, int nt)
  * elements' force[1]. `moved` is the largest displacement measure of the
  * trial state since the pair list was built (INFINITY: unknown).
  */
-static tubedem_status compute_forces(tubedem_world *w, double moved)
+static tubedem_status compute_forces(tubedem_world *w, double moved, int kick)
 {
   if (!tl_reserve(w))
     return TUBEDEM_E_NOMEM;
@@ -1527,23 +1623,16 @@ static tubedem_status compute_forces(tubedem_world *w, double moved)
       }
     }
   }
-  /* tube-tube contacts in pair order, onto both segments */
-  const tubedem_body_state *seg = w->seg[1];
-  tubedem_body_force *f = w->force[1];
+  /* tube-tube contacts: each thread copies its records (in pair order) and
+   * scatters onto the segments it owns, then kicks them if asked */
+  size_t off = w->n_contacts[1];
   for (int t = 0; t < nt; t++) {
-    const td_tl *tl = &w->tl[t];
-    for (size_t c = 0; c < tl->n_pc; c++) {
-      const td_contact *x = &tl->pc[c];
-      uint32_t a = (uint32_t)x->rec.body_a, b = (uint32_t)x->rec.body_b;
-      /* the scatter kernel reads the contact point and the force only */
-      tubedem_contact_input in;
-      tubedem_contact_output out;
-      v3_copy(in.point, x->rec.point);
-      v3_copy(out.force, x->rec.force);
-      tubedem_contact_scatter(&in, &out, &seg[a], &seg[b], &f[a], &f[b]);
-      rec[w->n_contacts[1]++] = *x;
-    }
+    w->tl[t].pc_off = off;
+    off += w->tl[t].n_pc;
   }
+  w->n_contacts[1] = off;
+  w->finish_kick = kick;
+  run_parallel(w, finish_part);
   return TUBEDEM_OK;
 }
 
@@ -1740,21 +1829,6 @@ static tubedem_status stability_check(tubedem_world *w)
                      w->def.dt, limit, w->def.stability_margin, crit);
 }
 
-/* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
- * tells whether all of them are finite, without a branch per value. Summed
- * as a tree (depth 5), not a chain of 19 dependent additions: this runs for
- * every body every step. */
-static inline double nf(double x) { return x - x; }
-static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
-{
-  double a = (nf(s->pos[0]) + nf(s->pos[1])) + (nf(s->pos[2]) + nf(s->vel[0]));
-  double b = (nf(s->vel[1]) + nf(s->vel[2])) + (nf(s->omega[0]) + nf(s->omega[1]));
-  double c = (nf(s->omega[2]) + nf(s->rot[0])) + (nf(s->rot[1]) + nf(s->rot[2]));
-  double d = (nf(s->rot[3]) + nf(f->force[0])) + (nf(f->force[1]) + nf(f->force[2]));
-  double e = (nf(f->torque[0]) + nf(f->torque[1])) + nf(f->torque[2]);
-  return ((a + b) + (c + d)) + e == 0.0;
-}
-
 static void swap_ptr(void **a, void **b)
 {
   void *t = *a;
@@ -1801,7 +1875,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
   memcpy(w->seg[1], w->seg[0], w->n_seg * sizeof *w->seg[1]);
   for (size_t e = 0; e < w->n_elements; e++)
     w->elements[e].state[1] = w->elements[e].state[0];
-  tubedem_status s = compute_forces(w, INFINITY);
+  tubedem_status s = compute_forces(w, INFINITY, 0);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   for (size_t i = 0; i < w->n_seg; i++)
@@ -1841,22 +1915,6 @@ static void drift_part(tubedem_world *w, int t, int nt)
   w->tl[t].moved = moved;
 }
 
-/* Thread t's share of the second half kick, and the first segment (if any)
- * that left finite values. */
-static void kick_part(tubedem_world *w, int t, int nt)
-{
-  tubedem_body_state *s1 = w->seg[1];
-  const tubedem_body_force *f1 = w->force[1];
-  size_t lo, hi;
-  share(w->n_seg, t, nt, &lo, &hi);
-  w->tl[t].bad = SIZE_MAX;
-  for (size_t i = lo; i < hi; i++) {
-    td_body_kick(&s1[i], &f1[i], &w->minv[i]);
-    if (w->tl[t].bad == SIZE_MAX && !body_finite(&s1[i], &f1[i]))
-      w->tl[t].bad = i;
-  }
-}
-
 /* One step on the trial buffers; commit by swapping on success. */
 static tubedem_status step_once(tubedem_world *w)
 {
@@ -1885,12 +1943,12 @@ static tubedem_status step_once(tubedem_world *w)
     if (el->generation & 1u)
       tubedem_body_drift(&el->state[1], &kinematic, dt);
   }
-  tubedem_status s = compute_forces(w, moved);
-  if (s != TUBEDEM_OK)
-    return force_error(w, s);
   for (int t = 0; t < nt; t++)
     w->tl[t].bad = SIZE_MAX;
-  run_parallel(w, kick_part);
+  /* with the second half kick fused into its last pass */
+  tubedem_status s = compute_forces(w, moved, 1);
+  if (s != TUBEDEM_OK)
+    return force_error(w, s);
   size_t bad = SIZE_MAX;
   for (int t = 0; t < nt; t++)
     if (w->tl[t].bad < bad)
@@ -2064,6 +2122,7 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   bytes += w->cap_joint * 2 * sizeof(tubedem_joint_output);
   bytes += 2 * w->cap_state;
   bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
+  bytes += w->cap_pslot * sizeof(td_pslot) + (w->cap_spstart + w->cap_sp) * sizeof(uint32_t);
   bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1) * sizeof(uint32_t) +
            w->cap_items * sizeof(td_item);
   bytes += w->cap_elem_cache * sizeof(double);
