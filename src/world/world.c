@@ -1321,8 +1321,18 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
     double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
     for (int part = 0; part < parts; part++) {
       const double *q0 = p0, *q1 = p1;
-      if (parts == 2)
+      if (parts == 2) {
         q0 = q1 = part == 0 ? p0 : p1;
+        /* an end sphere clear of the plane by more than rounding (the
+         * kernel's height differs from this one by a few ulps of the
+         * distance): skip the call, it would report no overlap. Most
+         * segments of a pile's lower layers are within a plane's reach but
+         * only the lowest layer touches. */
+        double e[3];
+        v3_sub(e, q0, es->pos);
+        if (v3_dot(e, ec) - w->radius[k] > 1e-9 * (w->radius[k] + v3_norm(e)))
+          continue;
+      }
       tubedem_contact_geometry geo;
       if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
         continue;
