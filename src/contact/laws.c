@@ -213,11 +213,15 @@ static double dashpot(const tubedem_contact_params *p, const tubedem_contact_inp
 static void contact_one(const tubedem_contact_params *p, enum td_normal_law law,
                         const tubedem_contact_input *in, tubedem_contact_output *out)
 {
-  tubedem_contact_output o;
-  memset(&o, 0, sizeof o);
+  /* Every field written here, one by one: a local output copied out as a
+   * struct would be read back with 16-byte loads of values just stored 8
+   * bytes at a time, which the store buffer cannot forward. */
   double d = in->overlap;
   if (d <= 0.0) { /* apart or touching: no force (NaN goes on, see top) */
-    *out = o;
+    for (int i = 0; i < 3; i++)
+      out->force[i] = 0.0;
+    out->normal_force = out->tangential_force = out->dent = out->energy = 0.0;
+    out->sliding = 0;
     return;
   }
   td_normal el;
@@ -228,27 +232,30 @@ static void contact_one(const tubedem_contact_params *p, enum td_normal_law law,
   if (fn < 0.0)
     fn = 0.0;
 
-  double vt[3];
+  double vt[3], force[3] = {0.0, 0.0, 0.0};
   v3_copy(vt, in->rel_vel);
   v3_axpy(vt, -vn, n);
   double w = v3_norm(vt);
   double ft = 0.0;
+  int sliding = 0;
   if (w != 0.0) {
     double visc = p->gamma_t * w, cap = p->friction * fn;
     if (visc > cap) {
       ft = cap;
-      o.sliding = 1;
+      sliding = 1;
     } else {
       ft = visc;
     }
-    v3_axpy(o.force, -ft / w, vt);
+    v3_axpy(force, -ft / w, vt);
   }
-  v3_axpy(o.force, fn, n);
-  o.normal_force = fn;
-  o.tangential_force = ft;
-  o.dent = el.dent;
-  o.energy = el.energy;
-  *out = o;
+  v3_axpy(force, fn, n);
+  for (int i = 0; i < 3; i++)
+    out->force[i] = force[i];
+  out->normal_force = fn;
+  out->tangential_force = ft;
+  out->dent = el.dent;
+  out->energy = el.energy;
+  out->sliding = sliding;
 }
 
 static void evaluate_law(const void *params, enum td_normal_law law, size_t count,

@@ -167,7 +167,7 @@ static void section_state(const tubedem_bending_params *p, const tubedem_joint_d
     *xi = 0.0;
   }
   if (features & TD_SEC_BUCKLE) {
-    tubedem_buckling_state s = *st_in;
+    tubedem_buckling_state s = *st_in; /* st_out may be st_in */
     /* Eq. 10 gives 0 up to theta_b (and a NaN theta keeps the state either
      * way): most joints, most of the time, skip the call. */
     double want = theta > p->theta_b ? tubedem_buckling_delta(p, def, theta) : 0.0;
@@ -176,7 +176,11 @@ static void section_state(const tubedem_bending_params *p, const tubedem_joint_d
       s.dir[0] = k->compress_dir[0];
       s.dir[1] = k->compress_dir[1];
     }
-    *st_out = s;
+    /* field by field: the caller reads them back at once, and a struct
+     * copy's 16-byte loads of 8-byte stores would stall on forwarding */
+    st_out->delta = s.delta;
+    st_out->dir[0] = s.dir[0];
+    st_out->dir[1] = s.dir[1];
   }
 }
 
@@ -194,14 +198,14 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
     tubedem_joint_output *o = &out[i];
     const tubedem_buckling_state *si =
         (features & TD_SEC_BUCKLE) ? &((const tubedem_buckling_state *)state_in)[i] : &none;
-    tubedem_buckling_state so = none;
+    tubedem_buckling_state none_out = none;
+    tubedem_buckling_state *so =
+        (features & TD_SEC_BUCKLE) ? &((tubedem_buckling_state *)state_out)[i] : &none_out;
     double xi, d_max, sa, ca;
-    section_state(p, def, features, xi_coef, k, si, &so, &xi, &d_max, &sa, &ca);
-    if (features & TD_SEC_BUCKLE)
-      ((tubedem_buckling_state *)state_out)[i] = so;
+    section_state(p, def, features, xi_coef, k, si, so, &xi, &d_max, &sa, &ca);
 
     sec s;
-    section_build(p, def, features, k->compress_dir, k->alpha, so.delta, so.dir, xi, &s, NULL);
+    section_build(p, def, features, k->compress_dir, k->alpha, so->delta, so->dir, xi, &s, NULL);
     const double *b = k->bend, *bd = k->bend_rate;
     double ab0 = s.axx * b[0] + s.axy * b[1], ab1 = s.axy * b[0] + s.ayy * b[1];
     double ad0 = s.axx * bd[0] + s.axy * bd[1], ad1 = s.axy * bd[0] + s.ayy * bd[1];
@@ -216,7 +220,7 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
     o->moment[0] += m0;
     o->moment[1] += m1;
 
-    if ((features & TD_SEC_BUCKLE) && so.delta > 0)
+    if ((features & TD_SEC_BUCKLE) && so->delta > 0)
       o->energy += 0.5 * p->kb * (b[0] * ab0 + b[1] * ab1); /* secant: springs as they sit */
     else if ((features & TD_SEC_OVAL) && P > 0)
       o->energy += p->kb * half * oval_energy_integral(P, k->alpha, sa, ca);
@@ -226,7 +230,7 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
     o->theta = 0.5 * k->alpha;
     o->d_max = d_max;
     o->xi = xi;
-    o->delta = so.delta;
+    o->delta = so->delta;
   }
 }
 
