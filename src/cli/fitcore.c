@@ -568,7 +568,11 @@ int fit_params_extension(int ext, fit_param *p)
 double fit_value(const fit_param *p, double x)
 {
   x = fmin(fmax(x, 0.0), 1.0);
-  return p->log_scale ? p->lo * pow(p->hi / p->lo, x) : p->lo + x * (p->hi - p->lo);
+  double v = p->log_scale ? p->lo * pow(p->hi / p->lo, x) : p->lo + x * (p->hi - p->lo);
+  /* at x = 1 the map can land an ulp beyond hi (0.3 * pow(100 / 0.3, 1)),
+   * which the model's own range check then refuses: a fit that ends on its
+   * bound must still write a valid model */
+  return fmin(fmax(v, p->lo), p->hi);
 }
 
 static double to_x(const fit_param *p, double v)
