@@ -453,8 +453,20 @@ static double profile_rig(const fit_data *fd, const run_set *rs, tubedem_model *
   nlopt_set_min_objective(opt, rig_fn, &o);
   nlopt_set_maxeval(opt, 80 * o.n); /* interpolation only: cheap next to one run */
   nlopt_set_xtol_abs1(opt, 1e-5);
+  /* an explicit first simplex: NLopt's default step is scaled by x, and
+   * from a rig parameter at 0 (its usual start: no rig) the simplex could
+   * not leave the bound */
+  nlopt_set_initial_step1(opt, 0.1);
   double f = INFINITY;
   nlopt_optimize(opt, x, &f);
+  /* and a second start from the middle of the box: the residual is not
+   * convex in the rig parameters (a gap against a force scale) */
+  double x2[2 * TUBEDEM_EXT_MAX_PARAMS], f2 = INFINITY;
+  for (int k = 0; k < o.n; k++)
+    x2[k] = 0.5;
+  nlopt_optimize(opt, x2, &f2);
+  if (f2 < f)
+    memcpy(x, x2, (size_t)o.n * sizeof *x);
   nlopt_destroy(opt);
   tubedem_model best;
   fit_apply(o.p, o.n, x, model, &best);
@@ -773,7 +785,15 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
     /* Starts: the model as given, the ten sets of Table 2 (their baseline
      * parameters), and seeded random points of the box. Each is evaluated
      * once; local runs go from the best few. */
-    int n_starts = 1 + TUBEDEM_BEND_TABLE2_COUNT + opt->starts;
+    /* With a rig profiled, also the model as given with kb raised: a rig's
+     * compliance in series was absorbed by the fit without it into a softer
+     * tube, and from the softer tube a local run rarely climbs back (the
+     * profile then finds no compliance worth having). Raising kb by 1.1,
+     * 1.25 and 1.5 stands for a rig taking 9, 20 and 33 % of the apparent
+     * compliance. */
+    static const double kb_raise[3] = {1.1, 1.25, 1.5};
+    const int n_raise = opt->profile ? 3 : 0;
+    int n_starts = 1 + TUBEDEM_BEND_TABLE2_COUNT + n_raise + opt->starts;
     double *xs = malloc((size_t)n_starts * (size_t)n * sizeof *xs);
     double *fs = malloc((size_t)n_starts * sizeof *fs);
     uint64_t rng = 0x7475626564656dull ^ (uint64_t)opt->seed;
@@ -789,6 +809,11 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
       /* Table 2's kb belongs to its own tube: carry over its ratio to the
        * beam estimate instead */
       m.bending.kb *= fit_kb_beam(&fd->tests[0].def) / fit_kb_beam(&d);
+      fit_extract(p, n, &m, xs + (size_t)ns * (size_t)n);
+    }
+    for (int r = 0; r < n_raise; r++, ns++) {
+      tubedem_model m = *model;
+      m.bending.kb *= kb_raise[r];
       fit_extract(p, n, &m, xs + (size_t)ns * (size_t)n);
     }
     for (int r = 0; r < opt->starts; r++, ns++)
