@@ -9,9 +9,11 @@ through the program (it is told nothing of what was hidden: every candidate
 is tried) and must name exactly the hidden cause, or "none" on the control;
 a named extension must lower the held-out (other span) RMSE.
 
-The fitting budget is reduced (--evals, --ext-evals, --heldout-evals) to
-keep the whole file within a few minutes on two cores; the defaults of the
-program spend about twice as much."""
+The diagnosis runs with the program's default budget, as a user would run
+it (about 30 s a file on two cores). rig_compliance is tried on three
+seeds: with a halved budget, or before its profile got an explicit first
+simplex and kb-raised starts, seating took its place on some of them (a
+compliance absorbed into a softer tube), which one seed did not show."""
 import json
 import os
 import subprocess
@@ -28,9 +30,10 @@ EXE = os.path.join(BUILD, "tubedem")
 # its extra displacement past a yield force is taken for other causes by
 # this diagnosis (docs/diagnose.md, limits), and a test known to fail would
 # prove nothing.
-CASES = [("none", 11, False), ("rig_compliance", 12, False), ("seating", 13, False),
+CASES = [("none", 11, False), ("rig_compliance", 12, False), ("rig_compliance", 21, False),
+         ("rig_compliance", 22, False), ("seating", 13, False),
          ("viscoelastic", 14, False), ("pre_peak_yield", 15, False), ("plastic_hinge", 17, True)]
-BUDGET = ["--evals", "150", "--locals", "1", "--ext-evals", "60", "--heldout-evals", "30"]
+BUDGET = []  # the program's defaults
 
 
 def main():
@@ -40,27 +43,28 @@ def main():
         for cause, seed, unload in CASES:
             if only and cause not in only:
                 continue
-            data = os.path.join(d, cause + ".csv")
+            name = "%s-%d" % (cause, seed)
+            data = os.path.join(d, name + ".csv")
             subprocess.run([EXE, "generate", "--cause", cause, "--seed", str(seed), "--quiet",
                             "-o", data] + ([] if unload else ["--no-unload"]),
                            check=True, timeout=300)
-            report = os.path.join(d, cause + ".json")
+            report = os.path.join(d, name + ".json")
             t0 = time.time()
             p = subprocess.run([EXE, "diagnose", data, "--quiet", "--json", report,
-                                "-o", os.path.join(d, cause + ".model"), *BUDGET],
+                                "-o", os.path.join(d, name + ".model"), *BUDGET],
                                capture_output=True, text=True, timeout=900)
             dt = time.time() - t0
             if p.returncode != 0:
-                failures.append("%s: diagnose failed: %s" % (cause, p.stderr))
+                failures.append("%s: diagnose failed: %s" % (name, p.stderr))
                 continue
             with open(report) as f:
                 r = json.load(f)
             causes = r["causes"]
-            print("%-16s -> %-24s %5.0f s  RMSE %.3f -> %.3f N, held-out %.3f -> %.3f N, dBIC %.1f" % (
-                cause, ",".join(causes), dt, r["baseline"]["rmse"], r["extended"]["rmse"],
+            print("%-20s -> %-24s %5.0f s  RMSE %.3f -> %.3f N, held-out %.3f -> %.3f N, dBIC %.1f" % (
+                name, ",".join(causes), dt, r["baseline"]["rmse"], r["extended"]["rmse"],
                 r["baseline"]["heldout_rmse"], r["extended"]["heldout_rmse"], r["delta_bic"]))
             if causes != [cause]:
-                failures.append("%s: named %s" % (cause, causes))
+                failures.append("%s: named %s" % (name, causes))
                 continue
             if cause != "none":
                 # the named extension predicts the other span better: the
@@ -71,11 +75,11 @@ def main():
                     failures.append("%s: BIC not lower by 10" % cause)
                 # the extended model file is loadable like the baseline's
                 m = subprocess.run([EXE, "bend", "--from", data, "--model",
-                                    os.path.join(d, cause + ".model"), "--quiet", "-o",
-                                    os.path.join(d, cause + ".sim.csv")],
+                                    os.path.join(d, name + ".model"), "--quiet", "-o",
+                                    os.path.join(d, name + ".sim.csv")],
                                    capture_output=True, text=True, timeout=300)
                 if m.returncode != 0:
-                    failures.append("%s: bend with the extended model: %s" % (cause, m.stderr))
+                    failures.append("%s: bend with the extended model: %s" % (name, m.stderr))
     for f in failures:
         print("FAIL:", f)
     return 1 if failures else 0
