@@ -68,9 +68,27 @@ static double oval_energy_integral(double P, double alpha, double sa, double ca)
 }
 
 /* Build A (and, if xy is given, the spring positions) for a bending state. */
+/* cos and sin of the springs' angular pitch 2 pi / N, taken when a batch
+ * of joints first needs them (a flattened joint): one call per batch, not
+ * per flattened joint, and none for a batch of round sections. */
+typedef struct pitch {
+  int ready;
+  double cs, sn;
+} pitch;
+
+static void pitch_need(pitch *q, const tubedem_joint_def *def)
+{
+  if (q->ready)
+    return;
+  const double step = 2.0 * TD_PI / def->n_springs;
+  q->cs = cos(step);
+  q->sn = sin(step);
+  q->ready = 1;
+}
+
 static void section_build(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                           const double cdir[2], double alpha, double delta, const double fdir[2],
-                          double xi, sec *s, double *xy)
+                          double xi, pitch *pt, sec *s, double *xy)
 {
   const int n = def->n_springs;
   const double r = def->outer_radius;
@@ -91,8 +109,8 @@ static void section_build(const tubedem_bending_params *p, const tubedem_joint_d
     return;
   }
   /* Walk the circle by rotation so that one sincos serves all N springs. */
-  const double step = 2.0 * TD_PI / n;
-  const double cs = cos(step), sn = sin(step);
+  pitch_need(pt, def);
+  const double cs = pt->cs, sn = pt->sn;
   const double chord = r - delta;
   const int flatten = (features & TD_SEC_BUCKLE) && delta > 0;
   double ux = 1.0, uy = 0.0;
@@ -193,6 +211,7 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
                    def->outer_radius / (def->segment_length * def->segment_length);
   const double xi_coef = xi_coefficient(p->p_ov, def);
   const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
+  pitch pt = {0, 0.0, 0.0};
   for (size_t i = 0; i < count; i++) {
     const tubedem_joint_kinematics *k = &kin[i];
     tubedem_joint_output *o = &out[i];
@@ -205,7 +224,8 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
     section_state(p, def, features, xi_coef, k, si, so, &xi, &d_max, &sa, &ca);
 
     sec s;
-    section_build(p, def, features, k->compress_dir, k->alpha, so->delta, so->dir, xi, &s, NULL);
+    section_build(p, def, features, k->compress_dir, k->alpha, so->delta, so->dir, xi, &pt, &s,
+                  NULL);
     const double *b = k->bend, *bd = k->bend_rate;
     double ab0 = s.axx * b[0] + s.axy * b[1], ab1 = s.axy * b[0] + s.ayy * b[1];
     double ad0 = s.axx * bd[0] + s.axy * bd[1], ad1 = s.axy * bd[0] + s.ayy * bd[1];
@@ -258,7 +278,8 @@ void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_jo
   if (features & TD_SEC_BUCKLE)
     so = *si;
   sec s;
-  section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &s, xy);
+  pitch pt = {0, 0.0, 0.0};
+  section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &pt, &s, xy);
 }
 
 void tubedem_i_section_stiffness_bound(const tubedem_bending_params *p, const tubedem_joint_def *def,
