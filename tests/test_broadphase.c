@@ -22,10 +22,7 @@ static void run_case(int self_contact, uint64_t seed)
 {
   tubedem_bending_params p = th_params_default();
   tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_linear(), &p);
-  tubedem_contact_params cp;
-  tubedem_contact_params_init(&cp, sizeof cp);
-  tubedem_contact_model *cm = NULL;
-  TH_ASSERT_OK(tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, NULL));
+  tubedem_contact_model *cm = th_contact_linear_default();
   tubedem_world_def wd;
   tubedem_world_def_init(&wd, sizeof wd);
   wd.tube_contact = cm;

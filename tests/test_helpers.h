@@ -414,6 +414,20 @@ static inline tubedem_joint_law *th_law_make(const tubedem_joint_law_type *type,
   return law;
 }
 
+/* The linear contact model with default parameters, or fail the test. */
+static inline tubedem_contact_model *th_contact_linear_default(void)
+{
+  tubedem_contact_params cp;
+  tubedem_contact_model *cm = NULL;
+  tubedem_error err;
+  if (tubedem_contact_params_init(&cp, sizeof cp) != TUBEDEM_OK)
+    fail_msg("tubedem_contact_params_init failed");
+  if (tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, &err) !=
+      TUBEDEM_OK)
+    fail_msg("linear contact model with default parameters: %s", err.message);
+  return cm;
+}
+
 static inline tubedem_bending_params th_params_default(void)
 {
   tubedem_bending_params p;

@@ -281,10 +281,7 @@ static void test_host_matches_world(void **st)
   (void)st;
   tubedem_bending_params p = th_params_default();
   tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_combined(), &p);
-  tubedem_contact_params cp;
-  tubedem_contact_params_init(&cp, sizeof cp);
-  tubedem_contact_model *cm = NULL;
-  TH_ASSERT_OK(tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, NULL));
+  tubedem_contact_model *cm = th_contact_linear_default();
   tubedem_world *w = world_make(1e-6, NULL);
   tubedem_element_def ed;
   tubedem_element_def_init(&ed, sizeof ed);
@@ -380,10 +377,7 @@ static void test_host_matches_world_contacts(void **st)
   (void)st;
   tubedem_bending_params p = th_params_default();
   tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_combined(), &p);
-  tubedem_contact_params cp;
-  tubedem_contact_params_init(&cp, sizeof cp);
-  tubedem_contact_model *cm = NULL;
-  TH_ASSERT_OK(tubedem_contact_model_create(tubedem_contact_law_type_linear(), &cp, NULL, &cm, NULL));
+  tubedem_contact_model *cm = th_contact_linear_default();
   tubedem_world_def wd;
   TH_ASSERT_OK(tubedem_world_def_init(&wd, sizeof wd));
   wd.dt = 1e-6;
