@@ -66,15 +66,6 @@ typedef struct td_pair {
   uint32_t a, b; /* segment indices, a < b */
 } td_pair;
 
-/* What a contact reads of a segment, together: its capsule ends (of the
- * trial state, written each evaluation) and its constant properties (the
- * same values as w->radius, w->mass, w->kdent, w->cdent), so that the other
- * side of a pair, anywhere in memory, costs two cache lines instead of six. */
-typedef struct td_cseg {
-  double ends[6];
-  double radius, mass, kdent, cdent;
-} td_cseg;
-
 /* A tube-tube contact's force where the scatter finds it. */
 typedef struct td_pslot {
   double point[3];
@@ -178,7 +169,7 @@ struct tubedem_world {
   uint64_t n_builds;
   size_t n_buckets;
   double *ref;  /* 6 per segment: centre and axis at the last build */
-  td_cseg *cseg; /* per segment: capsule ends of the trial state, contact properties */
+  double *ends; /* 6 per segment: capsule ends of the trial state */
 };
 
 /* ------------------------------------------------------------------------ */
@@ -341,7 +332,7 @@ void tubedem_world_destroy(tubedem_world *w)
   tubedem_i_free(a, w->bucket_start, (w->cap_buckets + 1) * sizeof(uint32_t));
   tubedem_i_free(a, w->bucket_items, w->cap_items * sizeof *w->bucket_items);
   tubedem_i_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
-  tubedem_i_free(a, w->cseg, w->cap_seg * sizeof *w->cseg);
+  tubedem_i_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
   tubedem_i_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
   tl_free(w);
   tubedem_allocator copy = w->alloc;
@@ -417,7 +408,7 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->kdent, sizeof(double)},         {(void **)&w->cdent, sizeof(double)},
       {(void **)&w->gmass, sizeof(double)},         {(void **)&w->seg_tube, sizeof(uint32_t)},
       {(void **)&w->cell, 3 * sizeof(int32_t)},     {(void **)&w->ref, 6 * sizeof(double)},
-      {(void **)&w->cseg, sizeof *w->cseg},      {(void **)&w->minv, sizeof *w->minv},
+      {(void **)&w->ends, 6 * sizeof(double)},      {(void **)&w->minv, sizeof *w->minv},
   };
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
@@ -506,12 +497,6 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
     w->cdent[k] = info.c_radial;
     w->gmass[k] = info.gravity_mass;
     w->seg_tube[k] = (uint32_t)slot;
-    td_cseg *cs = &w->cseg[k];
-    memset(cs, 0, sizeof *cs);
-    cs->radius = info.outer_radius;
-    cs->mass = info.segment_mass;
-    cs->kdent = info.k_radial;
-    cs->cdent = info.c_radial;
     memset(&w->force[0][k], 0, sizeof w->force[0][k]);
   }
   if (ss > 0)
@@ -549,7 +534,6 @@ tubedem_status tubedem_world_remove_tube(tubedem_world *w, tubedem_tube_id id)
   memmove(&w->force[0][s0], &w->force[0][s0 + ns], tail_s * sizeof w->force[0][0]);
   memmove(&w->mass[s0], &w->mass[s0 + ns], tail_s * sizeof w->mass[0]);
   memmove(&w->minv[s0], &w->minv[s0 + ns], tail_s * sizeof w->minv[0]);
-  memmove(&w->cseg[s0], &w->cseg[s0 + ns], tail_s * sizeof w->cseg[0]);
   memmove(&w->radius[s0], &w->radius[s0 + ns], tail_s * sizeof(double));
   memmove(&w->kdent[s0], &w->kdent[s0 + ns], tail_s * sizeof(double));
   memmove(&w->cdent[s0], &w->cdent[s0 + ns], tail_s * sizeof(double));
@@ -1096,8 +1080,8 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
     for (size_t a = 0; a < nc; a++) {
       uint32_t j = tl->cand[a];
       tubedem_contact_geometry geo;
-      if (!tubedem_geometry_capsule_capsule(w->cseg[i].ends, w->cseg[i].ends + 3, w->radius[i],
-                                            w->cseg[j].ends, w->cseg[j].ends + 3, w->radius[j],
+      if (!tubedem_geometry_capsule_capsule(&w->ends[6 * i], &w->ends[6 * i + 3], w->radius[i],
+                                            &w->ends[6 * j], &w->ends[6 * j + 3], w->radius[j],
                                             reach_pad, &geo))
         continue;
       if (!tl_grow(w, (void **)&tl->pairs, &tl->cap_pairs, tl->n_pairs + 1, sizeof *tl->pairs)) {
@@ -1115,7 +1099,7 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
  * Rebuild the Verlet list of tube-tube pairs at the trial state: a uniform
  * grid of cells as wide as the largest bounding sphere plus the skin, hashed
  * into buckets by a counting sort (O(N), items within a bucket in segment
- * order), then each segment's 27 neighbour cells. Needs the capsule ends current.
+ * order), then each segment's 27 neighbour cells. Needs w->ends current.
  */
 static tubedem_status rebuild_pairs(tubedem_world *w)
 {
@@ -1285,7 +1269,7 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
   }
 }
 
-/* Contacts of every element with segment k (its ends in w->cseg), scattered
+/* Contacts of every element with segment k (its ends in w->ends), scattered
  * onto f[k] in element order and recorded for the element totals. */
 static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
 {
@@ -1293,7 +1277,7 @@ static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
   tubedem_body_force *f = w->force[1];
   const double margin = 0.0;
   const td_tube *t = &w->tubes[w->seg_tube[k]];
-  const double *p0 = w->cseg[k].ends, *p1 = w->cseg[k].ends + 3;
+  const double *p0 = &w->ends[6 * k], *p1 = &w->ends[6 * k + 3];
   const double sreach = 0.5 * t->info.segment_length + w->radius[k] + margin;
   for (size_t ei = 0; ei < w->n_elements; ei++) {
     const td_element *el = &w->elements[ei];
@@ -1405,8 +1389,8 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
     for (size_t i = tb->seg0; i < tb->seg0 + tb->nseg; i++) {
       v3_scale(f[i].force, g, w->gmass[i]);
       v3_set(f[i].torque, 0, 0, 0);
-      tubedem_body_segment_ends(&seg[i], 0.5 * tb->info.segment_length, w->cseg[i].ends,
-                                w->cseg[i].ends + 3);
+      tubedem_body_segment_ends(&seg[i], 0.5 * tb->info.segment_length, &w->ends[6 * i],
+                                &w->ends[6 * i + 3]);
     }
     if (tb->njoint > 0) {
       /* joint inputs are scratch: one tube's worth per thread, so they stay
@@ -1442,7 +1426,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
 }
 
 /* Thread t's share of the pair list: geometry and contact law, into its
- * own list of contacts (in pair order). Reads the capsule ends of any segment. */
+ * own list of contacts (in pair order). Reads w->ends of any segment. */
 static void pair_contacts_part(tubedem_world *w, int t, int nt)
 {
   td_tl *tl = &w->tl[t];
@@ -1458,16 +1442,16 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
     tubedem_contact_geometry geo;
     td_pslot *slot = &w->pslot[p];
     slot->on = 0;
-    const td_cseg *ca = &w->cseg[a], *cb = &w->cseg[b];
-    if (!tubedem_geometry_capsule_capsule(ca->ends, ca->ends + 3, ca->radius, cb->ends,
-                                          cb->ends + 3, cb->radius,
+    if (!tubedem_geometry_capsule_capsule(&w->ends[6 * a], &w->ends[6 * a + 3], w->radius[a],
+                                          &w->ends[6 * b], &w->ends[6 * b + 3], w->radius[b],
                                           margin, &geo) ||
         !(geo.overlap > 0))
       continue;
     tubedem_contact_input in;
     tubedem_contact_output out;
-    tubedem_contact_input_make(&geo, &seg[a], ca->radius, ca->mass, ca->kdent, ca->cdent, &seg[b],
-                               cb->radius, cb->mass, cb->kdent, cb->cdent, &in);
+    tubedem_contact_input_make(&geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
+                               w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
+                               w->cdent[b], &in);
     tubedem_status s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
     if (s != TUBEDEM_OK) {
       tl->status = s;
@@ -2143,8 +2127,8 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   bytes += w->cap_tubes * sizeof *w->tubes + w->cap_elements * sizeof *w->elements;
   bytes += w->cap_seg * (2 * sizeof(tubedem_body_state) + 2 * sizeof(tubedem_body_force) +
                          sizeof(tubedem_body_mass) + sizeof(td_body_inv) + 5 * sizeof(double) +
-                         sizeof(uint32_t) + 3 * sizeof(int32_t) + 6 * sizeof(double) +
-                         sizeof(td_cseg));
+                         sizeof(uint32_t) +
+                         3 * sizeof(int32_t) + 12 * sizeof(double));
   bytes += w->cap_joint * 2 * sizeof(tubedem_joint_output);
   bytes += 2 * w->cap_state;
   bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
