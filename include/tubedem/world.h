@@ -288,11 +288,12 @@ TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
  * Parallel step. With threads > 1 (and OpenMP) the step splits its work by
  * bodies: kick and drift by segment, gravity, joints and element contacts
  * by tube (each tube's own segments), tube-tube contact geometry and laws by
- * slices of the pair list into per-thread lists. The sums that several
- * bodies share (both ends of a tube-tube contact, an element's total, the
- * contact list) are then formed by one thread in the order of host.h, so
- * every force is the same sum in the same order as with one thread: results
- * are bit-identical for any thread count. Callbacks still run on the calling
+ * slices of the pair list into per-thread lists, then by segment again:
+ * each segment receives its tube-tube contacts in pair order (the order of
+ * host.h's serial loop) and its second half kick. An element's total is
+ * formed by one thread, segment by segment. Every force is therefore the
+ * same sum in the same order as with one thread: results are bit-identical
+ * for any thread count. Callbacks still run on the calling
  * thread. The allocator may be called from the worker threads, one call at
  * a time (they are serialised).
  */
