@@ -73,6 +73,10 @@ def main():
                     failures.append("%s: held-out RMSE not improved" % cause)
                 if not r["delta_bic"] < -10:
                     failures.append("%s: BIC not lower by 10" % cause)
+                # the right cause fits inside its range: a parameter on a
+                # bound is what a stand-in for another effect looks like
+                if r["at_bound"]:
+                    failures.append("%s: parameters on a bound: %s" % (name, r["at_bound"]))
                 # the extended model file is loadable like the baseline's
                 m = subprocess.run([EXE, "bend", "--from", data, "--model",
                                     os.path.join(d, name + ".model"), "--quiet", "-o",

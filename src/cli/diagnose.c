@@ -267,6 +267,32 @@ static double fit_form(fit_data *fd, unsigned exts, const tubedem_model *from, u
   return rss;
 }
 
+/* Whether parameter k of extension e sits on a bound of its fitting range
+ * (within a millionth of the range, or of the bound itself on a log scale):
+ * a fit that wants to go further may be using the extension for an effect
+ * it does not describe. */
+static int at_bound(const tubedem_model *m, int e, int k, int *upper)
+{
+  tubedem_extension_param_info pi;
+  if (tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
+    return 0;
+  double v = m->ext[e][k];
+  double tol = pi.log_scale ? 1e-6 * pi.lo : 1e-6 * (pi.hi - pi.lo);
+  if (pi.log_scale && fabs(v - pi.hi) <= 1e-6 * pi.hi) {
+    *upper = 1;
+    return 1;
+  }
+  if (!pi.log_scale && v >= pi.hi - tol) {
+    *upper = 1;
+    return 1;
+  }
+  if (v <= pi.lo + tol) {
+    *upper = 0;
+    return 1;
+  }
+  return 0;
+}
+
 static void print_params(FILE *f, const tubedem_model *m)
 {
   const double deg = 180.0 / 3.14159265358979323846;
@@ -687,6 +713,22 @@ int cmd_diagnose(int argc, char **argv)
         printf("  %s: %s (BIC %.1f, held-out RMSE %.4g -> %.4g N).\n", tubedem_extension_name(e),
                tubedem_extension_summary(e), cand[e].dbic, ho_b, cand[e].heldout);
   }
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
+    if (!(named & (1u << e)))
+      continue;
+    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+      int upper = 0;
+      if (!at_bound(&ext_model, e, k, &upper))
+        continue;
+      tubedem_extension_param_info pi;
+      tubedem_extension_param(e, k, &pi);
+      printf("  note: %s.%s = %.4g is on the %s bound of its range (%.4g ... %.4g): the fit wanted "
+             "to go further, so the extension may stand in for an effect it does not describe; "
+             "read this cause with care (compare --only with the runner-up, or --max-causes 2)\n",
+             tubedem_extension_name(e), pi.key, ext_model.ext[e][k] / pi.to_si,
+             upper ? "upper" : "lower", pi.lo / pi.to_si, pi.hi / pi.to_si);
+    }
+  }
   printf("\nextended model:\n");
   print_params(stdout, &ext_model);
   printf("  R^2 %.5f -> %.5f, RMSE %.4g -> %.4g N, held-out RMSE %.4g -> %.4g N, BIC change "
@@ -737,7 +779,19 @@ int cmd_diagnose(int argc, char **argv)
         fprintf(f, "%s\n    \"%s\": ", k++ ? "," : "", tubedem_extension_name(e));
         json_string(f, tubedem_extension_summary(e));
       }
-    fprintf(f, "\n  },\n  \"baseline\": {\"r2\": ");
+    fprintf(f, "\n  },\n  \"at_bound\": [");
+    for (int e = 0, n = 0; e < TUBEDEM_EXT_COUNT; e++) {
+      if (!(named & (1u << e)))
+        continue;
+      for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+        int upper = 0;
+        tubedem_extension_param_info pi;
+        if (!at_bound(&ext_model, e, k, &upper) || tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
+          continue;
+        fprintf(f, "%s\"%s.%s\"", n++ ? ", " : "", tubedem_extension_name(e), pi.key);
+      }
+    }
+    fprintf(f, "],\n  \"baseline\": {\"r2\": ");
     json_number(f, r2b);
     fprintf(f, ", \"rmse\": ");
     json_number(f, sqrt(rss_b / (double)N));
