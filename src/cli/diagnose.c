@@ -267,30 +267,34 @@ static double fit_form(fit_data *fd, unsigned exts, const tubedem_model *from, u
   return rss;
 }
 
-/* Whether parameter k of extension e sits on a bound of its fitting range
+/* The named causes' parameters that sit on a bound of their fitting range
  * (within a millionth of the range, or of the bound itself on a log scale):
- * a fit that wants to go further may be using the extension for an effect
+ * a fit that wanted to go further may be using the extension for an effect
  * it does not describe. */
-static int at_bound(const tubedem_model *m, int e, int k, int *upper)
-{
+typedef struct bound_hit {
+  int e, k, upper;
   tubedem_extension_param_info pi;
-  if (tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
-    return 0;
-  double v = m->ext[e][k];
-  double tol = pi.log_scale ? 1e-6 * pi.lo : 1e-6 * (pi.hi - pi.lo);
-  if (pi.log_scale && fabs(v - pi.hi) <= 1e-6 * pi.hi) {
-    *upper = 1;
-    return 1;
+} bound_hit;
+
+static int bounds_hit(const tubedem_model *m, unsigned named, bound_hit *hit)
+{
+  int n = 0;
+  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
+    if (!(named & (1u << e)))
+      continue;
+    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+      tubedem_extension_param_info pi;
+      if (tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
+        continue;
+      double v = m->ext[e][k];
+      double tol_hi = 1e-6 * (pi.log_scale ? pi.hi : pi.hi - pi.lo);
+      double tol_lo = 1e-6 * (pi.log_scale ? pi.lo : pi.hi - pi.lo);
+      int upper = v >= pi.hi - tol_hi;
+      if (upper || v <= pi.lo + tol_lo)
+        hit[n++] = (bound_hit){e, k, upper, pi};
+    }
   }
-  if (!pi.log_scale && v >= pi.hi - tol) {
-    *upper = 1;
-    return 1;
-  }
-  if (v <= pi.lo + tol) {
-    *upper = 0;
-    return 1;
-  }
-  return 0;
+  return n;
 }
 
 static void print_params(FILE *f, const tubedem_model *m)
@@ -646,6 +650,8 @@ int cmd_diagnose(int argc, char **argv)
   int ne = form_params(&fd, ext_model.extensions, pe);
   double val[FIT_MAX_PARAMS], sd[FIT_MAX_PARAMS], corr[FIT_MAX_PARAMS * FIT_MAX_PARAMS];
   int unc_ok = fit_uncertainty(&fd, pe, ne, &ext_model, NULL, val, sd, corr) == 0;
+  bound_hit hit[TUBEDEM_EXT_COUNT * TUBEDEM_EXT_MAX_PARAMS];
+  const int n_hit = bounds_hit(&ext_model, named, hit);
   double r2b, r2e;
   overall_r2(&fd, rss_b, &r2b);
   overall_r2(&fd, rss_e, &r2e);
@@ -713,21 +719,13 @@ int cmd_diagnose(int argc, char **argv)
         printf("  %s: %s (BIC %.1f, held-out RMSE %.4g -> %.4g N).\n", tubedem_extension_name(e),
                tubedem_extension_summary(e), cand[e].dbic, ho_b, cand[e].heldout);
   }
-  for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
-    if (!(named & (1u << e)))
-      continue;
-    for (int k = 0; k < tubedem_extension_param_count(e); k++) {
-      int upper = 0;
-      if (!at_bound(&ext_model, e, k, &upper))
-        continue;
-      tubedem_extension_param_info pi;
-      tubedem_extension_param(e, k, &pi);
-      printf("  note: %s.%s = %.4g is on the %s bound of its range (%.4g ... %.4g): the fit wanted "
-             "to go further, so the extension may stand in for an effect it does not describe; "
-             "read this cause with care (compare --only with the runner-up, or --max-causes 2)\n",
-             tubedem_extension_name(e), pi.key, ext_model.ext[e][k] / pi.to_si,
-             upper ? "upper" : "lower", pi.lo / pi.to_si, pi.hi / pi.to_si);
-    }
+  for (int h = 0; h < n_hit; h++) {
+    const bound_hit *x = &hit[h];
+    printf("  note: %s.%s = %.4g is on the %s bound of its range (%.4g ... %.4g): the fit wanted "
+           "to go further, so the extension may stand in for an effect it does not describe; "
+           "read this cause with care (compare --only with the runner-up, or --max-causes 2)\n",
+           tubedem_extension_name(x->e), x->pi.key, ext_model.ext[x->e][x->k] / x->pi.to_si,
+           x->upper ? "upper" : "lower", x->pi.lo / x->pi.to_si, x->pi.hi / x->pi.to_si);
   }
   printf("\nextended model:\n");
   print_params(stdout, &ext_model);
@@ -780,17 +778,8 @@ int cmd_diagnose(int argc, char **argv)
         json_string(f, tubedem_extension_summary(e));
       }
     fprintf(f, "\n  },\n  \"at_bound\": [");
-    for (int e = 0, n = 0; e < TUBEDEM_EXT_COUNT; e++) {
-      if (!(named & (1u << e)))
-        continue;
-      for (int k = 0; k < tubedem_extension_param_count(e); k++) {
-        int upper = 0;
-        tubedem_extension_param_info pi;
-        if (!at_bound(&ext_model, e, k, &upper) || tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
-          continue;
-        fprintf(f, "%s\"%s.%s\"", n++ ? ", " : "", tubedem_extension_name(e), pi.key);
-      }
-    }
+    for (int h = 0; h < n_hit; h++)
+      fprintf(f, "%s\"%s.%s\"", h ? ", " : "", tubedem_extension_name(hit[h].e), hit[h].pi.key);
     fprintf(f, "],\n  \"baseline\": {\"r2\": ");
     json_number(f, r2b);
     fprintf(f, ", \"rmse\": ");

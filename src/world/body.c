@@ -15,14 +15,14 @@ void tubedem_body_kick(tubedem_body_state *s, const tubedem_body_force *f, const
                        double h)
 {
   td_body_inv p;
-  td_body_prepare(m, h, &p);
+  td_body_prepare_kick(m, h, &p);
   td_body_kick(s, f, &p);
 }
 
 void tubedem_body_drift(tubedem_body_state *s, const tubedem_body_mass *m, double dt)
 {
   td_body_inv p;
-  td_body_prepare(m, 0.0, &p); /* the drift uses rho only */
+  td_body_prepare_drift(m, &p);
   td_body_drift(s, &p, dt);
 }
 

@@ -72,13 +72,27 @@ typedef struct td_body_inv {
   int kinematic;     /* infinite mass: moved by prescription only */
 } td_body_inv;
 
-static inline void td_body_prepare(const tubedem_body_mass *m, double h, td_body_inv *p)
+/* What the kick reads (the public kick prepares only this)... */
+static inline void td_body_prepare_kick(const tubedem_body_mass *m, double h, td_body_inv *p)
 {
   p->kinematic = !isfinite(m->mass);
   p->hm = h / m->mass;
   p->ht = h / m->inertia_transverse;
   p->ha = h / m->inertia_axial;
+}
+
+/* ... what the drift reads (and the public drift only this) ... */
+static inline void td_body_prepare_drift(const tubedem_body_mass *m, td_body_inv *p)
+{
+  p->kinematic = !isfinite(m->mass);
   p->rho = m->inertia_axial / m->inertia_transverse;
+}
+
+/* ... and both, for the world's per-segment copy. */
+static inline void td_body_prepare(const tubedem_body_mass *m, double h, td_body_inv *p)
+{
+  td_body_prepare_kick(m, h, p);
+  td_body_prepare_drift(m, p);
 }
 
 /*
