@@ -42,6 +42,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "world/batch.h"
 #include "world/body_kernels.h"
 #include "tubedem/world.h"
 
@@ -114,6 +115,7 @@ struct tubedem_world {
   tubedem_body_mass *mass;
   td_body_inv *minv; /* masses prepared for the integrator's half step minv_h */
   double minv_h;      /* NAN: stale (tubes added, dt changed) */
+  td_kick_drift_fn kick_drift; /* batched td_body_kick + td_body_drift */
   double *radius, *kdent, *cdent, *gmass;
   uint32_t *seg_tube; /* tube slot of each segment */
 
@@ -294,6 +296,7 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->crit_dt = NAN;
   w->warned_dt = NAN;
   w->nthreads = resolve_threads(def->threads);
+  w->kick_drift = tubedem_i_kick_drift_batch();
   *out = w;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
@@ -1901,23 +1904,17 @@ static tubedem_status refresh_forces(tubedem_world *w)
 static void drift_part(tubedem_world *w, int t, int nt)
 {
   const double dt = w->def.dt;
-  const tubedem_body_state *s0 = w->seg[0];
   tubedem_body_state *s1 = w->seg[1];
-  const tubedem_body_force *f0 = w->force[0];
   const int track = w->pairs_valid && w->def.tube_contact != NULL;
   double moved = 0;
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
-  for (size_t i = lo; i < hi; i++) {
-    /* on a local copy, written out once: the inlined kernels keep it in
-     * registers (host.h's kick and drift, the same functions) */
-    tubedem_body_state s;
-    td_body_copy(&s, &s0[i]);
-    td_body_kick(&s, &f0[i], &w->minv[i]);
-    td_body_drift(&s, &w->minv[i], dt);
-    td_body_copy(&s1[i], &s);
-    if (track) {
-      double m = moved_measure(w, i, &s);
+  /* host.h's kick and drift, several bodies per vector register (the same
+   * bits: batch_impl.h) */
+  w->kick_drift(&w->seg[0][lo], &w->force[0][lo], &w->minv[lo], dt, &s1[lo], hi - lo);
+  if (track) {
+    for (size_t i = lo; i < hi; i++) {
+      double m = moved_measure(w, i, &s1[i]);
       if (!(m <= moved))
         moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
     }
