@@ -137,17 +137,17 @@ else()
   set(TUBEDEM_SOVERSION "${PROJECT_VERSION_MAJOR}")
 endif()
 
-# The batched step kernels (src/world/batch_*.c): on x86-64 with GCC or
+# The batched step kernels (src/simd/): on x86-64 with GCC or
 # Clang, an AVX2 and an AVX-512F variant beside the baseline, picked at run
-# time by the CPU (src/world/batch.c). No -mfma: every variant must give
+# time by the CPU (src/simd/simd.c). No -mfma: every variant must give
 # the same bits, and contraction into FMA would change them.
 set(TUBEDEM_BATCH_X86 OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang"
    AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(TUBEDEM_BATCH_X86 ON)
-  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/world/batch_avx2.c"
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
     PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma")
-  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/world/batch_avx512.c"
+  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
     PROPERTIES COMPILE_OPTIONS "-mavx512f;-mno-fma")
 endif()
 

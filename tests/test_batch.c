@@ -1,20 +1,19 @@
 /* ctest-link: static */
 /*
- * The batched kick and drift (src/world/batch_impl.h) against the per-body
- * kernels of body_kernels.h (what host.h's tubedem_body_kick/_drift run):
- * every variant this CPU can run gives the same bits, for counts that fill
- * no batch, some batches and a tail, and for the lanes the batch hands back
- * to the scalar kernel (kinematic bodies, fast spin, an orientation far from
- * unit, NaN).
+ * The batched kernels (src/simd/) against the per-item kernels they batch
+ * (what host.h's public functions run): every variant this CPU can run gives
+ * the same bits, for counts that fill no batch, some batches and a tail, and
+ * for the lanes a batch hands back to the scalar kernel (kinematic bodies,
+ * fast spin, large joint rotations, parallel or point segments, NaN).
  */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 
 #include "test_helpers.h"
-#include "world/batch.h"
+#include "simd/simd.h"
 
-enum { NB = 37 };
+enum { NB = 37, NJ = 29, NS = 40, NP = 61 };
 
 /* deterministic uniform in [-1, 1) */
 static double rnd(uint64_t *x)
@@ -63,7 +62,21 @@ static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, d
   s[23].rot[1] = s[23].rot[2] = s[23].rot[3] = 0.0;
 }
 
-static void test_variants_match_scalar(void **st)
+/* the variants this CPU runs, scalar first; at least scalar and w2 */
+static int variants(const td_simd_ops **v)
+{
+  int n = 0;
+  for (int l = 0; l < TD_ISA_COUNT; l++) {
+    const td_simd_ops *o = tubedem_i_simd_variant(l);
+    if (o)
+      v[n++] = o;
+  }
+  assert_true(n >= 2);
+  assert_string_equal(v[0]->name, "scalar");
+  return n;
+}
+
+static void test_kick_drift(void **st)
 {
   (void)st;
   const double dt = 1e-6;
@@ -71,59 +84,198 @@ static void test_variants_match_scalar(void **st)
   tubedem_body_force f0[NB];
   td_body_inv m[NB];
   make(s0, f0, m, 0.5 * dt);
-  const char *names[TD_KICK_DRIFT_VARIANTS];
-  td_kick_drift_fn fns[TD_KICK_DRIFT_VARIANTS];
-  size_t nv = tubedem_i_kick_drift_variants(names, fns);
-  assert_int_equal(nv, TD_KICK_DRIFT_VARIANTS);
-  assert_string_equal(names[0], "scalar");
   for (int i = 0; i < NB; i++) {
     td_body_copy(&ref[i], &s0[i]);
     td_body_kick(&ref[i], &f0[i], &m[i]);
     td_body_drift(&ref[i], &m[i], dt);
   }
-  int ran = 0;
-  for (size_t v = 0; v < nv; v++) {
-    if (!fns[v])
-      continue;
-    ran++;
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  unsigned char fill[sizeof out[0]];
+  memset(fill, 0xA5, sizeof fill);
+  for (int k = 0; k < nv; k++)
     for (size_t n = 0; n <= NB; n++) {
       memset(out, 0xA5, sizeof out);
-      fns[v](s0, f0, m, dt, out, n);
+      v[k]->kick_drift(s0, f0, m, dt, out, n);
       for (size_t i = 0; i < n; i++)
         if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
-          fail_msg("variant %s, n = %zu: body %zu differs from the scalar kernel", names[v], n, i);
-      /* nothing written past n */
-      unsigned char fill[sizeof out[0]];
-      memset(fill, 0xA5, sizeof fill);
+          fail_msg("kick_drift %s, n = %zu: body %zu differs from the scalar kernel", v[k]->name, n, i);
       for (size_t i = n; i < NB; i++)
         if (memcmp(&out[i], fill, sizeof fill) != 0)
-          fail_msg("variant %s, n = %zu: body %zu written", names[v], n, i);
+          fail_msg("kick_drift %s, n = %zu: body %zu written", v[k]->name, n, i);
     }
-  }
-  /* the scalar and the two-lane variants run on any CPU */
-  assert_true(ran >= 2);
   /* the cases above really took the scalar branches they stand for */
   assert_true(isnan(ref[13].pos[1]) && isnan(ref[17].omega[2]));
   assert_true(ref[4].rot[0] == s0[4].rot[0] && ref[4].rot[3] == s0[4].rot[3]);
 }
 
+/* rotation by angle about a random axis, as a quaternion */
+static void rand_rot(uint64_t *x, double angle, double *q)
+{
+  double u[3], n = 0;
+  for (int c = 0; c < 3; c++) {
+    u[c] = rnd(x);
+    n += u[c] * u[c];
+  }
+  n = sqrt(n);
+  q[0] = cos(0.5 * angle);
+  for (int c = 0; c < 3; c++)
+    q[c + 1] = sin(0.5 * angle) * u[c] / n;
+}
+
+static void qmul(double *r, const double *a, const double *b)
+{
+  r[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  r[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+  r[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+  r[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+static void test_joint_kinematics(void **st)
+{
+  (void)st;
+  tubedem_joint_input in[NJ];
+  memset(in, 0, sizeof in);
+  uint64_t x = 99;
+  for (int i = 0; i < NJ; i++) {
+    double qa[4], dq[4];
+    rand_rot(&x, 3.0 * rnd(&x), qa);
+    /* relative rotations from 1e-9 to 0.09 rad (the series), some larger */
+    double ang = (i % 7 == 6) ? 0.5 + rnd(&x) : 0.09 * pow(10.0, -4.0 * (0.5 + 0.5 * rnd(&x)));
+    rand_rot(&x, ang, dq);
+    memcpy(in[i].rot_a, qa, sizeof qa);
+    qmul(in[i].rot_b, qa, dq);
+    for (int c = 0; c < 3; c++) {
+      in[i].pos_a[c] = rnd(&x);
+      in[i].pos_b[c] = in[i].pos_a[c] + 1e-3 * rnd(&x);
+      in[i].vel_a[c] = rnd(&x);
+      in[i].vel_b[c] = rnd(&x);
+      in[i].omega_a[c] = 10.0 * rnd(&x);
+      in[i].omega_b[c] = 10.0 * rnd(&x);
+    }
+  }
+  /* no relative rotation (alpha = 0), the other sign of the quaternion,
+   * a pure twist (alpha = 0, phi_z != 0), NaN */
+  static const double unit[4] = {1.0, 0.0, 0.0, 0.0};
+  memcpy(in[2].rot_a, unit, sizeof unit);
+  memcpy(in[2].rot_b, unit, sizeof unit);
+  for (int c = 0; c < 4; c++)
+    in[5].rot_b[c] = -in[5].rot_b[c];
+  {
+    double tw[4] = {cos(0.01), 0.0, 0.0, sin(0.01)};
+    memcpy(in[8].rot_a, unit, sizeof unit);
+    memcpy(in[8].rot_b, tw, sizeof tw);
+  }
+  in[11].omega_b[1] = NAN;
+  in[12].rot_b[0] = NAN;
+
+  tubedem_joint_kinematics ref[NJ], out[NJ];
+  memset(ref, 0xA5, sizeof ref);
+  for (int i = 0; i < NJ; i++)
+    tubedem_joint_kinematics_compute(&in[i], &ref[i]);
+  assert_true(ref[2].alpha == 0.0 && ref[2].compress_dir[0] == 1.0);
+  assert_true(ref[8].alpha == 0.0 && ref[8].rotvec[2] != 0.0);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  unsigned char fill[sizeof out[0]];
+  memset(fill, 0xA5, sizeof fill);
+  for (int k = 0; k < nv; k++)
+    for (size_t n = 0; n <= NJ; n++) {
+      memset(out, 0xA5, sizeof out);
+      v[k]->joint_kinematics(in, n, out);
+      for (size_t i = 0; i < n; i++)
+        if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
+          fail_msg("joint_kinematics %s, n = %zu: joint %zu differs from the scalar kernel", v[k]->name, n, i);
+      for (size_t i = n; i < NJ; i++)
+        if (memcmp(&out[i], fill, sizeof fill) != 0)
+          fail_msg("joint_kinematics %s, n = %zu: joint %zu written", v[k]->name, n, i);
+    }
+}
+
+static void test_capsule_pairs(void **st)
+{
+  (void)st;
+  double ends[6 * NS], rad[NS];
+  uint64_t x = 4242;
+  for (int i = 0; i < NS; i++) {
+    double c[3], u[3], n = 0;
+    for (int k = 0; k < 3; k++) {
+      c[k] = 0.03 * rnd(&x);
+      u[k] = rnd(&x);
+      n += u[k] * u[k];
+    }
+    n = sqrt(n);
+    double h = 0.02 * (1.2 + rnd(&x));
+    for (int k = 0; k < 3; k++) {
+      ends[6 * i + k] = c[k] - h * u[k] / n;
+      ends[6 * i + 3 + k] = c[k] + h * u[k] / n;
+    }
+    rad[i] = 0.004 * (1.5 + rnd(&x));
+  }
+  /* 1: parallel to 0; 3: a point; 5: its axis through 4's; 7: NaN */
+  for (int k = 0; k < 6; k++)
+    ends[6 + k] = ends[k] + (k % 3 == 1 ? 0.005 : 0.0);
+  for (int k = 0; k < 3; k++)
+    ends[18 + 3 + k] = ends[18 + k];
+  for (int k = 0; k < 3; k++) {
+    double m4 = 0.5 * (ends[24 + k] + ends[24 + 3 + k]);
+    ends[30 + k] = m4 - (ends[30 + 3 + k] - m4);
+  }
+  ends[42] = NAN;
+  uint32_t ab[2 * NP];
+  for (int p = 0; p < NP; p++) {
+    uint32_t a = (uint32_t)(p % NS), b = (uint32_t)((p * 7 + 3) % NS);
+    if (a == b)
+      b = (b + 1) % NS;
+    ab[2 * p] = a;
+    ab[2 * p + 1] = b;
+  }
+  ab[0] = 0, ab[1] = 1;
+  ab[2] = 3, ab[3] = 2;
+  ab[4] = 4, ab[5] = 5;
+  ab[6] = 7, ab[7] = 6;
+  tubedem_contact_geometry ref[NP], out[NP];
+  memset(ref, 0xA5, sizeof ref);
+  int touching = 0, clamped = 0;
+  for (int p = 0; p < NP; p++) {
+    uint32_t a = ab[2 * p], b = ab[2 * p + 1];
+    tubedem_geometry_capsule_capsule(&ends[6 * a], &ends[6 * a + 3], rad[a], &ends[6 * b],
+                                     &ends[6 * b + 3], rad[b], 0.0, &ref[p]);
+    touching += ref[p].overlap > 0;
+    clamped += ref[p].t == 0.0 || ref[p].t == 1.0;
+  }
+  /* the sample has contacts, misses and clamped ends */
+  assert_true(touching > 5 && touching < NP - 5);
+  assert_true(clamped > 5);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  for (int k = 0; k < nv; k++)
+    for (size_t n = 0; n <= NP; n++) {
+      memset(out, 0xA5, sizeof out);
+      v[k]->capsule_pairs(ends, rad, ab, n, out);
+      for (size_t i = 0; i < n; i++)
+        if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
+          fail_msg("capsule_pairs %s, n = %zu: pair %zu differs from the scalar function", v[k]->name, n, i);
+    }
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
-  const char *names[TD_KICK_DRIFT_VARIANTS];
-  td_kick_drift_fn fns[TD_KICK_DRIFT_VARIANTS];
-  size_t nv = tubedem_i_kick_drift_variants(names, fns);
-  td_kick_drift_fn f = tubedem_i_kick_drift_batch();
+  const td_simd_ops *o = tubedem_i_simd();
+  assert_non_null(o);
   int found = 0;
-  for (size_t v = 0; v < nv; v++)
-    found |= fns[v] == f;
+  for (int l = 0; l < TD_ISA_COUNT; l++)
+    found |= tubedem_i_simd_variant(l) == o;
   assert_true(found);
 }
 
 int main(void)
 {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_variants_match_scalar),
+      cmocka_unit_test(test_kick_drift),
+      cmocka_unit_test(test_joint_kinematics),
+      cmocka_unit_test(test_capsule_pairs),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

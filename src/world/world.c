@@ -42,7 +42,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
-#include "world/batch.h"
+#include "simd/simd.h"
 #include "world/body_kernels.h"
 #include "tubedem/world.h"
 
@@ -115,7 +115,7 @@ struct tubedem_world {
   tubedem_body_mass *mass;
   td_body_inv *minv; /* masses prepared for the integrator's half step minv_h */
   double minv_h;      /* NAN: stale (tubes added, dt changed) */
-  td_kick_drift_fn kick_drift; /* batched td_body_kick + td_body_drift */
+  const td_simd_ops *simd; /* batched kernels (the same bits as the per-item ones) */
   double *radius, *kdent, *cdent, *gmass;
   uint32_t *seg_tube; /* tube slot of each segment */
 
@@ -296,7 +296,7 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->crit_dt = NAN;
   w->warned_dt = NAN;
   w->nthreads = resolve_threads(def->threads);
-  w->kick_drift = tubedem_i_kick_drift_batch();
+  w->simd = tubedem_i_simd();
   *out = w;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
@@ -1437,22 +1437,25 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   if (!w->def.tube_contact)
     return;
   const tubedem_body_state *seg = w->seg[1];
-  const double margin = 0.0;
   size_t lo, hi;
   share(w->n_pairs, t, nt, &lo, &hi);
+  /* the geometry in chunks, several pairs per vector register (the same bits
+   * as tubedem_geometry_capsule_capsule: simd/capsule.h) */
+  enum { CHUNK = 64 };
+  tubedem_contact_geometry gc[CHUNK];
+  _Static_assert(sizeof(td_pair) == 2 * sizeof(uint32_t), "td_pair: a, b packed");
   for (size_t p = lo; p < hi; p++) {
+    if ((p - lo) % CHUNK == 0)
+      w->simd->capsule_pairs(w->ends, w->radius, &w->pairs[p].a, hi - p < CHUNK ? hi - p : CHUNK, gc);
     uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
-    tubedem_contact_geometry geo;
+    const tubedem_contact_geometry *geo = &gc[(p - lo) % CHUNK];
     td_pslot *slot = &w->pslot[p];
     slot->on = 0;
-    if (!tubedem_geometry_capsule_capsule(&w->ends[6 * a], &w->ends[6 * a + 3], w->radius[a],
-                                          &w->ends[6 * b], &w->ends[6 * b + 3], w->radius[b],
-                                          margin, &geo) ||
-        !(geo.overlap > 0))
+    if (!(geo->overlap > 0))
       continue;
     tubedem_contact_input in;
     tubedem_contact_output out;
-    tubedem_contact_input_make(&geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
+    tubedem_contact_input_make(geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
                                w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
                                w->cdent[b], &in);
     tubedem_status s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
@@ -1910,8 +1913,8 @@ static void drift_part(tubedem_world *w, int t, int nt)
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   /* host.h's kick and drift, several bodies per vector register (the same
-   * bits: batch_impl.h) */
-  w->kick_drift(&w->seg[0][lo], &w->force[0][lo], &w->minv[lo], dt, &s1[lo], hi - lo);
+   * bits: simd/kick_drift.h) */
+  w->simd->kick_drift(&w->seg[0][lo], &w->force[0][lo], &w->minv[lo], dt, &s1[lo], hi - lo);
   if (track) {
     for (size_t i = lo; i < hi; i++) {
       double m = moved_measure(w, i, &s1[i]);

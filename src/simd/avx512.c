@@ -1,0 +1,15 @@
+/* Eight lanes, compiled with -mavx512f -mno-fma (CMakeLists.txt); used only where the CPU has AVX-512F (simd.c). */
+#if defined(TD_BATCH_X86)
+#define TD_W 8
+#include "simd/lanes.h"
+#include "simd/simd.h"
+#define TD_NARROWER tubedem_i_simd_avx2
+
+#include "simd/capsule.h"
+#include "simd/joint_kin.h"
+#include "simd/kick_drift.h"
+
+const td_simd_ops tubedem_i_simd_avx512 = {"avx512", kick_drift_batch, joint_kin_batch, capsule_pairs_batch};
+#else
+typedef int tubedem_i_simd_avx512_unused; /* ISO C: no empty translation unit */
+#endif

@@ -1,0 +1,130 @@
+/*
+ * td_joint_kinematics (core/joint_kin.h) for TD_W joints at once; included
+ * by the variants' source files after simd/lanes.h. Not rendered (the lane
+ * goes back to the scalar kernel): a relative rotation above 0.1 rad (the
+ * scalar's atan2 and tan), NaN. tests/test_batch.c compares bit for bit.
+ */
+#include "core/joint_kin.h"
+
+_Static_assert(offsetof(tubedem_joint_kinematics, rotvec) % sizeof(double) == 0,
+               "joint kinematics: doubles on 8-byte offsets");
+
+#define TD_JI(field, i) (offsetof(tubedem_joint_input, field) / sizeof(double) + (i))
+#define TD_JK(field, i) (offsetof(tubedem_joint_kinematics, field) / sizeof(double) + (i))
+
+enum { TD_JIS = sizeof(tubedem_joint_input) / sizeof(double), TD_JKS = sizeof(tubedem_joint_kinematics) / sizeof(double) };
+_Static_assert(sizeof(tubedem_joint_input) % sizeof(double) == 0, "joint input: doubles only");
+_Static_assert(sizeof(tubedem_joint_kinematics) % sizeof(double) == 0, "joint kinematics: 8-byte rows");
+
+/* Joints 0..TD_W-1 of in to kin (the caller sets the input pointers).
+ * Returns the lanes the scalar kernel must redo, as bits. */
+static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_joint_kinematics *restrict kin)
+{
+  const double *pi = (const double *)in;
+  double *pk = (double *)(void *)kin;
+  td_vd A[4], B[4], oa[3], ob[3];
+  for (int i = 0; i < 4; i++) {
+    A[i] = vld(pi + TD_JI(rot_a, i), TD_JIS);
+    B[i] = vld(pi + TD_JI(rot_b, i), TD_JIS);
+  }
+  for (int i = 0; i < 3; i++) {
+    oa[i] = vld(pi + TD_JI(omega_a, i), TD_JIS);
+    ob[i] = vld(pi + TD_JI(omega_b, i), TD_JIS);
+  }
+  /* q_conj, q_mul */
+  const td_vd a0 = A[0], a1 = -A[1], a2_ = -A[2], a3 = -A[3];
+  td_vd w = a0 * B[0] - a1 * B[1] - a2_ * B[2] - a3 * B[3];
+  td_vd x = a0 * B[1] + a1 * B[0] + a2_ * B[3] - a3 * B[2];
+  td_vd y = a0 * B[2] - a1 * B[3] + a2_ * B[0] + a3 * B[1];
+  td_vd z = a0 * B[3] + a1 * B[2] - a2_ * B[1] + a3 * B[0];
+  /* q_log, series branch */
+  const td_vm neg = w < 0.0;
+  w = vsel(neg, -w, w);
+  x = vsel(neg, -x, x);
+  y = vsel(neg, -y, y);
+  z = vsel(neg, -z, z);
+  const td_vd s2 = x * x + y * y + z * z;
+  td_vm ok = s2 < 2.5e-3 * w * w;
+  const td_vd iw = 1.0 / w, u2 = s2 * iw * iw;
+  const td_vd u4 = u2 * u2, u8 = u4 * u4;
+  const td_vd p01 = 1.0 - u2 * (1.0 / 3.0), p23 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
+  const td_vd p45 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p67 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
+  const td_vd kq = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
+  const td_vd p[3] = {kq * x, kq * y, kq * z};
+  /* q_to_mat(ra, rot_a) */
+  td_vd ra[9];
+  {
+    const td_vd qw = A[0], qx = A[1], qy = A[2], qz = A[3];
+    ra[0] = 1 - 2 * (qy * qy + qz * qz); ra[1] = 2 * (qx * qy - qw * qz);     ra[2] = 2 * (qx * qz + qw * qy);
+    ra[3] = 2 * (qx * qy + qw * qz);     ra[4] = 1 - 2 * (qx * qx + qz * qz); ra[5] = 2 * (qy * qz - qw * qx);
+    ra[6] = 2 * (qx * qz - qw * qy);     ra[7] = 2 * (qy * qz + qw * qx);     ra[8] = 1 - 2 * (qx * qx + qy * qy);
+  }
+  /* c of J_l^-1, series branch */
+  const td_vd a2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+  ok &= a2 < 1e-2;
+  const td_vd x2 = a2 * a2;
+  const td_vd c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) +
+                  x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) + x2 * (1.0 / 47900160.0));
+  const td_vd d = 1.0 - c * a2;
+
+  td_vd wrel[3], wa[3], pxw[3];
+  for (int i = 0; i < 3; i++)
+    wrel[i] = ob[i] - oa[i];
+  wa[0] = ra[0] * wrel[0] + ra[3] * wrel[1] + ra[6] * wrel[2];
+  wa[1] = ra[1] * wrel[0] + ra[4] * wrel[1] + ra[7] * wrel[2];
+  wa[2] = ra[2] * wrel[0] + ra[5] * wrel[1] + ra[8] * wrel[2];
+  pxw[0] = p[1] * wa[2] - p[2] * wa[1];
+  pxw[1] = p[2] * wa[0] - p[0] * wa[2];
+  pxw[2] = p[0] * wa[1] - p[1] * wa[0];
+  const td_vd cpw = c * (p[0] * wa[0] + p[1] * wa[1] + p[2] * wa[2]);
+  td_vd rate[3];
+  for (int i = 0; i < 3; i++)
+    rate[i] = d * wa[i] - 0.5 * pxw[i] + cpw * p[i];
+
+  for (int i = 0; i < 3; i++) {
+    const td_vd *r = &ra[3 * i];
+    const td_vd crp = c * (r[0] * p[0] + r[1] * p[1] + r[2] * p[2]);
+    vst(pk + TD_JK(torque_map, 3 * i + 0), TD_JKS, d * r[0] + 0.5 * (r[1] * p[2] - r[2] * p[1]) + crp * p[0]);
+    vst(pk + TD_JK(torque_map, 3 * i + 1), TD_JKS, d * r[1] + 0.5 * (r[2] * p[0] - r[0] * p[2]) + crp * p[1]);
+    vst(pk + TD_JK(torque_map, 3 * i + 2), TD_JKS, d * r[2] + 0.5 * (r[0] * p[1] - r[1] * p[0]) + crp * p[2]);
+  }
+  for (int i = 0; i < 3; i++) {
+    vst(pk + TD_JK(rotvec, i), TD_JKS, p[i]);
+    vst(pk + TD_JK(rotvec_rate, i), TD_JKS, rate[i]);
+  }
+  vst(pk + TD_JK(bend, 0), TD_JKS, p[0]);
+  vst(pk + TD_JK(bend, 1), TD_JKS, p[1]);
+  vst(pk + TD_JK(bend_rate, 0), TD_JKS, rate[0]);
+  vst(pk + TD_JK(bend_rate, 1), TD_JKS, rate[1]);
+  const td_vd b2 = p[0] * p[0] + p[1] * p[1];
+  const td_vd alpha = vsqrt(b2);
+  vst(pk + TD_JK(alpha, 0), TD_JKS, alpha);
+  const td_vm pos = alpha > 0.0;
+  const td_vd ia = vsel(b2 > 1e-300, alpha * (1.0 / b2), 1.0 / alpha);
+  vst(pk + TD_JK(compress_dir, 0), TD_JKS, vsel(pos, p[1] * ia, vsplat(1.0)));
+  vst(pk + TD_JK(compress_dir, 1), TD_JKS, vsel(pos, -p[0] * ia, vsplat(0.0)));
+  return vmask_clear(ok);
+}
+
+/* Batches as kick_drift_batch's. */
+static void joint_kin_batch(const tubedem_joint_input *in, size_t n, tubedem_joint_kinematics *kin)
+{
+  if (n < TD_W) {
+    TD_NARROWER.joint_kinematics(in, n, kin);
+    return;
+  }
+  for (size_t i = 0;; i += TD_W) {
+    if (i + TD_W > n)
+      i = n - TD_W;
+    unsigned redo = joint_kin_lanes(&in[i], &kin[i]);
+    for (size_t l = 0; l < TD_W; l++) {
+      if (redo & (1u << l))
+        td_joint_kinematics(&in[i + l], &kin[i + l]);
+      else
+        kin[i + l].input = &in[i + l];
+    }
+    if (i + TD_W == n)
+      break;
+  }
+  vleave();
+}

@@ -1,0 +1,157 @@
+/*
+ * td_body_kick + td_body_drift (world/body_kernels.h) for TD_W bodies at
+ * once; included by the variants' source files after simd/lanes.h. Not
+ * rendered (the lane goes back to the scalar kernel): a kinematic body, a
+ * rotation above 0.01 rad in one step (sin and cos), an orientation far
+ * from unit (the exact normalisation), NaN. tests/test_batch.c compares the
+ * two bit for bit, those cases included.
+ */
+#include "world/body_kernels.h"
+
+/* q_exp_coeffs (mathx.h) for the lanes with a2 < 1e-4; *ok clears the
+ * others (the scalar kernel's sin/cos branch, and NaN). */
+static inline void vexp_coeffs(td_vd a2, td_vd *s, td_vd *c, td_vm *ok)
+{
+  const td_vd h2 = 0.25 * a2;
+  const td_vd s1 = 0.5 * (1.0 - h2 * (1.0 / 6.0));
+  const td_vd c1 = 1.0 - 0.5 * h2;
+  const td_vd s2 = 0.5 * (1.0 - h2 * (1.0 / 6.0) * (1.0 - h2 * (1.0 / 20.0) * (1.0 - h2 * (1.0 / 42.0))));
+  const td_vd c2 =
+      1.0 - 0.5 * h2 * (1.0 - h2 * (1.0 / 12.0) * (1.0 - h2 * (1.0 / 30.0) * (1.0 - h2 * (1.0 / 56.0))));
+  const td_vm tiny = a2 < 1e-8;
+  *s = vsel(tiny, s1, s2);
+  *c = vsel(tiny, c1, c2);
+  *ok &= a2 < 1e-4;
+}
+
+_Static_assert(sizeof(tubedem_body_state) == 13 * sizeof(double), "kick_drift: body state of 13 doubles");
+_Static_assert(sizeof(tubedem_body_force) == 6 * sizeof(double), "kick_drift: body force of 6 doubles");
+
+#define TD_BS(field, i) (offsetof(tubedem_body_state, field) / sizeof(double) + (i))
+#define TD_BF(field, i) (offsetof(tubedem_body_force, field) / sizeof(double) + (i))
+
+enum { TD_SS = sizeof(tubedem_body_state) / sizeof(double), TD_FS = sizeof(tubedem_body_force) / sizeof(double) };
+
+/* Bodies 0..TD_W-1 of s0, f0, m to s1. Returns the lanes the scalar kernel
+ * must redo, as bits. */
+static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tubedem_body_force *restrict f0,
+                                 const td_body_inv *restrict m, double dt, tubedem_body_state *restrict s1)
+{
+  const double *ps = (const double *)s0, *pf = (const double *)f0;
+  double *po = (double *)s1;
+  td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
+  for (int i = 0; i < 3; i++) {
+    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
+    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
+    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
+    fo[i] = vld(pf + TD_BF(force, i), TD_FS);
+    tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
+  }
+  for (int i = 0; i < 4; i++)
+    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+  td_vd hm, ht, ha, rho;
+  td_vm ok;
+  for (int l = 0; l < TD_W; l++) {
+    hm[l] = m[l].hm;
+    ht[l] = m[l].ht;
+    ha[l] = m[l].ha;
+    rho[l] = m[l].rho;
+    ok[l] = m[l].kinematic ? 0 : -1;
+  }
+  /* td_body_kick */
+  for (int i = 0; i < 3; i++)
+    vel[i] = vel[i] + hm * fo[i];
+  td_vd n0 = 2.0 * (rot[1] * rot[3] + rot[0] * rot[2]);
+  td_vd n1 = 2.0 * (rot[2] * rot[3] - rot[0] * rot[1]);
+  td_vd n2 = 1.0 - 2.0 * (rot[1] * rot[1] + rot[2] * rot[2]);
+  const td_vd k = (ha - ht) * (tq[0] * n0 + tq[1] * n1 + tq[2] * n2);
+  om[0] = om[0] + (ht * tq[0] + k * n0);
+  om[1] = om[1] + (ht * tq[1] + k * n1);
+  om[2] = om[2] + (ht * tq[2] + k * n2);
+
+  /* td_body_drift, free-body branch */
+  for (int i = 0; i < 3; i++)
+    pos[i] = pos[i] + dt * vel[i];
+  const td_vd wn = om[0] * n0 + om[1] * n1 + om[2] * n2;
+  const td_vd kl = (rho - 1.0) * wn;
+  const td_vd spin = (1.0 - rho) * wn;
+  td_vd lt[3], phi[3];
+  lt[0] = om[0] + kl * n0;
+  lt[1] = om[1] + kl * n1;
+  lt[2] = om[2] + kl * n2;
+  for (int i = 0; i < 3; i++)
+    phi[i] = lt[i] * dt;
+  td_vd sa, ca, sb, cb;
+  vexp_coeffs(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2], &sa, &ca, &ok);
+  const td_vd az = dt * spin;
+  vexp_coeffs(az * az, &sb, &cb, &ok);
+  const td_vd qa0 = ca, qa1 = sa * phi[0], qa2 = sa * phi[1], qa3 = sa * phi[2];
+  const td_vd qb0 = cb, qb3 = sb * az;
+  const td_vd t0 = rot[0] * qb0 - rot[3] * qb3;
+  const td_vd t1 = rot[1] * qb0 + rot[2] * qb3;
+  const td_vd t2 = rot[2] * qb0 - rot[1] * qb3;
+  const td_vd t3 = rot[0] * qb3 + rot[3] * qb0;
+  /* q_mul(rot, qa, t) */
+  td_vd w = qa0 * t0 - qa1 * t1 - qa2 * t2 - qa3 * t3;
+  td_vd x = qa0 * t1 + qa1 * t0 + qa2 * t3 - qa3 * t2;
+  td_vd y = qa0 * t2 - qa1 * t3 + qa2 * t0 + qa3 * t1;
+  td_vd z = qa0 * t3 + qa1 * t2 - qa2 * t1 + qa3 * t0;
+  /* q_normalize_near_unit, series branch */
+  const td_vd e = (w * w + x * x + y * y + z * z) - 1.0;
+  ok &= (e < 1e-6) & (e > -1e-6);
+  const td_vd inv = 1.0 - e * (0.5 - 0.375 * e);
+  w *= inv;
+  x *= inv;
+  y *= inv;
+  z *= inv;
+  n0 = 2.0 * (x * z + w * y);
+  n1 = 2.0 * (y * z - w * x);
+  n2 = 1.0 - 2.0 * (x * x + y * y);
+  om[0] = lt[0] + spin * n0;
+  om[1] = lt[1] + spin * n1;
+  om[2] = lt[2] + spin * n2;
+
+  for (int i = 0; i < 3; i++) {
+    vst(po + TD_BS(pos, i), TD_SS, pos[i]);
+    vst(po + TD_BS(vel, i), TD_SS, vel[i]);
+    vst(po + TD_BS(omega, i), TD_SS, om[i]);
+  }
+  vst(po + TD_BS(rot, 0), TD_SS, w);
+  vst(po + TD_BS(rot, 1), TD_SS, x);
+  vst(po + TD_BS(rot, 2), TD_SS, y);
+  vst(po + TD_BS(rot, 3), TD_SS, z);
+  return vmask_clear(ok);
+}
+
+static void kick_drift_one(const tubedem_body_state *s0, const tubedem_body_force *f0, const td_body_inv *m,
+                           double dt, tubedem_body_state *s1)
+{
+  tubedem_body_state s;
+  td_body_copy(&s, s0);
+  td_body_kick(&s, f0, m);
+  td_body_drift(&s, m, dt);
+  td_body_copy(s1, &s);
+}
+
+/* Batches of TD_W, the last one moved back to end at n (its first lanes
+ * recompute bodies already done, to the same bits); fewer than TD_W bodies
+ * go to the next narrower variant (NARROWER, set by the including file). */
+static void kick_drift_batch(const tubedem_body_state *s0, const tubedem_body_force *f0,
+                             const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
+{
+  if (n < TD_W) {
+    TD_NARROWER.kick_drift(s0, f0, m, dt, s1, n);
+    return;
+  }
+  for (size_t i = 0;; i += TD_W) {
+    if (i + TD_W > n)
+      i = n - TD_W;
+    unsigned redo = kick_drift_lanes(&s0[i], &f0[i], &m[i], dt, &s1[i]);
+    for (int l = 0; redo; l++, redo >>= 1)
+      if (redo & 1u)
+        kick_drift_one(&s0[i + l], &f0[i + l], &m[i + l], dt, &s1[i + l]);
+    if (i + TD_W == n)
+      break;
+  }
+  vleave();
+}

@@ -1,0 +1,121 @@
+/*
+ * Vector lanes for the batched kernels (GCC/Clang vector extensions): TD_W
+ * doubles per register, one item (body, joint, pair) per lane. Included by
+ * each variant's source file (w2.c, avx2.c, avx512.c) after it defines TD_W.
+ *
+ * The rule every batched kernel keeps: each lane does the same IEEE
+ * operations, in the same order, as the scalar kernel it stands for, so the
+ * bits are the same on every variant and every CPU. Hence no FMA (the
+ * library is compiled in ISO C mode, where GCC does not contract a * b + c,
+ * and the variants are built with -mno-fma), and branches become selections
+ * between values both sides compute. A lane on a rare branch the batch does
+ * not render is handed back to the scalar kernel.
+ */
+#ifndef TUBEDEM_SIMD_LANES_H
+#define TUBEDEM_SIMD_LANES_H
+
+#include <math.h>
+#include <stddef.h>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
+#ifndef TD_W
+#error "define TD_W (2, 4 or 8) before including simd/lanes.h"
+#endif
+
+typedef double td_vd __attribute__((vector_size(8 * TD_W)));
+typedef __typeof__((td_vd){0} < (td_vd){0}) td_vm; /* what a comparison gives */
+
+static inline td_vd vsplat(double x)
+{
+  td_vd v;
+  for (int l = 0; l < TD_W; l++)
+    v[l] = x;
+  return v;
+}
+
+/* m ? a : b, lane by lane (m from a comparison: all ones or all zeros) */
+static inline td_vd vsel(td_vm m, td_vd a, td_vd b) { return (td_vd)((m & (td_vm)a) | (~m & (td_vm)b)); }
+
+/* Lane l of the result is p[l * stride]: one field of TD_W structs, built in
+ * registers from scalar loads (the structs are not laid out by field, and a
+ * vector load of values just stored one at a time would stall on store
+ * forwarding). */
+static inline td_vd vld(const double *p, size_t stride)
+{
+#if TD_W == 2
+  return (td_vd){p[0], p[stride]};
+#elif TD_W == 4
+  return (td_vd){p[0], p[stride], p[2 * stride], p[3 * stride]};
+#elif TD_W == 8
+  return (td_vd){p[0],          p[stride],     p[2 * stride], p[3 * stride],
+                 p[4 * stride], p[5 * stride], p[6 * stride], p[7 * stride]};
+#else
+#error "TD_W must be 2, 4 or 8"
+#endif
+}
+
+/* the same from TD_W pointers (gathered items) */
+static inline td_vd vldp(const double *const *p, size_t off)
+{
+#if TD_W == 2
+  return (td_vd){p[0][off], p[1][off]};
+#elif TD_W == 4
+  return (td_vd){p[0][off], p[1][off], p[2][off], p[3][off]};
+#else
+  return (td_vd){p[0][off], p[1][off], p[2][off], p[3][off],
+                 p[4][off], p[5][off], p[6][off], p[7][off]};
+#endif
+}
+
+static inline void vst(double *p, size_t stride, td_vd v)
+{
+  for (int l = 0; l < TD_W; l++)
+    p[l * stride] = v[l];
+}
+
+/* sqrt: correctly rounded in every form, so the scalar's bits */
+static inline td_vd vsqrt(td_vd x)
+{
+#if TD_W == 8 && defined(__AVX512F__)
+  return (td_vd)_mm512_sqrt_pd((__m512d)x);
+#elif TD_W == 4 && defined(__AVX__)
+  return (td_vd)_mm256_sqrt_pd((__m256d)x);
+#elif TD_W == 2 && defined(__SSE2__)
+  return (td_vd)_mm_sqrt_pd((__m128d)x);
+#endif
+  td_vd r;
+  for (int l = 0; l < TD_W; l++)
+    r[l] = sqrt(x[l]);
+  return r;
+}
+
+/* the lanes where m is clear, as bits */
+static inline unsigned vmask_clear(td_vm m)
+{
+  unsigned r = 0;
+  for (int l = 0; l < TD_W; l++)
+    if (!m[l])
+      r |= 1u << l;
+  return r;
+}
+
+/* On leaving a batch for code without AVX: a dirty upper half of the vector
+ * registers makes every later SSE instruction wait on a merge (measured:
+ * the step's SSE code after an AVX batch ran markedly slower). GCC adds
+ * this itself at most returns, but not where vectors pass by value. */
+static inline void vleave(void)
+{
+#if defined(__AVX__)
+  _mm256_zeroupper();
+#endif
+}
+
+static inline td_vm vmask_all(void)
+{
+  td_vd z = vsplat(0.0);
+  return z == z;
+}
+
+#endif

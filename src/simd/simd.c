@@ -1,0 +1,94 @@
+/*
+ * Which batched variant runs, and the scalar one (the per-item kernels in
+ * loops: the reference the others are tested against, and the fallback).
+ */
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/joint_kin.h"
+#include "simd/simd.h"
+
+static void kick_drift_scalar(const tubedem_body_state *s0, const tubedem_body_force *f0,
+                              const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
+{
+  for (size_t i = 0; i < n; i++) {
+    tubedem_body_state s;
+    td_body_copy(&s, &s0[i]);
+    td_body_kick(&s, &f0[i], &m[i]);
+    td_body_drift(&s, &m[i], dt);
+    td_body_copy(&s1[i], &s);
+  }
+}
+
+static void joint_kinematics_scalar(const tubedem_joint_input *in, size_t n, tubedem_joint_kinematics *kin)
+{
+  for (size_t i = 0; i < n; i++)
+    td_joint_kinematics(&in[i], &kin[i]);
+}
+
+static void capsule_pairs_scalar(const double *ends, const double *r, const uint32_t *ab, size_t n,
+                                 tubedem_contact_geometry *g)
+{
+  for (size_t i = 0; i < n; i++) {
+    uint32_t a = ab[2 * i], b = ab[2 * i + 1];
+    tubedem_geometry_capsule_capsule(&ends[6 * a], &ends[6 * a + 3], r[a], &ends[6 * b],
+                                     &ends[6 * b + 3], r[b], 0.0, &g[i]);
+  }
+}
+
+const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
+                                       capsule_pairs_scalar};
+
+const td_simd_ops *tubedem_i_simd_variant(int level)
+{
+  switch (level) {
+  case TD_ISA_SCALAR:
+    return &tubedem_i_simd_scalar;
+  case TD_ISA_W2:
+    return &tubedem_i_simd_w2;
+#if defined(TD_BATCH_X86)
+  case TD_ISA_AVX2:
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") ? &tubedem_i_simd_avx2 : NULL;
+  case TD_ISA_AVX512:
+    __builtin_cpu_init();
+    /* it hands batches under 8 to the AVX2 variant */
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") ? &tubedem_i_simd_avx512
+                                                                              : NULL;
+#endif
+  default:
+    return NULL;
+  }
+}
+
+static const td_simd_ops *choose(void)
+{
+  const char *want = getenv("TUBEDEM_ISA");
+  if (want)
+    for (int l = 0; l < TD_ISA_COUNT; l++) {
+      const td_simd_ops *o = tubedem_i_simd_variant(l);
+      if (o && strcmp(want, o->name) == 0)
+        return o;
+    }
+  for (int l = TD_ISA_COUNT - 1; l > 0; l--) {
+    const td_simd_ops *o = tubedem_i_simd_variant(l);
+    if (o)
+      return o;
+  }
+  return &tubedem_i_simd_scalar;
+}
+
+/* Every thread that finds it unset computes the same answer, so a race
+ * only repeats the work. */
+static _Atomic(const td_simd_ops *) chosen;
+
+const td_simd_ops *tubedem_i_simd(void)
+{
+  const td_simd_ops *o = atomic_load_explicit(&chosen, memory_order_acquire);
+  if (!o) {
+    o = choose();
+    atomic_store_explicit(&chosen, o, memory_order_release);
+  }
+  return o;
+}

@@ -1,0 +1,13 @@
+/* Two lanes: the baseline of any 64-bit target (SSE2 on x86-64). */
+
+#define TD_W 2
+#include "simd/lanes.h"
+#include "simd/simd.h"
+#define TD_NARROWER tubedem_i_simd_scalar
+
+#include "simd/capsule.h"
+#include "simd/joint_kin.h"
+#include "simd/kick_drift.h"
+
+const td_simd_ops tubedem_i_simd_w2 = {"w2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch};
+
