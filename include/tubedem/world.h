@@ -94,7 +94,7 @@ typedef struct tubedem_world_def {
                           calling thread whatever this says. Default 1 */
   double contact_skin; /* m, >= 0: the tube-tube pair list (Verlet list) keeps every pair
                           within contact_margin + skin when built, and is rebuilt once some
-                          segment's axis has moved by 0.45 skin; 0: a quarter of the smallest
+                          segment's axis has moved by 0.45 skin; 0: half the smallest
                           tube radius. Only speed depends on it, never results. Default 0 */
 } tubedem_world_def;
 

@@ -1080,12 +1080,22 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
       }
       tl->cand[b] = v;
     }
+    /* the capsule test, batched (simd/capsule.h: the overlap's bits are
+     * tubedem_geometry_capsule_capsule's, so the same pairs pass) */
+    enum { CHUNK = 32 };
+    uint32_t ab[2 * CHUNK];
+    tubedem_contact_geometry gc[CHUNK];
     for (size_t a = 0; a < nc; a++) {
       uint32_t j = tl->cand[a];
-      tubedem_contact_geometry geo;
-      if (!tubedem_geometry_capsule_capsule(&w->ends[6 * i], &w->ends[6 * i + 3], w->radius[i],
-                                            &w->ends[6 * j], &w->ends[6 * j + 3], w->radius[j],
-                                            reach_pad, &geo))
+      if (a % CHUNK == 0) {
+        size_t m = nc - a < CHUNK ? nc - a : CHUNK;
+        for (size_t c = 0; c < m; c++) {
+          ab[2 * c] = (uint32_t)i;
+          ab[2 * c + 1] = tl->cand[a + c];
+        }
+        w->simd->capsule_pairs(w->ends, w->radius, ab, m, gc);
+      }
+      if (!(gc[a % CHUNK].overlap > -reach_pad))
         continue;
       if (!tl_grow(w, (void **)&tl->pairs, &tl->cap_pairs, tl->n_pairs + 1, sizeof *tl->pairs)) {
         tl->status = TUBEDEM_E_NOMEM;
@@ -1117,7 +1127,10 @@ static tubedem_status rebuild_pairs(tubedem_world *w)
     if (w->radius[i] < rmin)
       rmin = w->radius[i];
   }
-  w->skin = w->def.contact_skin > 0 ? w->def.contact_skin : 0.25 * rmin;
+  /* half the smallest radius: in a settled pile a quarter rebuilt the list
+   * every 14 steps and cost 4% more per step than this (bench/bulk.sh); a
+   * skin of a whole radius was no faster still, with 40% more pairs */
+  w->skin = w->def.contact_skin > 0 ? w->def.contact_skin : 0.5 * rmin;
   double h = 2.0 * rmax + w->def.contact_margin + w->skin;
   double inv = 1.0 / h;
   int32_t clo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, chi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
@@ -1274,95 +1287,128 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
 
 /* Contacts of every element with segment k (its ends in w->ends), scattered
  * onto f[k] in element order and recorded for the element totals. */
+/* Whether element ei can reach segment k (its centre at pos, every point of
+ * it within sreach of that): bounding spheres first, since most
+ * segment-element pairs are far apart. Conservative: a 0 is never a
+ * contact, a 1 may be none. */
+static inline int element_in_reach(const tubedem_world *w, size_t ei, const double *pos, double sreach)
+{
+  const td_element *el = &w->elements[ei];
+  if (!(el->generation & 1u))
+    return 0;
+  const double *ec = &w->elem_cache[TD_EC * ei];
+  double dc[3];
+  v3_sub(dc, pos, el->state[1].pos);
+  if (el->def.kind == TUBEDEM_ELEMENT_PLANE)
+    return !(v3_dot(dc, ec) > sreach);
+  if (v3_dot(dc, dc) > (ec[3] + sreach) * (ec[3] + sreach))
+    return 0;
+  if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
+    /* then the distance from the segment's centre to the cylinder's axis
+     * segment: beyond S/2 + r + R no point of the two can touch. It halves
+     * the capsule calls of a bending test (a support's sphere reaches three
+     * segments, its axis one or two). The slack keeps round-off from ever
+     * skipping a call that would have found a contact. */
+    const double *n = ec;
+    double perp[3];
+    double along = v3_dot(dc, n), hl = el->def.half_length;
+    along = along < -hl ? -hl : (along > hl ? hl : along);
+    for (int i = 0; i < 3; i++)
+      perp[i] = dc[i] - along * n[i];
+    double reach = (sreach + el->def.radius) * (1.0 + 1e-12);
+    if (v3_dot(perp, perp) > reach * reach)
+      return 0;
+  }
+  return 1;
+}
+
+static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei);
+
+/* Segment k against every element: the reach of up to 64 elements as one
+ * mask first, then the contacts of the set bits in element order. A test
+ * and branch per element mispredicted often (which walls a segment is near
+ * varies from one segment to the next); the mask's loop runs mostly once
+ * or not at all. */
 static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
+{
+  const td_tube *t = &w->tubes[w->seg_tube[k]];
+  const double sreach = 0.5 * t->info.segment_length + w->radius[k];
+  const double *pos = w->seg[1][k].pos;
+  for (size_t base = 0; base < w->n_elements; base += 64) {
+    size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
+    uint64_t mask = 0;
+    for (size_t j = 0; j < m; j++)
+      mask |= (uint64_t)element_in_reach(w, base + j, pos, sreach) << j;
+    while (mask) {
+      size_t j = (size_t)__builtin_ctzll(mask);
+      mask &= mask - 1;
+      TD_TRY(element_contact(w, tl, k, base + j));
+    }
+  }
+  return TUBEDEM_OK;
+}
+
+/* The contact(s) of element ei with segment k, if they touch. */
+static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei)
 {
   const tubedem_body_state *seg = w->seg[1];
   tubedem_body_force *f = w->force[1];
   const double margin = 0.0;
-  const td_tube *t = &w->tubes[w->seg_tube[k]];
   const double *p0 = &w->ends[6 * k], *p1 = &w->ends[6 * k + 3];
-  const double sreach = 0.5 * t->info.segment_length + w->radius[k] + margin;
-  for (size_t ei = 0; ei < w->n_elements; ei++) {
-    const td_element *el = &w->elements[ei];
-    if (!(el->generation & 1u))
+  const td_element *el = &w->elements[ei];
+  const tubedem_body_state *es = &el->state[1];
+  const double *ec = &w->elem_cache[TD_EC * ei];
+  double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
+  /* A plane meets a capsule at its end spheres (the deepest points are
+   * ends unless the axis is parallel): one contact per end keeps a lying
+   * segment supported at both ends instead of see-sawing between them;
+   * each carries half the segment's denting stiffness, so a segment
+   * lying flat dents as one. */
+  int parts = el->def.kind == TUBEDEM_ELEMENT_PLANE ? 2 : 1;
+  double kd = parts == 2 ? 0.5 * w->kdent[k] : w->kdent[k];
+  double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
+  for (int part = 0; part < parts; part++) {
+    const double *q0 = p0, *q1 = p1;
+    if (parts == 2) {
+      q0 = q1 = part == 0 ? p0 : p1;
+      /* an end sphere clear of the plane by more than rounding (the
+       * kernel's height differs from this one by a few ulps of the
+       * distance): skip the call, it would report no overlap. Most
+       * segments of a pile's lower layers are within a plane's reach but
+       * only the lowest layer touches. |e| by its 1-norm, which is no
+       * smaller: the slack only grows, and no square root. */
+      double e[3];
+      v3_sub(e, q0, es->pos);
+      double e1 = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
+      if (v3_dot(e, ec) - w->radius[k] > 1e-9 * (w->radius[k] + e1))
+        continue;
+    }
+    tubedem_contact_geometry geo;
+    if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
       continue;
-    const tubedem_body_state *es = &el->state[1];
-    const double *ec = &w->elem_cache[TD_EC * ei];
-    double dc[3];
-    v3_sub(dc, seg[k].pos, es->pos);
-    /* bounding spheres first: most segment-element pairs are far apart */
-    if (el->def.kind == TUBEDEM_ELEMENT_PLANE) {
-      if (v3_dot(dc, ec) > sreach)
-        continue;
-    } else if (v3_dot(dc, dc) > (ec[3] + sreach) * (ec[3] + sreach)) {
-      continue;
-    }
-    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
-      /* then the distance from the segment's centre to the cylinder's axis
-       * segment: beyond S/2 + r + R no point of the two can touch. It halves
-       * the capsule calls of a bending test (a support's sphere reaches three
-       * segments, its axis one or two). The slack keeps round-off from ever
-       * skipping a call that would have found a contact. */
-      const double *n = ec;
-      double perp[3];
-      double along = v3_dot(dc, n), hl = el->def.half_length;
-      along = along < -hl ? -hl : (along > hl ? hl : along);
-      for (int i = 0; i < 3; i++)
-        perp[i] = dc[i] - along * n[i];
-      double reach = (sreach + el->def.radius) * (1.0 + 1e-12);
-      if (v3_dot(perp, perp) > reach * reach)
-        continue;
-    }
-    double er = el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? el->def.radius : INFINITY;
-    /* A plane meets a capsule at its end spheres (the deepest points are
-     * ends unless the axis is parallel): one contact per end keeps a lying
-     * segment supported at both ends instead of see-sawing between them;
-     * each carries half the segment's denting stiffness, so a segment
-     * lying flat dents as one. */
-    int parts = el->def.kind == TUBEDEM_ELEMENT_PLANE ? 2 : 1;
-    double kd = parts == 2 ? 0.5 * w->kdent[k] : w->kdent[k];
-    double cd = parts == 2 ? 0.5 * w->cdent[k] : w->cdent[k];
-    for (int part = 0; part < parts; part++) {
-      const double *q0 = p0, *q1 = p1;
-      if (parts == 2) {
-        q0 = q1 = part == 0 ? p0 : p1;
-        /* an end sphere clear of the plane by more than rounding (the
-         * kernel's height differs from this one by a few ulps of the
-         * distance): skip the call, it would report no overlap. Most
-         * segments of a pile's lower layers are within a plane's reach but
-         * only the lowest layer touches. */
-        double e[3];
-        v3_sub(e, q0, es->pos);
-        if (v3_dot(e, ec) - w->radius[k] > 1e-9 * (w->radius[k] + v3_norm(e)))
-          continue;
-      }
-      tubedem_contact_geometry geo;
-      if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
-        continue;
-      tubedem_contact_input in;
-      tubedem_contact_output out;
-      tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
-                                 w->mass[k].mass, kd, cd, &in);
-      tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
-      if (s != TUBEDEM_OK)
-        return s;
-      tubedem_body_force fe;
-      memset(&fe, 0, sizeof fe);
-      tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
-      if (!tl_grow(w, (void **)&tl->hits, &tl->cap_hits, tl->n_hits + 1, sizeof *tl->hits))
-        return TUBEDEM_E_NOMEM;
-      td_hit *h = &tl->hits[tl->n_hits++];
-      h->elem = (uint32_t)ei;
-      v3_copy(h->fe, fe.force);
-      v3_copy(h->fe + 3, fe.torque);
-      h->c.rec.body_a = -1 - (int32_t)ei;
-      h->c.rec.body_b = (int32_t)k;
-      v3_copy(h->c.rec.point, in.point);
-      v3_copy(h->c.rec.normal, in.normal);
-      v3_copy(h->c.rec.force, out.force);
-      h->c.rec.overlap = in.overlap;
-      h->c.energy = out.energy;
-    }
+    tubedem_contact_input in;
+    tubedem_contact_output out;
+    tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
+                               w->mass[k].mass, kd, cd, &in);
+    tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
+    if (s != TUBEDEM_OK)
+      return s;
+    tubedem_body_force fe;
+    memset(&fe, 0, sizeof fe);
+    tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
+    if (!tl_grow(w, (void **)&tl->hits, &tl->cap_hits, tl->n_hits + 1, sizeof *tl->hits))
+      return TUBEDEM_E_NOMEM;
+    td_hit *h = &tl->hits[tl->n_hits++];
+    h->elem = (uint32_t)ei;
+    v3_copy(h->fe, fe.force);
+    v3_copy(h->fe + 3, fe.torque);
+    h->c.rec.body_a = -1 - (int32_t)ei;
+    h->c.rec.body_b = (int32_t)k;
+    v3_copy(h->c.rec.point, in.point);
+    v3_copy(h->c.rec.normal, in.normal);
+    v3_copy(h->c.rec.force, out.force);
+    h->c.rec.overlap = in.overlap;
+    h->c.energy = out.energy;
   }
   return TUBEDEM_OK;
 }
