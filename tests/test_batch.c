@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "test_helpers.h"
+#include "laws/section.h"
 #include "simd/simd.h"
 
 enum { NB = 37, NJ = 29, NS = 40, NP = 61 };
@@ -259,6 +260,98 @@ static void test_capsule_pairs(void **st)
     }
 }
 
+/* kinematics of n joints: 0-7 bent by under 0.04 rad (round, below the
+ * test's theta_b, so that every variant's lanes render a whole batch), the
+ * rest by up to 0.1 rad and a few beyond */
+static void make_kin(size_t n, tubedem_joint_input *in, tubedem_joint_kinematics *kin)
+{
+  uint64_t x = 555;
+  memset(in, 0, n * sizeof *in);
+  for (size_t i = 0; i < n; i++) {
+    double qa[4], dq[4];
+    rand_rot(&x, 3.0 * rnd(&x), qa);
+    double ang = i < 8 ? 0.02 * (1.0 + rnd(&x)) * (i % 3 == 0 ? 1e-3 : 1.0)
+                       : (i % 9 == 8) ? 0.3 : 0.1 * (0.5 + 0.5 * rnd(&x));
+    rand_rot(&x, ang, dq);
+    memcpy(in[i].rot_a, qa, sizeof qa);
+    qmul(in[i].rot_b, qa, dq);
+    for (int c = 0; c < 3; c++) {
+      in[i].omega_a[c] = 10.0 * rnd(&x);
+      in[i].omega_b[c] = 10.0 * rnd(&x);
+    }
+    tubedem_joint_kinematics_compute(&in[i], &kin[i]);
+  }
+}
+
+static void test_section(void **st)
+{
+  (void)st;
+  enum { N = 23 };
+  tubedem_joint_input in[N];
+  tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  tubedem_joint_def def;
+  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
+  def.outer_radius = 0.0075;
+  def.wall = 0.0006;
+  def.segment_length = 0.04;
+  tubedem_bending_params p;
+  assert_int_equal(tubedem_bending_params_init(&p, sizeof p), TUBEDEM_OK);
+  p.cb = 3.0;
+  p.theta_b = 0.035; /* some joints past it */
+  tubedem_buckling_state sin_[N];
+  for (int i = 0; i < N; i++) {
+    sin_[i].delta = (i % 5 == 4 && i > 8) ? 1e-4 : 0.0; /* a few flattened */
+    sin_[i].dir[0] = 0.6;
+    sin_[i].dir[1] = -0.8;
+  }
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  static const double p_ov[3] = {0.0029, 0.0, 2e3}; /* Table 2's; none; P > 1 */
+  for (int f = 0; f < 4; f++)
+    for (int q = 0; q < 3; q++) {
+      p.p_ov = p_ov[q];
+      for (size_t n = 0; n <= N; n++) {
+        tubedem_joint_output ro[N], oo[N];
+        tubedem_buckling_state rs[N], os[N];
+        memset(ro, 0, sizeof ro);
+        memset(rs, 0xA5, sizeof rs);
+        tubedem_i_section_evaluate_scalar(&p, &def, f, n, kin, sin_, rs, ro);
+        for (int k = 1; k < nv; k++) {
+          memset(oo, 0, sizeof oo);
+          memset(os, 0xA5, sizeof os);
+          v[k]->section(&p, &def, f, n, kin, sin_, os, oo);
+          if (memcmp(oo, ro, sizeof oo) != 0)
+            fail_msg("section %s, features %d, p_ov %g, n = %zu: outputs differ", v[k]->name, f, p_ov[q], n);
+          if ((f & TD_SEC_BUCKLE) && memcmp(os, rs, sizeof os) != 0)
+            fail_msg("section %s, features %d, p_ov %g, n = %zu: states differ", v[k]->name, f, p_ov[q], n);
+        }
+        /* the state updated in place (state_out == state_in), as the
+         * kernel allows */
+        if (f & TD_SEC_BUCKLE) {
+          tubedem_buckling_state a[N], b[N];
+          memcpy(a, sin_, sizeof a);
+          memcpy(b, sin_, sizeof b);
+          memset(ro, 0, sizeof ro);
+          memset(oo, 0, sizeof oo);
+          tubedem_i_section_evaluate_scalar(&p, &def, f, n, kin, a, a, ro);
+          v[nv - 1]->section(&p, &def, f, n, kin, b, b, oo);
+          assert_memory_equal(a, b, sizeof a);
+          assert_memory_equal(ro, oo, sizeof ro);
+        }
+      }
+    }
+  /* the sample holds both kinds: a whole batch of round joints below
+   * theta_b and small angles (the lanes' path), and joints beyond */
+  int beyond = 0;
+  for (int i = 0; i < N; i++) {
+    if (i < 8)
+      assert_true(0.5 * kin[i].alpha < p.theta_b && sin_[i].delta == 0.0);
+    beyond += 0.5 * kin[i].alpha > p.theta_b;
+  }
+  assert_true(beyond > 2);
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -276,6 +369,7 @@ int main(void)
       cmocka_unit_test(test_kick_drift),
       cmocka_unit_test(test_joint_kinematics),
       cmocka_unit_test(test_capsule_pairs),
+      cmocka_unit_test(test_section),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

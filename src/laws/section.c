@@ -24,234 +24,28 @@
 
 #include "core/mathx.h"
 #include "laws/section.h"
+#include "laws/section_kernel.h"
+#include "simd/simd.h"
 
-typedef struct sec {
-  double axx, axy, ayy; /* A in the body frame */
-  double xi, delta;
-  double dir[2];        /* flattening direction */
-} sec;
-
-/* Ovalisation energy E(alpha) / (kb N r^2 / 2) = int_0^alpha s (1 - xi(s))^2 ds
- * with xi(s) = P sin^2(s/2). Expanding the square with sin^2(s/2) =
- * (1 - cos s)/2 and sin^4(s/2) = (3 - 4 cos s + cos 2s)/8 and integrating
- * s cos(k s) by parts gives a closed form in sin and cos of alpha. Its P
- * terms cancel to O(alpha^4) for small alpha, but they are P times smaller
- * than the leading alpha^2/2, so the absolute error stays at round-off of
- * the energy. Where xi reaches its cap of 1 (P > 1 only) the integrand has a
- * kink: Gauss-Legendre on the smooth part, and the capped part is 0.
- * sa, ca: sin and cos of alpha (the caller has them from alpha / 2). */
-static double oval_energy_integral(double P, double alpha, double sa, double ca)
+/* The scalar form (the batched variants' reference and fallback). */
+void tubedem_i_section_evaluate_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def,
+                                       int features, size_t count, const tubedem_joint_kinematics *kin,
+                                       const void *state_in, void *state_out, tubedem_joint_output *out)
 {
-  if (P > 1.0) {
-    static const double x[6] = {-0.9324695142031521, -0.6612093864662645, -0.2386191860831969,
-                                0.2386191860831969,  0.6612093864662645,  0.9324695142031521};
-    static const double w[6] = {0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
-                                0.4679139345726910, 0.3607615730481386, 0.1713244923791704};
-    double top = alpha, s_cap = 2.0 * asin(1.0 / sqrt(P));
-    if (top > s_cap)
-      top = s_cap;
-    double sum = 0;
-    for (int k = 0; k < 6; k++) {
-      double s = 0.5 * top * (1.0 + x[k]);
-      double sn = sin(0.5 * s);
-      double o = 1.0 - P * sn * sn;
-      sum += w[k] * s * o * o;
-    }
-    return 0.5 * top * sum;
-  }
-  double s2a = 2.0 * sa * ca, c2a = 2.0 * ca * ca - 1.0;
-  double k1 = ca + alpha * sa - 1.0;                  /* int_0^a s cos s ds */
-  double k2 = 0.25 * c2a + 0.5 * alpha * s2a - 0.25;  /* int_0^a s cos 2s ds */
-  double j1 = 0.25 * alpha * alpha - 0.5 * k1;        /* int s sin^2(s/2) */
-  double j2 = (1.5 * alpha * alpha - 4.0 * k1 + k2) / 8.0; /* int s sin^4(s/2) */
-  return 0.5 * alpha * alpha - 2.0 * P * j1 + P * P * j2;
-}
-
-/* Build A (and, if xy is given, the spring positions) for a bending state. */
-/* cos and sin of the springs' angular pitch 2 pi / N, taken when a batch
- * of joints first needs them (a flattened joint): one call per batch, not
- * per flattened joint, and none for a batch of round sections. */
-typedef struct pitch {
-  int ready;
-  double cs, sn;
-} pitch;
-
-static void pitch_need(pitch *q, const tubedem_joint_def *def)
-{
-  if (q->ready)
-    return;
-  const double step = 2.0 * TD_PI / def->n_springs;
-  q->cs = cos(step);
-  q->sn = sin(step);
-  q->ready = 1;
-}
-
-static void section_build(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                          const double cdir[2], double alpha, double delta, const double fdir[2],
-                          double xi, pitch *pt, sec *s, double *xy)
-{
-  const int n = def->n_springs;
-  const double r = def->outer_radius;
-  s->xi = xi;
-  s->delta = delta;
-  s->dir[0] = fdir[0];
-  s->dir[1] = fdir[1];
-  (void)alpha;
-  if (!((features & TD_SEC_BUCKLE) && delta > 0) && !xy) {
-    /* symmetric section: A = I_e e e^T + I_c c c^T, e the bending axis */
-    double half = 0.5 * n * r * r;
-    double ie = half * (1.0 - xi) * (1.0 - xi); /* about the bending axis: y shrinks */
-    double ic = half * (1.0 + xi) * (1.0 + xi); /* about the compressed direction */
-    double ex = -cdir[1], ey = cdir[0];          /* e = z x c */
-    s->axx = ie * ex * ex + ic * cdir[0] * cdir[0];
-    s->axy = ie * ex * ey + ic * cdir[0] * cdir[1];
-    s->ayy = ie * ey * ey + ic * cdir[1] * cdir[1];
-    return;
-  }
-  /* Walk the circle by rotation so that one sincos serves all N springs. */
-  pitch_need(pt, def);
-  const double cs = pt->cs, sn = pt->sn;
-  const double chord = r - delta;
-  const int flatten = (features & TD_SEC_BUCKLE) && delta > 0;
-  double ux = 1.0, uy = 0.0;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-  for (int i = 0; i < n; i++) {
-    double px = r * ux, py = r * uy;
-    /* ovalise along the current compressed direction c: (e, c) coordinates */
-    double yc = px * cdir[0] + py * cdir[1];
-    double xe = -px * cdir[1] + py * cdir[0];
-    yc *= (1.0 - xi);
-    xe *= (1.0 + xi);
-    px = yc * cdir[0] - xe * cdir[1];
-    py = yc * cdir[1] + xe * cdir[0];
-    if (flatten) {
-      double yf = px * fdir[0] + py * fdir[1];
-      if (yf > chord) {
-        px -= (yf - chord) * fdir[0];
-        py -= (yf - chord) * fdir[1];
-      }
-    }
-    if (xy) {
-      xy[2 * i] = px;
-      xy[2 * i + 1] = py;
-    }
-    sx += px;
-    sy += py;
-    sxx += px * px;
-    sxy += px * py;
-    syy += py * py;
-    double nx = ux * cs - uy * sn;
-    uy = ux * sn + uy * cs;
-    ux = nx;
-  }
-  if (p->pivot == TUBEDEM_PIVOT_CENTROID) {
-    double mx = sx / n, my = sy / n;
-    sxx -= n * mx * mx;
-    sxy -= n * mx * my;
-    syy -= n * my * my;
-  }
-  /* z x q = (-q_y, q_x) */
-  s->axx = syy;
-  s->axy = -sxy;
-  s->ayy = sxx;
-}
-
-/* xi and the flattening for this evaluation; updates the plastic memory. */
-/* The per-call constant of Eq. 6: xi = xi_coef d_max^2, capped at 1 (as
- * tubedem_ovalisation_xi, with the division hoisted out of the loop). */
-static double xi_coefficient(double p_ov, const tubedem_joint_def *def)
-{
-  double r = def->outer_radius, s = def->segment_length;
-  return p_ov * r * r / (s * s);
-}
-
-/* xi and the flattening for this evaluation; updates the plastic memory.
- * *sa, *ca: sin and cos of alpha, by the double angle from theta's. */
-static void section_state(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                          double xi_coef, const tubedem_joint_kinematics *k,
-                          const tubedem_buckling_state *st_in, tubedem_buckling_state *st_out,
-                          double *xi, double *d_max, double *sa, double *ca)
-{
-  double theta = 0.5 * k->alpha;
-  double st, ct;
-  td_sincos(theta, &st, &ct);
-  *sa = 2.0 * st * ct;
-  *ca = 1.0 - 2.0 * st * st;
-  *d_max = 2.0 * def->outer_radius * st; /* Eq. 2 */
-  if (features & TD_SEC_OVAL) {
-    double x = xi_coef * *d_max * *d_max;
-    *xi = x >= 1.0 ? 1.0 : x; /* NaN stays NaN */
-  } else {
-    *xi = 0.0;
-  }
-  if (features & TD_SEC_BUCKLE) {
-    tubedem_buckling_state s = *st_in; /* st_out may be st_in */
-    /* Eq. 10 gives 0 up to theta_b (and a NaN theta keeps the state either
-     * way): most joints, most of the time, skip the call. */
-    double want = theta > p->theta_b ? tubedem_buckling_delta(p, def, theta) : 0.0;
-    if (want > s.delta) {
-      s.delta = want;
-      s.dir[0] = k->compress_dir[0];
-      s.dir[1] = k->compress_dir[1];
-    }
-    /* field by field: the caller reads them back at once, and a struct
-     * copy's 16-byte loads of 8-byte stores would stall on forwarding */
-    st_out->delta = s.delta;
-    st_out->dir[0] = s.dir[0];
-    st_out->dir[1] = s.dir[1];
-  }
+  td_section_consts c;
+  td_section_prepare(p, def, &c);
+  td_pitch pt = {0, 0.0, 0.0};
+  const size_t ss = (features & TD_SEC_BUCKLE) ? sizeof(tubedem_buckling_state) : 0;
+  for (size_t i = 0; i < count; i++)
+    td_section_one(p, def, features, &c, &kin[i], ss ? (const char *)state_in + i * ss : NULL,
+                   ss ? (char *)state_out + i * ss : NULL, &out[i], &pt);
 }
 
 void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                          void *state_out, tubedem_joint_output *out)
 {
-  const double half = 0.5 * def->n_springs * def->outer_radius * def->outer_radius;
-  const double P = p->p_ov * def->outer_radius * def->outer_radius * 4.0 * def->outer_radius *
-                   def->outer_radius / (def->segment_length * def->segment_length);
-  const double xi_coef = xi_coefficient(p->p_ov, def);
-  const tubedem_buckling_state none = {0.0, {1.0, 0.0}};
-  pitch pt = {0, 0.0, 0.0};
-  for (size_t i = 0; i < count; i++) {
-    const tubedem_joint_kinematics *k = &kin[i];
-    tubedem_joint_output *o = &out[i];
-    const tubedem_buckling_state *si =
-        (features & TD_SEC_BUCKLE) ? &((const tubedem_buckling_state *)state_in)[i] : &none;
-    tubedem_buckling_state none_out = none;
-    tubedem_buckling_state *so =
-        (features & TD_SEC_BUCKLE) ? &((tubedem_buckling_state *)state_out)[i] : &none_out;
-    double xi, d_max, sa, ca;
-    section_state(p, def, features, xi_coef, k, si, so, &xi, &d_max, &sa, &ca);
-
-    sec s;
-    section_build(p, def, features, k->compress_dir, k->alpha, so->delta, so->dir, xi, &pt, &s,
-                  NULL);
-    const double *b = k->bend, *bd = k->bend_rate;
-    double ab0 = s.axx * b[0] + s.axy * b[1], ab1 = s.axy * b[0] + s.ayy * b[1];
-    double ad0 = s.axx * bd[0] + s.axy * bd[1], ad1 = s.axy * bd[0] + s.ayy * bd[1];
-    /* tubedem_joint_apply_moment for m = (m0, m1, 0): the zero column skipped */
-    const double m0 = p->kb * ab0 + p->cb * ad0, m1 = p->kb * ab1 + p->cb * ad1;
-    const double *tm = k->torque_map;
-    for (int r = 0; r < 3; r++) {
-      double t = tm[3 * r] * m0 + tm[3 * r + 1] * m1;
-      o->torque_b[r] -= t;
-      o->torque_a[r] += t;
-    }
-    o->moment[0] += m0;
-    o->moment[1] += m1;
-
-    if ((features & TD_SEC_BUCKLE) && so->delta > 0)
-      o->energy += 0.5 * p->kb * (b[0] * ab0 + b[1] * ab1); /* secant: springs as they sit */
-    else if ((features & TD_SEC_OVAL) && P > 0)
-      o->energy += p->kb * half * oval_energy_integral(P, k->alpha, sa, ca);
-    else
-      o->energy += 0.5 * p->kb * half * k->alpha * k->alpha;
-    o->alpha = k->alpha;
-    o->theta = 0.5 * k->alpha;
-    o->d_max = d_max;
-    o->xi = xi;
-    o->delta = so->delta;
-  }
+  tubedem_i_simd()->section(p, def, features, count, kin, state_in, state_out, out);
 }
 
 void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
@@ -278,7 +72,7 @@ void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_jo
   if (features & TD_SEC_BUCKLE)
     so = *si;
   sec s;
-  pitch pt = {0, 0.0, 0.0};
+  td_pitch pt = {0, 0.0, 0.0};
   section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &pt, &s, xy);
 }
 

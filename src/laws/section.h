@@ -15,6 +15,12 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                          void *state_out, tubedem_joint_output *out);
 
+/* The same, one joint after another (what the batched variants of
+ * simd/section.h stand for; their reference and fallback). */
+void tubedem_i_section_evaluate_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def,
+                                       int features, size_t count, const tubedem_joint_kinematics *kin,
+                                       const void *state_in, void *state_out, tubedem_joint_output *out);
+
 void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                         const void *state, const double beta[2], double *xy);
 

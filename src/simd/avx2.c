@@ -8,8 +8,10 @@
 #include "simd/capsule.h"
 #include "simd/joint_kin.h"
 #include "simd/kick_drift.h"
+#include "simd/section.h"
 
-const td_simd_ops tubedem_i_simd_avx2 = {"avx2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch};
+const td_simd_ops tubedem_i_simd_avx2 = {"avx2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch,
+                                         section_batch};
 #else
 typedef int tubedem_i_simd_avx2_unused; /* ISO C: no empty translation unit */
 #endif

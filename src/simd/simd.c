@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "core/joint_kin.h"
+#include "laws/section.h"
 #include "simd/simd.h"
 
 static void kick_drift_scalar(const tubedem_body_state *s0, const tubedem_body_force *f0,
@@ -38,7 +39,7 @@ static void capsule_pairs_scalar(const double *ends, const double *r, const uint
 }
 
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
-                                       capsule_pairs_scalar};
+                                           capsule_pairs_scalar, tubedem_i_section_evaluate_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

@@ -31,6 +31,11 @@ typedef struct td_simd_ops {
    * radius r[a]), margin 0. */
   void (*capsule_pairs)(const double *ends, const double *r, const uint32_t *ab, size_t n,
                         tubedem_contact_geometry *g);
+  /* The built-in laws' kernel: as tubedem_i_section_evaluate_scalar
+   * (laws/section.h). */
+  void (*section)(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                  size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                  void *state_out, tubedem_joint_output *out);
 } td_simd_ops;
 
 /* The variant in use (read once per process from the CPU and TUBEDEM_ISA;

@@ -8,6 +8,8 @@
 #include "simd/capsule.h"
 #include "simd/joint_kin.h"
 #include "simd/kick_drift.h"
+#include "simd/section.h"
 
-const td_simd_ops tubedem_i_simd_w2 = {"w2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch};
+const td_simd_ops tubedem_i_simd_w2 = {"w2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch,
+                                         section_batch};
 

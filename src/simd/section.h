@@ -1,0 +1,151 @@
+/*
+ * tubedem_i_section_evaluate_scalar (laws/section_kernel.h) for TD_W joints
+ * at once; included by the variants' source files after simd/lanes.h.
+ * Rendered: round sections (no flattening stored, none due: theta at most
+ * theta_b) bent by under 0.2 rad, with the ovalisation energy's closed form
+ * (P <= 1). The law adds onto its outputs, so a batch with any other joint
+ * runs joint by joint in the scalar kernel, before anything is written;
+ * and a tail shorter than TD_W goes to the next narrower variant.
+ * tests/test_batch.c compares bit for bit.
+ */
+#include "laws/section_kernel.h"
+
+enum { TD_JOS = sizeof(tubedem_joint_output) / sizeof(double),
+       TD_BKS = sizeof(tubedem_buckling_state) / sizeof(double) };
+_Static_assert(sizeof(tubedem_joint_output) % sizeof(double) == 0, "joint output: doubles only");
+_Static_assert(sizeof(tubedem_buckling_state) == 3 * sizeof(double), "buckling state: delta, dir");
+
+#define TD_JO(field, i) (offsetof(tubedem_joint_output, field) / sizeof(double) + (i))
+#define TD_BK(field, i) (offsetof(tubedem_buckling_state, field) / sizeof(double) + (i))
+
+/* td_sincos for |x| < 0.1 */
+static inline void vsincos_small(td_vd x, td_vd *s, td_vd *c)
+{
+  const td_vd x2 = x * x;
+  const td_vd s1 = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
+  const td_vd c1 = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
+  const td_vd s2 =
+      x * (1.0 - x2 * (1.0 / 6.0) *
+                     (1.0 - x2 * (1.0 / 20.0) *
+                                (1.0 - x2 * (1.0 / 42.0) *
+                                           (1.0 - x2 * (1.0 / 72.0) *
+                                                      (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
+  const td_vd c2 =
+      1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) *
+                                  (1.0 - x2 * (1.0 / 30.0) *
+                                             (1.0 - x2 * (1.0 / 56.0) *
+                                                        (1.0 - x2 * (1.0 / 90.0) *
+                                                                   (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0)))))));
+  /* fabs(x) < 0.01: x >= 0 here (theta = alpha / 2, alpha a norm) */
+  const td_vm small = (x < 0.01) & (x > -0.01);
+  *s = vsel(small, s1, s2);
+  *c = vsel(small, c1, c2);
+}
+
+/* Joints 0..TD_W-1, all of them rendered (the caller checked). */
+static void section_lanes(const tubedem_bending_params *p, int features, double r,
+                          const td_section_consts *sc, const tubedem_joint_kinematics *kin,
+                          const double *si, double *so, tubedem_joint_output *out)
+{
+  const double *pk = (const double *)(const void *)kin;
+  double *po = (double *)out;
+  const td_vd alpha = vld(pk + TD_JK(alpha, 0), TD_JKS);
+  const td_vd c0 = vld(pk + TD_JK(compress_dir, 0), TD_JKS), c1 = vld(pk + TD_JK(compress_dir, 1), TD_JKS);
+  /* section_state */
+  const td_vd theta = 0.5 * alpha;
+  td_vd st, ct;
+  vsincos_small(theta, &st, &ct);
+  const td_vd sa = 2.0 * st * ct, ca = 1.0 - 2.0 * st * st;
+  const td_vd d_max = 2.0 * r * st;
+  td_vd xi = vsplat(0.0);
+  if (features & TD_SEC_OVAL) {
+    const td_vd x = sc->xi_coef * d_max * d_max;
+    xi = vsel(x >= 1.0, vsplat(1.0), x);
+  }
+  td_vd delta = vsplat(0.0);
+  if (features & TD_SEC_BUCKLE) {
+    /* no flattening due or stored: the state passes through */
+    delta = vld(si + TD_BK(delta, 0), TD_BKS);
+    const td_vd d0 = vld(si + TD_BK(dir, 0), TD_BKS), d1 = vld(si + TD_BK(dir, 1), TD_BKS);
+    vst(so + TD_BK(delta, 0), TD_BKS, delta);
+    vst(so + TD_BK(dir, 0), TD_BKS, d0);
+    vst(so + TD_BK(dir, 1), TD_BKS, d1);
+  }
+  /* section_build, symmetric section */
+  const double half = sc->half;
+  const td_vd ie = half * (1.0 - xi) * (1.0 - xi), ic = half * (1.0 + xi) * (1.0 + xi);
+  const td_vd ex = -c1, ey = c0;
+  const td_vd axx = ie * ex * ex + ic * c0 * c0;
+  const td_vd axy = ie * ex * ey + ic * c0 * c1;
+  const td_vd ayy = ie * ey * ey + ic * c1 * c1;
+  const td_vd b0 = vld(pk + TD_JK(bend, 0), TD_JKS), b1 = vld(pk + TD_JK(bend, 1), TD_JKS);
+  const td_vd bd0 = vld(pk + TD_JK(bend_rate, 0), TD_JKS), bd1 = vld(pk + TD_JK(bend_rate, 1), TD_JKS);
+  const td_vd ab0 = axx * b0 + axy * b1, ab1 = axy * b0 + ayy * b1;
+  const td_vd ad0 = axx * bd0 + axy * bd1, ad1 = axy * bd0 + ayy * bd1;
+  const td_vd m0 = p->kb * ab0 + p->cb * ad0, m1 = p->kb * ab1 + p->cb * ad1;
+  for (int i = 0; i < 3; i++) {
+    const td_vd t = vld(pk + TD_JK(torque_map, 3 * i), TD_JKS) * m0 + vld(pk + TD_JK(torque_map, 3 * i + 1), TD_JKS) * m1;
+    vst(po + TD_JO(torque_b, i), TD_JOS, vld(po + TD_JO(torque_b, i), TD_JOS) - t);
+    vst(po + TD_JO(torque_a, i), TD_JOS, vld(po + TD_JO(torque_a, i), TD_JOS) + t);
+  }
+  vst(po + TD_JO(moment, 0), TD_JOS, vld(po + TD_JO(moment, 0), TD_JOS) + m0);
+  vst(po + TD_JO(moment, 1), TD_JOS, vld(po + TD_JO(moment, 1), TD_JOS) + m1);
+  td_vd en;
+  if ((features & TD_SEC_OVAL) && sc->P > 0) {
+    /* oval_energy_integral, P <= 1 */
+    const double P = sc->P;
+    const td_vd s2a = 2.0 * sa * ca, c2a = 2.0 * ca * ca - 1.0;
+    const td_vd k1 = ca + alpha * sa - 1.0;
+    const td_vd k2 = 0.25 * c2a + 0.5 * alpha * s2a - 0.25;
+    const td_vd j1 = 0.25 * alpha * alpha - 0.5 * k1;
+    const td_vd j2 = (1.5 * alpha * alpha - 4.0 * k1 + k2) / 8.0;
+    en = p->kb * half * (0.5 * alpha * alpha - 2.0 * P * j1 + P * P * j2);
+  } else {
+    en = 0.5 * p->kb * half * alpha * alpha;
+  }
+  vst(po + TD_JO(energy, 0), TD_JOS, vld(po + TD_JO(energy, 0), TD_JOS) + en);
+  vst(po + TD_JO(alpha, 0), TD_JOS, alpha);
+  vst(po + TD_JO(theta, 0), TD_JOS, theta);
+  vst(po + TD_JO(d_max, 0), TD_JOS, d_max);
+  vst(po + TD_JO(xi, 0), TD_JOS, xi);
+  vst(po + TD_JO(delta, 0), TD_JOS, delta);
+}
+
+static void section_batch(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                          void *state_out, tubedem_joint_output *out)
+{
+  td_section_consts sc;
+  td_section_prepare(p, def, &sc);
+  if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
+    /* the energy by quadrature: not rendered */
+    tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+    return;
+  }
+  const int buckle = (features & TD_SEC_BUCKLE) != 0;
+  const size_t ss = buckle ? sizeof(tubedem_buckling_state) : 0;
+  td_pitch pt = {0, 0.0, 0.0};
+  size_t i = 0;
+  for (; i + TD_W <= count; i += TD_W) {
+    const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;
+    double *so = buckle ? (double *)state_out + i * TD_BKS : NULL;
+    int all = 1;
+    for (int l = 0; l < TD_W; l++) {
+      const double th = 0.5 * kin[i + l].alpha;
+      all &= th < 0.1; /* false for NaN */
+      if (buckle)
+        all &= si[l * TD_BKS] == 0.0 && !(th > p->theta_b);
+    }
+    if (all) {
+      section_lanes(p, features, def->outer_radius, &sc, &kin[i], si, so, &out[i]);
+    } else {
+      for (int l = 0; l < TD_W; l++)
+        td_section_one(p, def, features, &sc, &kin[i + l], buckle ? (const char *)state_in + (i + l) * ss : NULL,
+                       buckle ? (char *)state_out + (i + l) * ss : NULL, &out[i + l], &pt);
+    }
+  }
+  vleave();
+  if (i < count)
+    TD_NARROWER.section(p, def, features, count - i, &kin[i], buckle ? (const char *)state_in + i * ss : NULL,
+                        buckle ? (char *)state_out + i * ss : NULL, &out[i]);
+}
