@@ -352,6 +352,55 @@ static void test_section(void **st)
   assert_true(beyond > 2);
 }
 
+static void test_joint_finish(void **st)
+{
+  (void)st;
+  enum { N = 21 };
+  tubedem_joint_input in[N];
+  tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  uint64_t x = 8080;
+  for (int i = 0; i < N; i++)
+    for (int c = 0; c < 3; c++) {
+      in[i].pos_a[c] = rnd(&x);
+      in[i].pos_b[c] = in[i].pos_a[c] + 1e-4 * rnd(&x);
+      in[i].vel_a[c] = rnd(&x);
+      in[i].vel_b[c] = rnd(&x);
+    }
+  tubedem_joint_output base[N];
+  double *b = (double *)base;
+  for (size_t k = 0; k < N * (sizeof base[0] / sizeof(double)); k++)
+    b[k] = rnd(&x); /* what the law added */
+  tubedem_joint_def def;
+  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  for (int variant = 0; variant < 4; variant++) {
+    def.k_trans = variant & 1 ? 3e6 : 0.0;
+    def.c_trans = variant & 1 ? 20.0 : 0.0;
+    def.k_twist = variant & 2 ? 40.0 : 0.0;
+    def.c_twist = variant & 2 ? 1e-3 : 0.0;
+    for (int bad = 0; bad < 2; bad++) {
+      tubedem_joint_output b0[N];
+      memcpy(b0, base, sizeof b0);
+      if (bad)
+        b0[13].torque_a[1] = INFINITY;
+      for (size_t n = 0; n <= N; n++) {
+        tubedem_joint_output ro[N], oo[N];
+        memcpy(ro, b0, sizeof ro);
+        int rf = v[0]->joint_finish(&def, n, kin, ro);
+        assert_int_equal(rf, !(bad && n > 13));
+        for (int k = 1; k < nv; k++) {
+          memcpy(oo, b0, sizeof oo);
+          int of = v[k]->joint_finish(&def, n, kin, oo);
+          if (of != rf || memcmp(oo, ro, sizeof oo) != 0)
+            fail_msg("joint_finish %s, def variant %d, bad %d, n = %zu: differs", v[k]->name, variant, bad, n);
+        }
+      }
+    }
+  }
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -370,6 +419,7 @@ int main(void)
       cmocka_unit_test(test_joint_kinematics),
       cmocka_unit_test(test_capsule_pairs),
       cmocka_unit_test(test_section),
+      cmocka_unit_test(test_joint_finish),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

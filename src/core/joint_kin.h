@@ -81,4 +81,75 @@ static inline void td_joint_kinematics(const tubedem_joint_input *restrict in,
   }
 }
 
+/* tubedem_joint_apply_moment for m = (0, 0, mz): the third column of the
+ * torque map (the zero products it skips add nothing). */
+static inline void td_joint_apply_twist(const tubedem_joint_kinematics *kin, double mz, tubedem_joint_output *out)
+{
+  const double *tm = kin->torque_map;
+  double t[3] = {tm[2] * mz, tm[5] * mz, tm[8] * mz};
+  v3_axpy(out->torque_b, -1.0, t);
+  v3_axpy(out->torque_a, 1.0, t);
+  out->moment[2] += mz;
+}
+
+/* The def's translational spring-damper acts at the midpoint m of the disk
+ * centres on the relative velocity of the two bodies' material points there:
+ * that keeps the pair's force central to one point (angular momentum balanced)
+ * and makes the damper's power -c|w|^2 exactly. */
+static inline void td_joint_common_springs(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
+                           tubedem_joint_output *out)
+{
+  const tubedem_joint_input *in = kin->input;
+  if (def->k_trans > 0 || def->c_trans > 0) {
+    double u[3], mid[3], ra[3], rb[3], va[3], vb[3], w[3], f[3], t[3];
+    v3_sub(u, in->pos_b, in->pos_a);
+    v3_add(mid, in->pos_a, in->pos_b);
+    v3_scale(mid, mid, 0.5);
+    v3_sub(ra, mid, in->pos_a);
+    v3_sub(rb, mid, in->pos_b);
+    v3_cross(va, in->omega_a, ra);
+    v3_add(va, va, in->vel_a);
+    v3_cross(vb, in->omega_b, rb);
+    v3_add(vb, vb, in->vel_b);
+    v3_sub(w, vb, va);
+    for (int i = 0; i < 3; i++)
+      f[i] = -def->k_trans * u[i] - def->c_trans * w[i];
+    v3_axpy(out->force_b, 1.0, f);
+    v3_axpy(out->force_a, -1.0, f);
+    v3_cross(t, rb, f);
+    v3_axpy(out->torque_b, 1.0, t);
+    v3_cross(t, ra, f);
+    v3_axpy(out->torque_a, -1.0, t);
+    out->energy += 0.5 * def->k_trans * v3_dot(u, u);
+  }
+  if (def->k_twist > 0 || def->c_twist > 0) {
+    td_joint_apply_twist(kin, def->k_twist * kin->rotvec[2] + def->c_twist * kin->rotvec_rate[2], out);
+    out->energy += 0.5 * def->k_twist * kin->rotvec[2] * kin->rotvec[2];
+  }
+}
+
+/* x - x is 0 for finite x and NaN for an infinity or a NaN, so one sum
+ * tests them all without a branch per value. */
+static inline int td_joint_output_finite(const tubedem_joint_output *o)
+{
+  double za = (o->energy - o->energy) + (o->delta - o->delta), zb = 0.0, zc = 0.0, zd = 0.0;
+  for (int i = 0; i < 3; i++) { /* four short sums, not one chain of 14 */
+    za += o->force_a[i] - o->force_a[i];
+    zb += o->force_b[i] - o->force_b[i];
+    zc += o->torque_a[i] - o->torque_a[i];
+    zd += o->torque_b[i] - o->torque_b[i];
+  }
+  return (za + zb) + (zc + zd) == 0.0;
+}
+
+/* What the kernel adds after the law, joint i of n: the def's own springs,
+ * the bending moment's size; returns 0 if any output is not finite. */
+static inline int td_joint_finish_one(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
+                                      tubedem_joint_output *o)
+{
+  td_joint_common_springs(def, kin, o);
+  o->bend_moment = sqrt(o->moment[0] * o->moment[0] + o->moment[1] * o->moment[1]);
+  return td_joint_output_finite(o);
+}
+
 #endif

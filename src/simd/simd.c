@@ -38,8 +38,18 @@ static void capsule_pairs_scalar(const double *ends, const double *r, const uint
   }
 }
 
+static int joint_finish_scalar(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
+                               tubedem_joint_output *out)
+{
+  int finite = 1;
+  for (size_t i = 0; i < n; i++)
+    finite &= td_joint_finish_one(def, &kin[i], &out[i]);
+  return finite;
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
-                                           capsule_pairs_scalar, tubedem_i_section_evaluate_scalar};
+                                           capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
+                                           joint_finish_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

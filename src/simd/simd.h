@@ -36,6 +36,10 @@ typedef struct td_simd_ops {
   void (*section)(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                   size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                   void *state_out, tubedem_joint_output *out);
+  /* After the law: td_joint_finish_one (core/joint_kin.h) for each joint;
+   * returns 0 if any output is not finite. */
+  int (*joint_finish)(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
+                      tubedem_joint_output *out);
 } td_simd_ops;
 
 /* The variant in use (read once per process from the CPU and TUBEDEM_ISA;
