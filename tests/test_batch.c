@@ -401,6 +401,69 @@ static void test_joint_finish(void **st)
   }
 }
 
+static void test_contact_linear(void **st)
+{
+  (void)st;
+  enum { N = 45 };
+  tubedem_contact_input in[N];
+  uint64_t x = 1212;
+  for (int i = 0; i < N; i++) {
+    double nn[3], l = 0;
+    for (int c = 0; c < 3; c++) {
+      nn[c] = rnd(&x);
+      l += nn[c] * nn[c];
+    }
+    l = sqrt(l);
+    for (int c = 0; c < 3; c++) {
+      in[i].point[c] = rnd(&x);
+      in[i].normal[c] = nn[c] / l;
+      in[i].rel_vel[c] = 0.05 * rnd(&x);
+    }
+    in[i].overlap = 1e-5 * (rnd(&x) + 0.6); /* some apart */
+    in[i].radius_a = 0.005;
+    in[i].radius_b = 0.004;
+    in[i].k_dent_a = 2e6 * (1.5 + rnd(&x));
+    in[i].k_dent_b = 2e6 * (1.5 + rnd(&x));
+    in[i].c_dent_a = 5.0;
+    in[i].c_dent_b = 3.0;
+    in[i].mass_a = 1e-3 * (1.5 + rnd(&x));
+    in[i].mass_b = 1e-3 * (1.5 + rnd(&x));
+  }
+  /* a rigid body and a kinematic one; a dent stiffness of 0; no slip; both
+   * kinematic; touching exactly; NaN */
+  in[1].k_dent_a = INFINITY;
+  in[1].mass_a = INFINITY;
+  in[2].k_dent_b = 0.0;
+  in[3].rel_vel[0] = in[3].rel_vel[1] = in[3].rel_vel[2] = 0.0;
+  in[4].mass_a = in[4].mass_b = INFINITY;
+  in[5].overlap = 0.0;
+  in[6].rel_vel[2] = NAN;
+  in[7].overlap = 1e-3; /* deep: sliding */
+  for (int c = 0; c < 3; c++)
+    in[8].rel_vel[c] = 10.0;
+  tubedem_contact_params p;
+  assert_int_equal(tubedem_contact_params_init(&p, sizeof p), TUBEDEM_OK);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  int sliding = 0;
+  for (int dent = 0; dent < 2; dent++) {
+    p.denting = dent;
+    tubedem_contact_output ref[N], out[N];
+    memset(ref, 0, sizeof ref);
+    v[0]->contact_linear(&p, N, in, ref);
+    for (int i = 0; i < N; i++)
+      sliding += ref[i].sliding;
+    for (int k = 1; k < nv; k++)
+      for (size_t n = 0; n <= N; n++) {
+        memset(out, 0, sizeof out);
+        v[k]->contact_linear(&p, n, in, out);
+        if (memcmp(out, ref, n * sizeof out[0]) != 0)
+          fail_msg("contact_linear %s, denting %d, n = %zu: outputs differ", v[k]->name, dent, n);
+      }
+  }
+  assert_true(sliding > 0);
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -420,6 +483,7 @@ int main(void)
       cmocka_unit_test(test_capsule_pairs),
       cmocka_unit_test(test_section),
       cmocka_unit_test(test_joint_finish),
+      cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

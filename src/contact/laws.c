@@ -39,6 +39,7 @@
 
 #include "core/check.h"
 #include "core/mathx.h"
+#include "simd/simd.h"
 #include "tubedem/contact_model.h"
 
 enum td_normal_law { TD_LAW_LINEAR, TD_LAW_HERTZ };
@@ -314,10 +315,21 @@ static tubedem_status linear_check(const void *params, tubedem_error *err)
 {
   return check_common(params, TD_LAW_LINEAR, err);
 }
+void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,
+                                     const tubedem_contact_input *in, tubedem_contact_output *out)
+{
+  for (size_t i = 0; i < n; i++)
+    contact_one(p, TD_LAW_LINEAR, &in[i], &out[i]);
+}
+
 static void linear_evaluate(const void *params, size_t count, const tubedem_contact_input *in,
                             tubedem_contact_output *out)
 {
-  evaluate_law(params, TD_LAW_LINEAR, count, in, out);
+  /* several contacts per vector register (simd/contact.h, the same bits) */
+  if (count > 1)
+    tubedem_i_simd()->contact_linear(params, count, in, out);
+  else
+    evaluate_law(params, TD_LAW_LINEAR, count, in, out);
 }
 static void linear_bound(const void *params, const tubedem_contact_input *in, double *k, double *c)
 {

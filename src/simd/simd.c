@@ -49,7 +49,7 @@ static int joint_finish_scalar(const tubedem_joint_def *def, size_t n, const tub
 
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
-                                           joint_finish_scalar};
+                                           joint_finish_scalar, tubedem_i_contact_linear_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

@@ -40,7 +40,15 @@ typedef struct td_simd_ops {
    * returns 0 if any output is not finite. */
   int (*joint_finish)(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
                       tubedem_joint_output *out);
+  /* The built-in "linear" contact law's evaluate (contact/laws.c): as
+   * tubedem_i_contact_linear_scalar. in and out must not overlap. */
+  void (*contact_linear)(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
+                         tubedem_contact_output *out);
 } td_simd_ops;
+
+/* contact/laws.c's linear law, contact by contact */
+void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,
+                                     const tubedem_contact_input *in, tubedem_contact_output *out);
 
 /* The variant in use (read once per process from the CPU and TUBEDEM_ISA;
  * safe to call from any thread). Never NULL. */

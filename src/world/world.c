@@ -1485,45 +1485,56 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   const tubedem_body_state *seg = w->seg[1];
   size_t lo, hi;
   share(w->n_pairs, t, nt, &lo, &hi);
-  /* the geometry in chunks, several pairs per vector register (the same bits
-   * as tubedem_geometry_capsule_capsule: simd/capsule.h) */
+  /* In chunks: the geometry of every pair, then one contact-law call for
+   * the chunk's touching pairs, so that both run several pairs per vector
+   * register (simd/capsule.h, simd/contact.h: the same bits as one by
+   * one), then the records in pair order. */
   enum { CHUNK = 64 };
   tubedem_contact_geometry gc[CHUNK];
+  tubedem_contact_input in[CHUNK];
+  tubedem_contact_output out[CHUNK];
+  uint32_t hit[CHUNK];
   _Static_assert(sizeof(td_pair) == 2 * sizeof(uint32_t), "td_pair: a, b packed");
-  for (size_t p = lo; p < hi; p++) {
-    if ((p - lo) % CHUNK == 0)
-      w->simd->capsule_pairs(w->ends, w->radius, &w->pairs[p].a, hi - p < CHUNK ? hi - p : CHUNK, gc);
-    uint32_t a = w->pairs[p].a, b = w->pairs[p].b;
-    const tubedem_contact_geometry *geo = &gc[(p - lo) % CHUNK];
-    td_pslot *slot = &w->pslot[p];
-    slot->on = 0;
-    if (!(geo->overlap > 0))
+  for (size_t p0 = lo; p0 < hi; p0 += CHUNK) {
+    const size_t m = hi - p0 < CHUNK ? hi - p0 : CHUNK;
+    w->simd->capsule_pairs(w->ends, w->radius, &w->pairs[p0].a, m, gc);
+    size_t nh = 0;
+    for (size_t q = 0; q < m; q++) {
+      w->pslot[p0 + q].on = 0;
+      if (!(gc[q].overlap > 0))
+        continue;
+      uint32_t a = w->pairs[p0 + q].a, b = w->pairs[p0 + q].b;
+      tubedem_contact_input_make(&gc[q], &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
+                                 w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
+                                 w->cdent[b], &in[nh]);
+      hit[nh++] = (uint32_t)q;
+    }
+    if (nh == 0)
       continue;
-    tubedem_contact_input in;
-    tubedem_contact_output out;
-    tubedem_contact_input_make(geo, &seg[a], w->radius[a], w->mass[a].mass, w->kdent[a],
-                               w->cdent[a], &seg[b], w->radius[b], w->mass[b].mass, w->kdent[b],
-                               w->cdent[b], &in);
-    tubedem_status s = tubedem_contact_evaluate(w->def.tube_contact, 1, &in, &out);
+    tubedem_status s = tubedem_contact_evaluate(w->def.tube_contact, nh, in, out);
     if (s != TUBEDEM_OK) {
       tl->status = s;
       return;
     }
-    if (!tl_grow(w, (void **)&tl->pc, &tl->cap_pc, tl->n_pc + 1, sizeof *tl->pc)) {
+    if (!tl_grow(w, (void **)&tl->pc, &tl->cap_pc, tl->n_pc + nh, sizeof *tl->pc)) {
       tl->status = TUBEDEM_E_NOMEM;
       return;
     }
-    v3_copy(slot->point, in.point);
-    v3_copy(slot->force, out.force);
-    slot->on = 1;
-    td_contact *c = &tl->pc[tl->n_pc++];
-    c->rec.body_a = (int32_t)a;
-    c->rec.body_b = (int32_t)b;
-    v3_copy(c->rec.point, in.point);
-    v3_copy(c->rec.normal, in.normal);
-    v3_copy(c->rec.force, out.force);
-    c->rec.overlap = in.overlap;
-    c->energy = out.energy;
+    for (size_t h = 0; h < nh; h++) {
+      size_t p = p0 + hit[h];
+      td_pslot *slot = &w->pslot[p];
+      v3_copy(slot->point, in[h].point);
+      v3_copy(slot->force, out[h].force);
+      slot->on = 1;
+      td_contact *c = &tl->pc[tl->n_pc++];
+      c->rec.body_a = (int32_t)w->pairs[p].a;
+      c->rec.body_b = (int32_t)w->pairs[p].b;
+      v3_copy(c->rec.point, in[h].point);
+      v3_copy(c->rec.normal, in[h].normal);
+      v3_copy(c->rec.force, out[h].force);
+      c->rec.overlap = in[h].overlap;
+      c->energy = out[h].energy;
+    }
   }
 }
 
