@@ -141,14 +141,27 @@ endif()
 # Clang, an AVX2 and an AVX-512F variant beside the baseline, picked at run
 # time by the CPU (src/simd/simd.c). No -mfma: every variant must give
 # the same bits, and contraction into FMA would change them.
+#
+# In an optimised build they are compiled at -O3 (the rest of the library
+# stays at -O2, and auto-vectorisation stays off everywhere): their loops
+# over the three components of arrays of vectors are unrolled only there,
+# and left as loops they keep those arrays on the stack (measured: twice
+# the instructions per batch).
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set_property(SOURCE
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/w2.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+    APPEND PROPERTY COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
+endif()
 set(TUBEDEM_BATCH_X86 OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang"
    AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(TUBEDEM_BATCH_X86 ON)
-  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
-    PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma")
-  set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
-    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mno-fma")
+  set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
+    APPEND PROPERTY COMPILE_OPTIONS "-mavx2;-mno-fma")
+  set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+    APPEND PROPERTY COMPILE_OPTIONS "-mavx512f;-mno-fma")
 endif()
 
 add_library(tubedem_shared SHARED ${TUBEDEM_LIB_SOURCES})

@@ -84,13 +84,16 @@ static void capsule_pairs_batch(const double *ends, const double *rad, const uin
       i = n - TD_W;
     const double *ea[TD_W], *eb[TD_W];
     double ra[TD_W], rb[TD_W];
-    for (int l = 0; l < TD_W; l++) {
-      uint32_t a = ab[2 * (i + l)], b = ab[2 * (i + l) + 1];
-      ea[l] = &ends[6 * (size_t)a];
-      eb[l] = &ends[6 * (size_t)b];
-      ra[l] = rad[a];
-      rb[l] = rad[b];
-    }
+#define TD_PAIR(l)                                                                                 \
+  {                                                                                                \
+    uint32_t a = ab[2 * (i + (l))], b = ab[2 * (i + (l)) + 1];                                     \
+    ea[l] = &ends[6 * (size_t)a];                                                                  \
+    eb[l] = &ends[6 * (size_t)b];                                                                  \
+    ra[l] = rad[a];                                                                                \
+    rb[l] = rad[b];                                                                                \
+  }
+    TD_EACH(TD_PAIR)
+#undef TD_PAIR
     unsigned redo = capsule_lanes(ea, eb, ra, rb, &g[i]);
     for (int l = 0; redo; l++, redo >>= 1)
       if (redo & 1u)

@@ -69,8 +69,9 @@ static void contact_linear_lanes(const tubedem_contact_params *p, const tubedem_
   vst(po + TD_CO(dent, 0), TD_COS, vsel(apart, zero, dent));
   vst(po + TD_CO(energy, 0), TD_COS, vsel(apart, zero, energy));
   const td_vm sl = moving & slide & ~apart;
-  for (int l = 0; l < TD_W; l++)
-    out[l].sliding = sl[l] ? 1 : 0;
+#define TD_SL(l) out[l].sliding = sl[l] != 0;
+  TD_EACH(TD_SL)
+#undef TD_SL
 }
 
 static void contact_linear_batch(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,

@@ -30,8 +30,9 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
   td_vd energy = vld(po + TD_JO(energy, 0), TD_JOS);
   if (def->k_trans > 0 || def->c_trans > 0) {
     const double *pi[TD_W];
-    for (int l = 0; l < TD_W; l++)
-      pi[l] = (const double *)kin[l].input;
+#define TD_IN(l) pi[l] = (const double *)kin[l].input;
+    TD_EACH(TD_IN)
+#undef TD_IN
     td_vd pa[3], pb[3], u[3], ra[3], rb[3], va[3], vb[3], w[3], f[3], t[3];
     for (int i = 0; i < 3; i++) {
       pa[i] = vldp(pi, TD_JI(pos_a, i));
@@ -100,6 +101,8 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
 static int joint_finish_batch(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
                               tubedem_joint_output *out)
 {
+  if (n < TD_W)
+    return TD_NARROWER.joint_finish(def, n, kin, out);
   int finite = 1;
   size_t i = 0;
   for (; i + TD_W <= n; i += TD_W)

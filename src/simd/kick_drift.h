@@ -51,13 +51,14 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
     rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
   td_vd hm, ht, ha, rho;
   td_vm ok;
-  for (int l = 0; l < TD_W; l++) {
-    hm[l] = m[l].hm;
-    ht[l] = m[l].ht;
-    ha[l] = m[l].ha;
-    rho[l] = m[l].rho;
-    ok[l] = m[l].kinematic ? 0 : -1;
-  }
+#define TD_M(l)                                                                                    \
+  hm[l] = m[l].hm;                                                                                 \
+  ht[l] = m[l].ht;                                                                                 \
+  ha[l] = m[l].ha;                                                                                 \
+  rho[l] = m[l].rho;                                                                               \
+  ok[l] = m[l].kinematic ? 0 : -1;
+  TD_EACH(TD_M)
+#undef TD_M
   /* td_body_kick */
   for (int i = 0; i < 3; i++)
     vel[i] = vel[i] + hm * fo[i];

@@ -24,16 +24,24 @@
 #error "define TD_W (2, 4 or 8) before including simd/lanes.h"
 #endif
 
+/* TD_EACH(X) is X(0) X(1) ... X(TD_W - 1): per-lane code with constant
+ * lane numbers. A loop over the lanes, even of constant length, is not
+ * always unrolled at -O2, and a variable lane index spills the vector to
+ * the stack (measured: the batches ran twice the instructions they need). */
+#if TD_W == 2
+#define TD_EACH(X) X(0) X(1)
+#elif TD_W == 4
+#define TD_EACH(X) X(0) X(1) X(2) X(3)
+#elif TD_W == 8
+#define TD_EACH(X) X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7)
+#else
+#error "TD_W must be 2, 4 or 8"
+#endif
+
 typedef double td_vd __attribute__((vector_size(8 * TD_W)));
 typedef __typeof__((td_vd){0} < (td_vd){0}) td_vm; /* what a comparison gives */
 
-static inline td_vd vsplat(double x)
-{
-  td_vd v;
-  for (int l = 0; l < TD_W; l++)
-    v[l] = x;
-  return v;
-}
+static inline td_vd vsplat(double x) { return (td_vd){0} + x; }
 
 /* m ? a : b, lane by lane (m from a comparison: all ones or all zeros) */
 static inline td_vd vsel(td_vm m, td_vd a, td_vd b) { return (td_vd)((m & (td_vm)a) | (~m & (td_vm)b)); }
@@ -71,8 +79,9 @@ static inline td_vd vldp(const double *const *p, size_t off)
 
 static inline void vst(double *p, size_t stride, td_vd v)
 {
-  for (int l = 0; l < TD_W; l++)
-    p[l * stride] = v[l];
+#define TD_ST(l) p[(l) * stride] = v[l];
+  TD_EACH(TD_ST)
+#undef TD_ST
 }
 
 /* sqrt: correctly rounded in every form, so the scalar's bits */
@@ -86,8 +95,9 @@ static inline td_vd vsqrt(td_vd x)
   return (td_vd)_mm_sqrt_pd((__m128d)x);
 #endif
   td_vd r;
-  for (int l = 0; l < TD_W; l++)
-    r[l] = sqrt(x[l]);
+#define TD_SQ(l) r[l] = sqrt(x[l]);
+  TD_EACH(TD_SQ)
+#undef TD_SQ
   return r;
 }
 
@@ -95,9 +105,9 @@ static inline td_vd vsqrt(td_vd x)
 static inline unsigned vmask_clear(td_vm m)
 {
   unsigned r = 0;
-  for (int l = 0; l < TD_W; l++)
-    if (!m[l])
-      r |= 1u << l;
+#define TD_MC(l) r |= (unsigned)(m[l] == 0) << (l);
+  TD_EACH(TD_MC)
+#undef TD_MC
   return r;
 }
 

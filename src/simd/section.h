@@ -115,6 +115,10 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
                           size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                           void *state_out, tubedem_joint_output *out)
 {
+  if (count < TD_W) {
+    TD_NARROWER.section(p, def, features, count, kin, state_in, state_out, out);
+    return;
+  }
   td_section_consts sc;
   td_section_prepare(p, def, &sc);
   if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
