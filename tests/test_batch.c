@@ -464,6 +464,63 @@ static void test_contact_linear(void **st)
   assert_true(sliding > 0);
 }
 
+static void test_element_reach(void **st)
+{
+  (void)st;
+  enum { N = 27, NE = 7 };
+  tubedem_body_state seg[N];
+  memset(seg, 0, sizeof seg);
+  uint64_t x = 4711;
+  for (int i = 0; i < N; i++)
+    for (int c = 0; c < 3; c++)
+      seg[i].pos[c] = 0.1 * rnd(&x);
+  double ec[NE * TD_ER_SIZE];
+  memset(ec, 0, sizeof ec);
+  for (int e = 0; e < NE; e++) {
+    double *c = &ec[e * TD_ER_SIZE];
+    double nn[3], l = 0;
+    for (int k = 0; k < 3; k++) {
+      nn[k] = rnd(&x);
+      l += nn[k] * nn[k];
+    }
+    l = sqrt(l);
+    for (int k = 0; k < 3; k++) {
+      c[TD_ER_AXIS + k] = nn[k] / l;
+      c[TD_ER_POS + k] = 0.05 * rnd(&x);
+    }
+    c[TD_ER_SPHERE] = 0.03;
+    c[TD_ER_HALF_LENGTH] = 0.02;
+    c[TD_ER_RADIUS] = 0.01;
+    static const double kinds[NE] = {TD_ER_PLANE, TD_ER_CYLINDER, TD_ER_SPHERE_ONLY, TD_ER_DEAD,
+                                     TD_ER_PLANE, TD_ER_CYLINDER, TD_ER_CYLINDER};
+    c[TD_ER_KIND] = kinds[e];
+  }
+  seg[5].pos[1] = NAN;
+  const double sreach = 0.025;
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  uint64_t ref[N], out[N], any = 0, all = ~(uint64_t)0;
+  v[0]->element_reach(ec, NE, seg, N, sreach, ref);
+  for (int i = 0; i < N; i++) {
+    any |= ref[i];
+    all &= ref[i];
+    /* the scalar variant is td_element_in_reach, pair by pair */
+    for (int e = 0; e < NE; e++)
+      assert_int_equal((ref[i] >> e) & 1u, (uint64_t)td_element_in_reach(&ec[e * TD_ER_SIZE], seg[i].pos, sreach));
+  }
+  /* every kind both reaches and misses some segment; the dead one none */
+  assert_int_equal(any & 0x77u, 0x77u);
+  assert_int_equal(all & 0x77u, 0u);
+  assert_int_equal(any & 0x8u, 0u);
+  for (int k = 1; k < nv; k++)
+    for (size_t n = 0; n <= N; n++) {
+      memset(out, 0xA5, sizeof out);
+      v[k]->element_reach(ec, NE, seg, n, sreach, out);
+      if (memcmp(out, ref, n * sizeof out[0]) != 0)
+        fail_msg("element_reach %s, n = %zu: masks differ", v[k]->name, n);
+    }
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -484,6 +541,7 @@ int main(void)
       cmocka_unit_test(test_section),
       cmocka_unit_test(test_joint_finish),
       cmocka_unit_test(test_contact_linear),
+      cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -47,9 +47,21 @@ static int joint_finish_scalar(const tubedem_joint_def *def, size_t n, const tub
   return finite;
 }
 
+static void element_reach_scalar(const double *ec, size_t ne, const tubedem_body_state *seg, size_t n,
+                                 double sreach, uint64_t *mask)
+{
+  for (size_t i = 0; i < n; i++) {
+    uint64_t m = 0;
+    for (size_t e = 0; e < ne; e++)
+      m |= (uint64_t)td_element_in_reach(&ec[TD_ER_SIZE * e], seg[i].pos, sreach) << e;
+    mask[i] = m;
+  }
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
-                                           joint_finish_scalar, tubedem_i_contact_linear_scalar};
+                                           joint_finish_scalar, tubedem_i_contact_linear_scalar,
+                                           element_reach_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

@@ -18,6 +18,25 @@
 
 enum { TD_ISA_SCALAR, TD_ISA_W2, TD_ISA_AVX2, TD_ISA_AVX512, TD_ISA_COUNT };
 
+/* An element as the reach test reads it: TD_ER_SIZE doubles (the world's
+ * per-step element cache). AXIS: a plane's unit normal or a cylinder's
+ * axis; SPHERE: the bounding radius about POS (cylinders, boxes); KIND one
+ * of TD_ER_DEAD (a removed element), _PLANE, _CYLINDER, _SPHERE (anything
+ * else: the bounding sphere only). Slots 4 to 9 are the world's own. */
+enum {
+  TD_ER_AXIS = 0,
+  TD_ER_SPHERE = 3,
+  TD_ER_POS = 10,
+  TD_ER_HALF_LENGTH = 13,
+  TD_ER_RADIUS = 14,
+  TD_ER_KIND = 15,
+  TD_ER_SIZE = 16
+};
+#define TD_ER_DEAD (-1.0)
+#define TD_ER_PLANE 0.0
+#define TD_ER_CYLINDER 1.0
+#define TD_ER_SPHERE_ONLY 2.0
+
 typedef struct td_simd_ops {
   const char *name;
   /* First half kick and drift: s1[i] is what td_body_kick then
@@ -44,7 +63,46 @@ typedef struct td_simd_ops {
    * tubedem_i_contact_linear_scalar. in and out must not overlap. */
   void (*contact_linear)(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
                          tubedem_contact_output *out);
+  /* Which of elements 0..ne-1 (ne <= 64; ec: TD_ER_SIZE doubles each) can
+   * reach segments 0..n-1 of seg, every point of each within sreach of its
+   * centre: bit e of mask[i] for element e and segment i. Conservative (a
+   * clear bit is never a contact); the same bits from every variant. */
+  void (*element_reach)(const double *ec, size_t ne, const tubedem_body_state *seg, size_t n,
+                        double sreach, uint64_t *mask);
 } td_simd_ops;
+
+/* The reach test of one element and one segment centred at pos (what
+ * element_reach computes for each pair). */
+static inline int td_element_in_reach(const double *ec, const double *pos, double sreach)
+{
+  const double kind = ec[TD_ER_KIND];
+  if (kind == TD_ER_DEAD)
+    return 0;
+  double dc[3];
+  v3_sub(dc, pos, &ec[TD_ER_POS]);
+  if (kind == TD_ER_PLANE)
+    return !(v3_dot(dc, &ec[TD_ER_AXIS]) > sreach);
+  /* bounding spheres: most segment-element pairs are far apart */
+  if (v3_dot(dc, dc) > (ec[TD_ER_SPHERE] + sreach) * (ec[TD_ER_SPHERE] + sreach))
+    return 0;
+  if (kind == TD_ER_CYLINDER) {
+    /* then the distance from the segment's centre to the cylinder's axis
+     * segment: beyond S/2 + r + R no point of the two can touch. It halves
+     * the capsule calls of a bending test (a support's sphere reaches three
+     * segments, its axis one or two). The slack keeps round-off from ever
+     * skipping a call that would have found a contact. */
+    const double *n = &ec[TD_ER_AXIS];
+    double perp[3];
+    double along = v3_dot(dc, n), hl = ec[TD_ER_HALF_LENGTH];
+    along = along < -hl ? -hl : (along > hl ? hl : along);
+    for (int i = 0; i < 3; i++)
+      perp[i] = dc[i] - along * n[i];
+    double reach = (sreach + ec[TD_ER_RADIUS]) * (1.0 + 1e-12);
+    if (v3_dot(perp, perp) > reach * reach)
+      return 0;
+  }
+  return 1;
+}
 
 /* contact/laws.c's linear law, contact by contact */
 void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,

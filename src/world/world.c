@@ -158,8 +158,9 @@ struct tubedem_world {
   struct td_tl *tl;       /* per-thread scratch, cap_tl entries */
   int cap_tl;
   double *elem_cache;     /* TD_EC per element, once per force evaluation: axis
-                           * (a plane's normal), bounding radius, and a
-                           * cylinder's axis ends */
+                           * (a plane's normal), bounding radius, a
+                           * cylinder's axis ends, and what the reach test
+                           * reads (simd.h's TD_ER_*) */
   size_t cap_elem_cache;
 
   /* Verlet list of tube-tube pairs (pairs[], n_pairs): every pair whose
@@ -179,7 +180,8 @@ struct tubedem_world {
 static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
     TUBEDEM_PRINTF(3, 4);
 
-enum { TD_EC = 10 }; /* doubles per element in elem_cache */
+/* doubles per element in elem_cache; the layout is simd.h's TD_ER_* */
+enum { TD_EC = TD_ER_SIZE };
 
 static tubedem_status world_error(tubedem_world *w, tubedem_status s, const char *fmt, ...)
 {
@@ -900,6 +902,8 @@ typedef struct td_tl {
   size_t cap_cand;
   tubedem_joint_input *jin; /* joint inputs of the tube being evaluated */
   size_t cap_jin;
+  uint64_t *reach; /* element reach masks of that tube's segments */
+  size_t cap_reach;
   tubedem_status status;
   size_t bad;       /* first segment that left finite values (SIZE_MAX: none) */
   double moved;     /* largest displacement measure since the last build */
@@ -1287,63 +1291,37 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
 
 /* Contacts of every element with segment k (its ends in w->ends), scattered
  * onto f[k] in element order and recorded for the element totals. */
-/* Whether element ei can reach segment k (its centre at pos, every point of
- * it within sreach of that): bounding spheres first, since most
- * segment-element pairs are far apart. Conservative: a 0 is never a
- * contact, a 1 may be none. */
-static inline int element_in_reach(const tubedem_world *w, size_t ei, const double *pos, double sreach)
-{
-  const td_element *el = &w->elements[ei];
-  if (!(el->generation & 1u))
-    return 0;
-  const double *ec = &w->elem_cache[TD_EC * ei];
-  double dc[3];
-  v3_sub(dc, pos, el->state[1].pos);
-  if (el->def.kind == TUBEDEM_ELEMENT_PLANE)
-    return !(v3_dot(dc, ec) > sreach);
-  if (v3_dot(dc, dc) > (ec[3] + sreach) * (ec[3] + sreach))
-    return 0;
-  if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
-    /* then the distance from the segment's centre to the cylinder's axis
-     * segment: beyond S/2 + r + R no point of the two can touch. It halves
-     * the capsule calls of a bending test (a support's sphere reaches three
-     * segments, its axis one or two). The slack keeps round-off from ever
-     * skipping a call that would have found a contact. */
-    const double *n = ec;
-    double perp[3];
-    double along = v3_dot(dc, n), hl = el->def.half_length;
-    along = along < -hl ? -hl : (along > hl ? hl : along);
-    for (int i = 0; i < 3; i++)
-      perp[i] = dc[i] - along * n[i];
-    double reach = (sreach + el->def.radius) * (1.0 + 1e-12);
-    if (v3_dot(perp, perp) > reach * reach)
-      return 0;
-  }
-  return 1;
-}
-
 static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei);
 
-/* Segment k against every element: the reach of up to 64 elements as one
- * mask first, then the contacts of the set bits in element order. A test
- * and branch per element mispredicted often (which walls a segment is near
- * varies from one segment to the next); the mask's loop runs mostly once
- * or not at all. */
-static tubedem_status element_contacts_of(tubedem_world *w, td_tl *tl, size_t k)
+/* Segment k against the elements whose bits are set in mask (elements
+ * base, base + 1, ...), in element order. */
+static tubedem_status element_contacts_masked(tubedem_world *w, td_tl *tl, size_t k, size_t base,
+                                              uint64_t mask)
 {
-  const td_tube *t = &w->tubes[w->seg_tube[k]];
-  const double sreach = 0.5 * t->info.segment_length + w->radius[k];
-  const double *pos = w->seg[1][k].pos;
+  while (mask) {
+    size_t j = (size_t)__builtin_ctzll(mask);
+    mask &= mask - 1;
+    TD_TRY(element_contact(w, tl, k, base + j));
+  }
+  return TUBEDEM_OK;
+}
+
+/* The element contacts of tube tb's segments: which elements each can reach,
+ * up to 64 at a time for all of its segments in one batched call (simd.h's
+ * element_reach; a test and a branch per segment and element mispredicted
+ * often), then the contacts of the set bits, segment by segment and in
+ * element order. */
+static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const td_tube *tb)
+{
+  const size_t ns = tb->nseg;
+  if (!tl_grow(w, (void **)&tl->reach, &tl->cap_reach, ns, sizeof *tl->reach))
+    return TUBEDEM_E_NOMEM;
+  const double sreach = 0.5 * tb->info.segment_length + w->radius[tb->seg0];
   for (size_t base = 0; base < w->n_elements; base += 64) {
     size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
-    uint64_t mask = 0;
-    for (size_t j = 0; j < m; j++)
-      mask |= (uint64_t)element_in_reach(w, base + j, pos, sreach) << j;
-    while (mask) {
-      size_t j = (size_t)__builtin_ctzll(mask);
-      mask &= mask - 1;
-      TD_TRY(element_contact(w, tl, k, base + j));
-    }
+    w->simd->element_reach(&w->elem_cache[TD_EC * base], m, &w->seg[1][tb->seg0], ns, sreach, tl->reach);
+    for (size_t i = 0; i < ns; i++)
+      TD_TRY(element_contacts_masked(w, tl, tb->seg0 + i, base, tl->reach[i]));
   }
   return TUBEDEM_OK;
 }
@@ -1464,12 +1442,10 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
     const td_tube *tb = &w->tubes[ti];
     if (!(tb->generation & 1u))
       continue;
-    for (size_t k = tb->seg0; k < tb->seg0 + tb->nseg; k++) {
-      tubedem_status s = element_contacts_of(w, tl, k);
-      if (s != TUBEDEM_OK) {
-        tl->status = s;
-        return;
-      }
+    tubedem_status s = tube_element_contacts(w, tl, tb);
+    if (s != TUBEDEM_OK) {
+      tl->status = s;
+      return;
     }
   }
 }
@@ -1643,6 +1619,13 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick)
     } else if (el->def.kind == TUBEDEM_ELEMENT_BOX) {
       ec[3] = v3_norm(el->def.half_extents);
     }
+    v3_copy(&ec[TD_ER_POS], el->state[1].pos);
+    ec[TD_ER_HALF_LENGTH] = el->def.half_length;
+    ec[TD_ER_RADIUS] = el->def.radius;
+    ec[TD_ER_KIND] = !(el->generation & 1u)                     ? TD_ER_DEAD
+                     : el->def.kind == TUBEDEM_ELEMENT_PLANE    ? TD_ER_PLANE
+                     : el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? TD_ER_CYLINDER
+                                                                : TD_ER_SPHERE_ONLY;
   }
   int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
   w->rebuild_now = tube_contacts && pairs_stale(w, moved);
@@ -2109,6 +2092,7 @@ static void tl_free(tubedem_world *w)
     tubedem_i_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
     tubedem_i_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
     tubedem_i_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
+    tubedem_i_free(&w->alloc, tl->reach, tl->cap_reach * sizeof *tl->reach);
   }
   tubedem_i_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
   w->tl = NULL;
@@ -2197,7 +2181,7 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
     const td_tl *tl = &w->tl[t];
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
              tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand +
-             tl->cap_jin * sizeof *tl->jin;
+             tl->cap_jin * sizeof *tl->jin + tl->cap_reach * sizeof *tl->reach;
   }
   for (size_t i = 0; i < w->n_tubes; i++)
     if (w->tubes[i].own_law)
