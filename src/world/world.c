@@ -904,6 +904,11 @@ typedef struct td_tl {
   size_t cap_jin;
   uint64_t *reach; /* element reach masks of that tube's segments */
   size_t cap_reach;
+  /* that tube's element contacts, found but not yet evaluated */
+  tubedem_contact_input *ein;
+  tubedem_contact_output *eout;
+  uint32_t *epend; /* segment, element of each */
+  size_t n_ep, cap_ein, cap_eout, cap_epend;
   tubedem_status status;
   size_t bad;       /* first segment that left finite values (SIZE_MAX: none) */
   double moved;     /* largest displacement measure since the last build */
@@ -1292,6 +1297,7 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
 /* Contacts of every element with segment k (its ends in w->ends), scattered
  * onto f[k] in element order and recorded for the element totals. */
 static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei);
+static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl);
 
 /* Segment k against the elements whose bits are set in mask (elements
  * base, base + 1, ...), in element order. */
@@ -1323,14 +1329,14 @@ static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const t
     for (size_t i = 0; i < ns; i++)
       TD_TRY(element_contacts_masked(w, tl, tb->seg0 + i, base, tl->reach[i]));
   }
-  return TUBEDEM_OK;
+  return element_contacts_flush(w, tl);
 }
 
-/* The contact(s) of element ei with segment k, if they touch. */
+/* The contact(s) of element ei with segment k, if they touch: their inputs
+ * queued for element_contacts_flush(). */
 static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei)
 {
   const tubedem_body_state *seg = w->seg[1];
-  tubedem_body_force *f = w->force[1];
   const double margin = 0.0;
   const double *p0 = &w->ends[6 * k], *p1 = &w->ends[6 * k + 3];
   const td_element *el = &w->elements[ei];
@@ -1364,29 +1370,55 @@ static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, siz
     tubedem_contact_geometry geo;
     if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
       continue;
-    tubedem_contact_input in;
-    tubedem_contact_output out;
+    size_t n = tl->n_ep;
+    if (!tl_grow(w, (void **)&tl->ein, &tl->cap_ein, n + 1, sizeof *tl->ein) ||
+        !tl_grow(w, (void **)&tl->eout, &tl->cap_eout, n + 1, sizeof *tl->eout) ||
+        !tl_grow(w, (void **)&tl->epend, &tl->cap_epend, 2 * (n + 1), sizeof *tl->epend))
+      return TUBEDEM_E_NOMEM;
     tubedem_contact_input_make(&geo, es, er, INFINITY, INFINITY, 0.0, &seg[k], w->radius[k],
-                               w->mass[k].mass, kd, cd, &in);
-    tubedem_status s = tubedem_contact_evaluate(el->def.contact, 1, &in, &out);
-    if (s != TUBEDEM_OK)
-      return s;
+                               w->mass[k].mass, kd, cd, &tl->ein[n]);
+    tl->epend[2 * n] = (uint32_t)k;
+    tl->epend[2 * n + 1] = (uint32_t)ei;
+    tl->n_ep = n + 1;
+  }
+  return TUBEDEM_OK;
+}
+
+/* The element contacts found for a tube: the contact law for each run of
+ * contacts with one model in a single call (several per vector register:
+ * simd/contact.h), then, in the order found, each one's forces and record. */
+static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl)
+{
+  const size_t n = tl->n_ep;
+  tl->n_ep = 0;
+  for (size_t a = 0, b; a < n; a = b) {
+    const tubedem_contact_model *model = w->elements[tl->epend[2 * a + 1]].def.contact;
+    for (b = a + 1; b < n && w->elements[tl->epend[2 * b + 1]].def.contact == model; b++)
+      ;
+    TD_TRY(tubedem_contact_evaluate(model, b - a, &tl->ein[a], &tl->eout[a]));
+  }
+  if (!tl_grow(w, (void **)&tl->hits, &tl->cap_hits, tl->n_hits + n, sizeof *tl->hits))
+    return TUBEDEM_E_NOMEM;
+  const tubedem_body_state *seg = w->seg[1];
+  tubedem_body_force *f = w->force[1];
+  for (size_t i = 0; i < n; i++) {
+    const uint32_t k = tl->epend[2 * i], ei = tl->epend[2 * i + 1];
+    const tubedem_contact_input *in = &tl->ein[i];
+    const tubedem_contact_output *out = &tl->eout[i];
     tubedem_body_force fe;
     memset(&fe, 0, sizeof fe);
-    tubedem_contact_scatter(&in, &out, es, &seg[k], &fe, &f[k]);
-    if (!tl_grow(w, (void **)&tl->hits, &tl->cap_hits, tl->n_hits + 1, sizeof *tl->hits))
-      return TUBEDEM_E_NOMEM;
+    tubedem_contact_scatter(in, out, &w->elements[ei].state[1], &seg[k], &fe, &f[k]);
     td_hit *h = &tl->hits[tl->n_hits++];
-    h->elem = (uint32_t)ei;
+    h->elem = ei;
     v3_copy(h->fe, fe.force);
     v3_copy(h->fe + 3, fe.torque);
     h->c.rec.body_a = -1 - (int32_t)ei;
     h->c.rec.body_b = (int32_t)k;
-    v3_copy(h->c.rec.point, in.point);
-    v3_copy(h->c.rec.normal, in.normal);
-    v3_copy(h->c.rec.force, out.force);
-    h->c.rec.overlap = in.overlap;
-    h->c.energy = out.energy;
+    v3_copy(h->c.rec.point, in->point);
+    v3_copy(h->c.rec.normal, in->normal);
+    v3_copy(h->c.rec.force, out->force);
+    h->c.rec.overlap = in->overlap;
+    h->c.energy = out->energy;
   }
   return TUBEDEM_OK;
 }
@@ -1402,6 +1434,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
 {
   td_tl *tl = &w->tl[t];
   tl->n_hits = 0;
+  tl->n_ep = 0;
   tl->status = TUBEDEM_OK;
   const tubedem_body_state *seg = w->seg[1];
   tubedem_body_force *f = w->force[1];
@@ -2093,6 +2126,9 @@ static void tl_free(tubedem_world *w)
     tubedem_i_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
     tubedem_i_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
     tubedem_i_free(&w->alloc, tl->reach, tl->cap_reach * sizeof *tl->reach);
+    tubedem_i_free(&w->alloc, tl->ein, tl->cap_ein * sizeof *tl->ein);
+    tubedem_i_free(&w->alloc, tl->eout, tl->cap_eout * sizeof *tl->eout);
+    tubedem_i_free(&w->alloc, tl->epend, tl->cap_epend * sizeof *tl->epend);
   }
   tubedem_i_free(&w->alloc, w->tl, (size_t)w->cap_tl * sizeof *w->tl);
   w->tl = NULL;
@@ -2181,7 +2217,9 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
     const td_tl *tl = &w->tl[t];
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
              tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand +
-             tl->cap_jin * sizeof *tl->jin + tl->cap_reach * sizeof *tl->reach;
+             tl->cap_jin * sizeof *tl->jin + tl->cap_reach * sizeof *tl->reach +
+             tl->cap_ein * sizeof *tl->ein + tl->cap_eout * sizeof *tl->eout +
+             tl->cap_epend * sizeof *tl->epend;
   }
   for (size_t i = 0; i < w->n_tubes; i++)
     if (w->tubes[i].own_law)
