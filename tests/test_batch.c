@@ -521,6 +521,38 @@ static void test_element_reach(void **st)
     }
 }
 
+static void test_kick_check(void **st)
+{
+  (void)st;
+  tubedem_body_state s0[NB], ref[NB], out[NB];
+  tubedem_body_force f0[NB];
+  td_body_inv m[NB];
+  make(s0, f0, m, 0.5e-6);
+  f0[29].torque[0] = INFINITY; /* a force, not the state, non-finite */
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  for (int from = 0; from < 2; from++) {
+    /* from 1: starting past the NaN bodies, the infinite torque is first */
+    const size_t o = from ? 18 : 0;
+    for (size_t n = 0; n + o <= NB; n++) {
+      memcpy(ref, s0, sizeof ref);
+      size_t rb = v[0]->kick_check(&ref[o], &f0[o], &m[o], n);
+      size_t want = from ? (n > 29 - o ? 29 - o : n) : (n > 13 ? 13 : n);
+      assert_int_equal(rb, want);
+      for (int k = 1; k < nv; k++) {
+        memcpy(out, s0, sizeof out);
+        size_t b = v[k]->kick_check(&out[o], &f0[o], &m[o], n);
+        if (b != rb || memcmp(out, ref, sizeof out) != 0)
+          fail_msg("kick_check %s, from %zu, n = %zu: differs (first bad %zu, scalar %zu)", v[k]->name, o, n, b, rb);
+      }
+    }
+  }
+  /* kinematic bodies were left alone */
+  memcpy(ref, s0, sizeof ref);
+  v[nv - 1]->kick_check(ref, f0, m, NB);
+  assert_memory_equal(&ref[3], &s0[3], sizeof ref[3]);
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -542,6 +574,7 @@ int main(void)
       cmocka_unit_test(test_joint_finish),
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),
+      cmocka_unit_test(test_kick_check),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -58,10 +58,22 @@ static void element_reach_scalar(const double *ec, size_t ne, const tubedem_body
   }
 }
 
+static size_t kick_check_scalar(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
+                                size_t n)
+{
+  size_t bad = n;
+  for (size_t i = 0; i < n; i++) {
+    td_body_kick(&s[i], &f[i], &m[i]);
+    if (bad == n && !td_body_finite(&s[i], &f[i]))
+      bad = i;
+  }
+  return bad;
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
                                            joint_finish_scalar, tubedem_i_contact_linear_scalar,
-                                           element_reach_scalar};
+                                           element_reach_scalar, kick_check_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

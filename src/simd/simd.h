@@ -69,6 +69,10 @@ typedef struct td_simd_ops {
    * clear bit is never a contact); the same bits from every variant. */
   void (*element_reach)(const double *ec, size_t ne, const tubedem_body_state *seg, size_t n,
                         double sreach, uint64_t *mask);
+  /* The second half kick, td_body_kick(&s[i], &f[i], &m[i]) in place for
+   * each body; returns the first i whose state (after the kick) or force
+   * holds a non-finite value, or n. */
+  size_t (*kick_check)(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m, size_t n);
 } td_simd_ops;
 
 /* The reach test of one element and one segment centred at pos (what

@@ -172,4 +172,19 @@ static inline void td_body_drift(tubedem_body_state *s, const td_body_inv *m, do
     s->omega[i] = lt[i] + spin * n[i];
 }
 
+/* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
+ * tells whether all of them are finite, without a branch per value. Summed
+ * as a tree (depth 5), not a chain of 19 dependent additions: this runs for
+ * every body every step. */
+static inline double td_nf(double x) { return x - x; }
+static inline int td_body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
+{
+  double a = (td_nf(s->pos[0]) + td_nf(s->pos[1])) + (td_nf(s->pos[2]) + td_nf(s->vel[0]));
+  double b = (td_nf(s->vel[1]) + td_nf(s->vel[2])) + (td_nf(s->omega[0]) + td_nf(s->omega[1]));
+  double c = (td_nf(s->omega[2]) + td_nf(s->rot[0])) + (td_nf(s->rot[1]) + td_nf(s->rot[2]));
+  double d = (td_nf(s->rot[3]) + td_nf(f->force[0])) + (td_nf(f->force[1]) + td_nf(f->force[2]));
+  double e = (td_nf(f->torque[0]) + td_nf(f->torque[1])) + td_nf(f->torque[2]);
+  return ((a + b) + (c + d)) + e == 0.0;
+}
+
 #endif

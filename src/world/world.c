@@ -1568,20 +1568,6 @@ static void pairs_part(tubedem_world *w, int t, int nt)
   pair_contacts_part(w, t, nt);
 }
 
-/* x - x is 0 for every finite x and NaN for NaN and infinities, so one sum
- * tells whether all of them are finite, without a branch per value. Summed
- * as a tree (depth 5), not a chain of 19 dependent additions: this runs for
- * every body every step. */
-static inline double nf(double x) { return x - x; }
-static int body_finite(const tubedem_body_state *s, const tubedem_body_force *f)
-{
-  double a = (nf(s->pos[0]) + nf(s->pos[1])) + (nf(s->pos[2]) + nf(s->vel[0]));
-  double b = (nf(s->vel[1]) + nf(s->vel[2])) + (nf(s->omega[0]) + nf(s->omega[1]));
-  double c = (nf(s->omega[2]) + nf(s->rot[0])) + (nf(s->rot[1]) + nf(s->rot[2]));
-  double d = (nf(s->rot[3]) + nf(f->force[0])) + (nf(f->force[1]) + nf(f->force[2]));
-  double e = (nf(f->torque[0]) + nf(f->torque[1])) + nf(f->torque[2]);
-  return ((a + b) + (c + d)) + e == 0.0;
-}
 
 /*
  * Thread t's end of a force evaluation: its tube-tube contact records into
@@ -1603,20 +1589,21 @@ static void finish_part(tubedem_world *w, int t, int nt)
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   tl->bad = SIZE_MAX;
-  for (size_t i = lo; i < hi; i++) {
-    if (scatter) {
+  if (scatter) {
+    for (size_t i = lo; i < hi; i++)
       for (uint32_t k = sps[i]; k < sps[i + 1]; k++) {
         const td_pslot *sl = &w->pslot[sp[k]];
         if (sl->on)
           td_contact_scatter_one(sl->point, sl->force, w->pairs[sp[k]].b == i ? 1.0 : -1.0, &s1[i],
                                  &f[i]);
       }
-    }
-    if (kick) {
-      td_body_kick(&s1[i], &f[i], &w->minv[i]);
-      if (tl->bad == SIZE_MAX && !body_finite(&s1[i], &f[i]))
-        tl->bad = i;
-    }
+  }
+  if (kick && hi > lo) {
+    /* batched (simd/kick.h); each body's kick reads only its own row, now
+     * complete */
+    size_t bad = w->simd->kick_check(&s1[lo], &f[lo], &w->minv[lo], hi - lo);
+    if (bad < hi - lo)
+      tl->bad = lo + bad;
   }
 }
 
@@ -1968,7 +1955,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   for (size_t i = 0; i < w->n_seg; i++)
-    if (!body_finite(&w->seg[1][i], &w->force[1][i]))
+    if (!td_body_finite(&w->seg[1][i], &w->force[1][i]))
       return force_error(w, TUBEDEM_E_NUMERIC);
   commit(w);
   w->dirty = 0;
@@ -2508,7 +2495,7 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
     tubedem_body_force f;
     memcpy(&s, rd.p + at_seg + i * sizeof s, sizeof s);
     memcpy(&f, rd.p + at_force + i * sizeof f, sizeof f);
-    if (!body_finite(&s, &f) || fabs(q_norm(s.rot) - 1.0) > 1e-6)
+    if (!td_body_finite(&s, &f) || fabs(q_norm(s.rot) - 1.0) > 1e-6)
       return state_error(w, err, "world state: segment %zu is not finite or not a unit rotation", i);
   }
   for (size_t c = 0; c < nc; c++) {

@@ -1,0 +1,84 @@
+/*
+ * The second half kick, td_body_kick (world/body_kernels.h), in place, and
+ * the finiteness check of what it leaves, for TD_W bodies at once; included
+ * by the variants' source files after simd/kick_drift.h. A kinematic body's
+ * lane goes back to the scalar kernel; the kick works in place, so a tail
+ * shorter than TD_W goes to the next narrower variant.
+ * tests/test_batch.c compares bit for bit.
+ */
+
+/* Bodies 0..TD_W-1; returns the lanes with a non-finite value in the state
+ * after the kick or in the force, as bits. */
+static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_body_force *restrict f,
+                                 const td_body_inv *restrict m)
+{
+  double *ps = (double *)s;
+  const double *pf = (const double *)f;
+  td_vd rot[4], vel[3], om[3], fo[3], tq[3];
+  for (int i = 0; i < 3; i++) {
+    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
+    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
+    fo[i] = vld(pf + TD_BF(force, i), TD_FS);
+    tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
+  }
+  for (int i = 0; i < 4; i++)
+    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+  td_vd hm, ht, ha;
+  unsigned kin = 0;
+#define TD_M(l)                                                                                    \
+  hm[l] = m[l].hm;                                                                                 \
+  ht[l] = m[l].ht;                                                                                 \
+  ha[l] = m[l].ha;                                                                                 \
+  kin |= (unsigned)(m[l].kinematic != 0) << (l);
+  TD_EACH(TD_M)
+#undef TD_M
+  for (int i = 0; i < 3; i++)
+    vel[i] = vel[i] + hm * fo[i];
+  const td_vd n0 = 2.0 * (rot[1] * rot[3] + rot[0] * rot[2]);
+  const td_vd n1 = 2.0 * (rot[2] * rot[3] - rot[0] * rot[1]);
+  const td_vd n2 = 1.0 - 2.0 * (rot[1] * rot[1] + rot[2] * rot[2]);
+  const td_vd k = (ha - ht) * (tq[0] * n0 + tq[1] * n1 + tq[2] * n2);
+  om[0] = om[0] + (ht * tq[0] + k * n0);
+  om[1] = om[1] + (ht * tq[1] + k * n1);
+  om[2] = om[2] + (ht * tq[2] + k * n2);
+  if (kin) {
+    /* kinematic bodies are not kicked: store their values unchanged */
+    td_vm keep;
+#define TD_K(l) keep[l] = (kin >> (l)) & 1u ? -1 : 0;
+    TD_EACH(TD_K)
+#undef TD_K
+    for (int i = 0; i < 3; i++) {
+      vel[i] = vsel(keep, vld(ps + TD_BS(vel, i), TD_SS), vel[i]);
+      om[i] = vsel(keep, vld(ps + TD_BS(omega, i), TD_SS), om[i]);
+    }
+  }
+  td_vd z = vsplat(0.0);
+  for (int i = 0; i < 3; i++) {
+    vst(ps + TD_BS(vel, i), TD_SS, vel[i]);
+    vst(ps + TD_BS(omega, i), TD_SS, om[i]);
+    const td_vd p = vld(ps + TD_BS(pos, i), TD_SS);
+    z += (p - p) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
+  }
+  for (int i = 0; i < 4; i++)
+    z += rot[i] - rot[i];
+  return vmask_clear(z == 0.0);
+}
+
+/* Returns the first body with a non-finite value, or n. */
+static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
+                               size_t n)
+{
+  size_t bad = n, i = 0;
+  for (; i + TD_W <= n; i += TD_W) {
+    unsigned b = kick_check_lanes(&s[i], &f[i], &m[i]);
+    if (b && bad == n)
+      bad = i + (size_t)__builtin_ctz(b);
+  }
+  vleave();
+  if (i < n) {
+    size_t t = TD_NARROWER.kick_check(&s[i], &f[i], &m[i], n - i);
+    if (bad == n && t < n - i)
+      bad = i + t;
+  }
+  return bad;
+}
