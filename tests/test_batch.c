@@ -12,6 +12,7 @@
 
 #include "test_helpers.h"
 #include "laws/section.h"
+#include "tubedem/host.h"
 #include "simd/simd.h"
 
 enum { NB = 37, NJ = 29, NS = 40, NP = 61 };
@@ -553,6 +554,33 @@ static void test_kick_check(void **st)
   assert_memory_equal(&ref[3], &s0[3], sizeof ref[3]);
 }
 
+static void test_joint_inputs(void **st)
+{
+  (void)st;
+  tubedem_body_state s0[NB];
+  tubedem_body_force f0[NB];
+  td_body_inv m[NB];
+  make(s0, f0, m, 0.5e-6);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  tubedem_joint_input ref[NB], out[NB];
+  for (size_t n = 0; n <= NB; n++) {
+    memset(ref, 0xA5, sizeof ref);
+    v[0]->joint_inputs(s0, n, 0.037, ref);
+    for (size_t j = 0; j + 1 < n; j++) {
+      tubedem_joint_input one;
+      tubedem_tube_joint_input(&s0[j], &s0[j + 1], 0.037, &one); /* the public kernel */
+      assert_memory_equal(&one, &ref[j], sizeof one);
+    }
+    for (int k = 1; k < nv; k++) {
+      memset(out, 0xA5, sizeof out);
+      v[k]->joint_inputs(s0, n, 0.037, out);
+      if (memcmp(out, ref, sizeof out) != 0)
+        fail_msg("joint_inputs %s, n = %zu: differs", v[k]->name, n);
+    }
+  }
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -575,6 +603,7 @@ int main(void)
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_kick_check),
+      cmocka_unit_test(test_joint_inputs),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

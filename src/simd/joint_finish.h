@@ -7,13 +7,6 @@
  */
 #include "core/joint_kin.h"
 
-static inline void vcross(td_vd *r, const td_vd *a, const td_vd *b)
-{
-  r[0] = a[1] * b[2] - a[2] * b[1];
-  r[1] = a[2] * b[0] - a[0] * b[2];
-  r[2] = a[0] * b[1] - a[1] * b[0];
-}
-
 /* joints 0..TD_W-1; returns 0 if any output is not finite */
 static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
                               tubedem_joint_output *out)
@@ -47,8 +40,8 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
       oa[i] = vldp(pi, TD_JI(omega_a, i));
       ob[i] = vldp(pi, TD_JI(omega_b, i));
     }
-    vcross(va, oa, ra);
-    vcross(vb, ob, rb);
+    vcross_kin(va, oa, ra);
+    vcross_kin(vb, ob, rb);
     for (int i = 0; i < 3; i++) {
       va[i] = va[i] + vldp(pi, TD_JI(vel_a, i));
       vb[i] = vb[i] + vldp(pi, TD_JI(vel_b, i));
@@ -57,10 +50,10 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
       fb[i] = fb[i] + 1.0 * f[i];
       fa[i] = fa[i] + -1.0 * f[i];
     }
-    vcross(t, rb, f);
+    vcross_kin(t, rb, f);
     for (int i = 0; i < 3; i++)
       tb[i] = tb[i] + 1.0 * t[i];
-    vcross(t, ra, f);
+    vcross_kin(t, ra, f);
     for (int i = 0; i < 3; i++)
       ta[i] = ta[i] + -1.0 * t[i];
     energy = energy + 0.5 * def->k_trans * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);

@@ -16,6 +16,14 @@ enum { TD_JIS = sizeof(tubedem_joint_input) / sizeof(double), TD_JKS = sizeof(tu
 _Static_assert(sizeof(tubedem_joint_input) % sizeof(double) == 0, "joint input: doubles only");
 _Static_assert(sizeof(tubedem_joint_kinematics) % sizeof(double) == 0, "joint kinematics: 8-byte rows");
 
+/* v3_cross lane by lane */
+static inline void vcross_kin(td_vd *r, const td_vd *a, const td_vd *b)
+{
+  r[0] = a[1] * b[2] - a[2] * b[1];
+  r[1] = a[2] * b[0] - a[0] * b[2];
+  r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 /* Joints 0..TD_W-1 of in to kin (the caller sets the input pointers).
  * Returns the lanes the scalar kernel must redo, as bits. */
 static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_joint_kinematics *restrict kin)

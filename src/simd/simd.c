@@ -70,10 +70,17 @@ static size_t kick_check_scalar(tubedem_body_state *s, const tubedem_body_force 
   return bad;
 }
 
+static void joint_inputs_scalar(const tubedem_body_state *seg, size_t n, double S, tubedem_joint_input *in)
+{
+  for (size_t j = 0; j + 1 < n; j++)
+    td_joint_input(&seg[j], &seg[j + 1], S, &in[j]);
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
                                            joint_finish_scalar, tubedem_i_contact_linear_scalar,
-                                           element_reach_scalar, kick_check_scalar};
+                                           element_reach_scalar, kick_check_scalar,
+                                           joint_inputs_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

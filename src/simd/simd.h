@@ -73,6 +73,9 @@ typedef struct td_simd_ops {
    * each body; returns the first i whose state (after the kick) or force
    * holds a non-finite value, or n. */
   size_t (*kick_check)(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m, size_t n);
+  /* td_joint_input(&seg[j], &seg[j + 1], S, &in[j]) for the n - 1 joints
+   * of a tube of n segments (n >= 1). */
+  void (*joint_inputs)(const tubedem_body_state *seg, size_t n, double S, tubedem_joint_input *in);
 } td_simd_ops;
 
 /* The reach test of one element and one segment centred at pos (what

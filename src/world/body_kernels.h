@@ -21,6 +21,7 @@
 
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "tubedem/joint_law.h"
 
 static inline void td_axis_of(const double *q, double *n)
 {
@@ -185,6 +186,31 @@ static inline int td_body_finite(const tubedem_body_state *s, const tubedem_body
   double d = (td_nf(s->rot[3]) + td_nf(f->force[0])) + (td_nf(f->force[1]) + td_nf(f->force[2]));
   double e = (td_nf(f->torque[0]) + td_nf(f->torque[1])) + td_nf(f->torque[2]);
   return ((a + b) + (c + d)) + e == 0.0;
+}
+
+/* The joint input between segments a and b of length S (host.h's
+ * tubedem_tube_joint_input): disk centres S/2 along the axes, the disks'
+ * velocities. */
+static inline void td_joint_input(const tubedem_body_state *restrict a, const tubedem_body_state *restrict b,
+                               double S, tubedem_joint_input *restrict in)
+{
+  double na[3], nb[3], ra[3], rb[3], w[3];
+  td_axis_of(a->rot, na);
+  td_axis_of(b->rot, nb);
+  v3_scale(ra, na, 0.5 * S);
+  v3_scale(rb, nb, -0.5 * S);
+  v3_add(in->pos_a, a->pos, ra);
+  v3_add(in->pos_b, b->pos, rb);
+  for (int i = 0; i < 4; i++) {
+    in->rot_a[i] = a->rot[i];
+    in->rot_b[i] = b->rot[i];
+  }
+  v3_cross(w, a->omega, ra);
+  v3_add(in->vel_a, a->vel, w);
+  v3_cross(w, b->omega, rb);
+  v3_add(in->vel_b, b->vel, w);
+  v3_copy(in->omega_a, a->omega);
+  v3_copy(in->omega_b, b->omega);
 }
 
 #endif

@@ -15,6 +15,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "simd/simd.h"
 #include "world/body_kernels.h"
 
 static int is_builtin(const tubedem_joint_law_type *t)
@@ -192,18 +193,10 @@ tubedem_status tubedem_tube_initial_states(const tubedem_tube_def *d, tubedem_bo
   return TUBEDEM_OK;
 }
 
-static void axis_of(const double *q, double *n)
-{
-  double w = q[0], x = q[1], y = q[2], z = q[3];
-  n[0] = 2 * (x * z + w * y);
-  n[1] = 2 * (y * z - w * x);
-  n[2] = 1 - 2 * (x * x + y * y);
-}
-
 void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double p0[3], double p1[3])
 {
   double n[3];
-  axis_of(s->rot, n);
+  td_axis_of(s->rot, n);
   for (int i = 0; i < 3; i++) {
     p0[i] = s->pos[i] - half * n[i];
     p1[i] = s->pos[i] + half * n[i];
@@ -212,30 +205,10 @@ void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double 
 
 /* Static versions for tubedem_tube_joint_forces: calls to the interposable
  * public symbols could not be inlined. */
-static inline void joint_input(const tubedem_body_state *restrict a, const tubedem_body_state *restrict b,
-                               double S, tubedem_joint_input *restrict in)
-{
-  double na[3], nb[3], ra[3], rb[3], w[3];
-  axis_of(a->rot, na);
-  axis_of(b->rot, nb);
-  v3_scale(ra, na, 0.5 * S);
-  v3_scale(rb, nb, -0.5 * S);
-  v3_add(in->pos_a, a->pos, ra);
-  v3_add(in->pos_b, b->pos, rb);
-  memcpy(in->rot_a, a->rot, sizeof in->rot_a);
-  memcpy(in->rot_b, b->rot, sizeof in->rot_b);
-  v3_cross(w, a->omega, ra);
-  v3_add(in->vel_a, a->vel, w);
-  v3_cross(w, b->omega, rb);
-  v3_add(in->vel_b, b->vel, w);
-  v3_copy(in->omega_a, a->omega);
-  v3_copy(in->omega_b, b->omega);
-}
-
 void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_state *b, double S,
                               tubedem_joint_input *in)
 {
-  joint_input(a, b, S, in);
+  td_joint_input(a, b, S, in);
 }
 
 static inline void joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
@@ -272,8 +245,8 @@ tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n
   if (n < 2)
     return TUBEDEM_OK;
   size_t nj = n - 1;
-  for (size_t j = 0; j < nj; j++)
-    joint_input(&seg[j], &seg[j + 1], info->segment_length, &work_in[j]);
+  /* td_joint_input of each adjacent pair, batched (simd/joint_input.h) */
+  tubedem_i_simd()->joint_inputs(seg, n, info->segment_length, work_in);
   tubedem_status s =
       tubedem_joint_evaluate(info->law, &info->joint, nj, work_in, state_in, state_out, work_out);
   if (s != TUBEDEM_OK && s != TUBEDEM_E_NUMERIC)
