@@ -581,6 +581,35 @@ static void test_joint_inputs(void **st)
   }
 }
 
+static void test_segment_setup(void **st)
+{
+  (void)st;
+  tubedem_body_state s0[NB];
+  tubedem_body_force f0[NB];
+  td_body_inv m[NB];
+  make(s0, f0, m, 0.5e-6);
+  double gmass[NB];
+  for (int i = 0; i < NB; i++)
+    gmass[i] = 1e-3 * (1.0 + 0.01 * i);
+  const double g[3] = {0.1, -0.2, -9.81};
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  tubedem_body_force rf[NB], of[NB];
+  double re[6 * NB], oe[6 * NB];
+  for (size_t n = 0; n <= NB; n++) {
+    memset(rf, 0xA5, sizeof rf);
+    memset(re, 0xA5, sizeof re);
+    v[0]->segment_setup(s0, n, 0.021, gmass, g, rf, re);
+    for (int k = 1; k < nv; k++) {
+      memset(of, 0xA5, sizeof of);
+      memset(oe, 0xA5, sizeof oe);
+      v[k]->segment_setup(s0, n, 0.021, gmass, g, of, oe);
+      if (memcmp(of, rf, sizeof of) != 0 || memcmp(oe, re, sizeof oe) != 0)
+        fail_msg("segment_setup %s, n = %zu: differs", v[k]->name, n);
+    }
+  }
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -604,6 +633,7 @@ int main(void)
       cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_kick_check),
       cmocka_unit_test(test_joint_inputs),
+      cmocka_unit_test(test_segment_setup),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -12,13 +12,15 @@
 #include "simd/kick.h"
 #include "simd/reach.h"
 #include "simd/section.h"
+#include "simd/segment.h"
 #include "simd/joint_finish.h"
 #include "simd/joint_input.h"
 
 const td_simd_ops tubedem_i_simd_avx2 = {"avx2", kick_drift_batch, joint_kin_batch, capsule_pairs_batch,
                                          section_batch, joint_finish_batch,
                                          contact_linear_batch, element_reach_batch,
-                                         kick_check_batch, joint_inputs_batch};
+                                         kick_check_batch, joint_inputs_batch,
+                                         segment_setup_batch};
 #else
 typedef int tubedem_i_simd_avx2_unused; /* ISO C: no empty translation unit */
 #endif

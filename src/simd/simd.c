@@ -9,6 +9,7 @@
 #include "core/joint_kin.h"
 #include "laws/section.h"
 #include "simd/simd.h"
+#include "tubedem/host.h"
 
 static void kick_drift_scalar(const tubedem_body_state *s0, const tubedem_body_force *f0,
                               const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
@@ -76,11 +77,21 @@ static void joint_inputs_scalar(const tubedem_body_state *seg, size_t n, double 
     td_joint_input(&seg[j], &seg[j + 1], S, &in[j]);
 }
 
+static void segment_setup_scalar(const tubedem_body_state *seg, size_t n, double half, const double *gmass,
+                                 const double *g, tubedem_body_force *f, double *ends)
+{
+  for (size_t i = 0; i < n; i++) {
+    v3_scale(f[i].force, g, gmass[i]);
+    v3_set(f[i].torque, 0, 0, 0);
+    tubedem_body_segment_ends(&seg[i], half, &ends[6 * i], &ends[6 * i + 3]);
+  }
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
                                            joint_finish_scalar, tubedem_i_contact_linear_scalar,
                                            element_reach_scalar, kick_check_scalar,
-                                           joint_inputs_scalar};
+                                           joint_inputs_scalar, segment_setup_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

@@ -76,6 +76,10 @@ typedef struct td_simd_ops {
   /* td_joint_input(&seg[j], &seg[j + 1], S, &in[j]) for the n - 1 joints
    * of a tube of n segments (n >= 1). */
   void (*joint_inputs)(const tubedem_body_state *seg, size_t n, double S, tubedem_joint_input *in);
+  /* For segments 0..n-1: f[i].force = g gmass[i] (v3_scale), f[i].torque =
+   * 0, and tubedem_body_segment_ends(&seg[i], half, ends + 6 i, ends + 6 i + 3). */
+  void (*segment_setup)(const tubedem_body_state *seg, size_t n, double half, const double *gmass,
+                        const double *g, tubedem_body_force *f, double *ends);
 } td_simd_ops;
 
 /* The reach test of one element and one segment centred at pos (what

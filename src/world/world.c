@@ -1446,12 +1446,9 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
     const td_tube *tb = &w->tubes[ti];
     if (!(tb->generation & 1u))
       continue;
-    for (size_t i = tb->seg0; i < tb->seg0 + tb->nseg; i++) {
-      v3_scale(f[i].force, g, w->gmass[i]);
-      v3_set(f[i].torque, 0, 0, 0);
-      tubedem_body_segment_ends(&seg[i], 0.5 * tb->info.segment_length, &w->ends[6 * i],
-                                &w->ends[6 * i + 3]);
-    }
+    /* gravity, no torque yet, the axis ends (batched: simd/segment.h) */
+    w->simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length, &w->gmass[tb->seg0],
+                           g, &f[tb->seg0], &w->ends[6 * tb->seg0]);
     if (tb->njoint > 0) {
       /* joint inputs are scratch: one tube's worth per thread, so they stay
        * in cache instead of streaming 208 B per joint through memory */
