@@ -64,6 +64,36 @@ static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, d
   s[23].rot[1] = s[23].rot[2] = s[23].rot[3] = 0.0;
 }
 
+/* The same bits, except that any NaN equals any NaN: which NaN an
+ * operation on NaNs returns depends on the order of its operands in the
+ * instruction, which compilers choose freely (a NaN fails the step either
+ * way, so only "NaN or not" is the kernels' contract). Compares nbytes of
+ * doubles at a and b; skip bytes at the start (a pointer) are compared as
+ * bytes. */
+static int same_bits(const void *a, const void *b, size_t nbytes, size_t skip)
+{
+  if (memcmp(a, b, skip) != 0)
+    return 0;
+  const unsigned char *pa = (const unsigned char *)a + skip, *pb = (const unsigned char *)b + skip;
+  for (size_t k = 0; k + sizeof(double) <= nbytes - skip; k += sizeof(double)) {
+    double x, y;
+    memcpy(&x, pa + k, sizeof x);
+    memcpy(&y, pb + k, sizeof y);
+    if (memcmp(&x, &y, sizeof x) != 0 && !(isnan(x) && isnan(y)))
+      return 0;
+  }
+  return 1;
+}
+
+/* contact outputs: seven doubles and the sliding flag */
+static int same_contacts(const tubedem_contact_output *a, const tubedem_contact_output *b, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (!same_bits(&a[i], &b[i], offsetof(tubedem_contact_output, sliding), 0) || a[i].sliding != b[i].sliding)
+      return 0;
+  return 1;
+}
+
 /* the variants this CPU runs, scalar first; at least scalar and w2 */
 static int variants(const td_simd_ops **v)
 {
@@ -100,7 +130,7 @@ static void test_kick_drift(void **st)
       memset(out, 0xA5, sizeof out);
       v[k]->kick_drift(s0, f0, m, dt, out, n);
       for (size_t i = 0; i < n; i++)
-        if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
+        if (!same_bits(&out[i], &ref[i], sizeof out[i], 0))
           fail_msg("kick_drift %s, n = %zu: body %zu differs from the scalar kernel", v[k]->name, n, i);
       for (size_t i = n; i < NB; i++)
         if (memcmp(&out[i], fill, sizeof fill) != 0)
@@ -186,7 +216,7 @@ static void test_joint_kinematics(void **st)
       memset(out, 0xA5, sizeof out);
       v[k]->joint_kinematics(in, n, out);
       for (size_t i = 0; i < n; i++)
-        if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
+        if (!same_bits(&out[i], &ref[i], sizeof out[i], offsetof(tubedem_joint_kinematics, rotvec)))
           fail_msg("joint_kinematics %s, n = %zu: joint %zu differs from the scalar kernel", v[k]->name, n, i);
       for (size_t i = n; i < NJ; i++)
         if (memcmp(&out[i], fill, sizeof fill) != 0)
@@ -256,7 +286,7 @@ static void test_capsule_pairs(void **st)
       memset(out, 0xA5, sizeof out);
       v[k]->capsule_pairs(ends, rad, ab, n, out);
       for (size_t i = 0; i < n; i++)
-        if (memcmp(&out[i], &ref[i], sizeof out[i]) != 0)
+        if (!same_bits(&out[i], &ref[i], sizeof out[i], 0))
           fail_msg("capsule_pairs %s, n = %zu: pair %zu differs from the scalar function", v[k]->name, n, i);
     }
 }
@@ -322,9 +352,9 @@ static void test_section(void **st)
           memset(oo, 0, sizeof oo);
           memset(os, 0xA5, sizeof os);
           v[k]->section(&p, &def, f, n, kin, sin_, os, oo);
-          if (memcmp(oo, ro, sizeof oo) != 0)
+          if (!same_bits(oo, ro, sizeof oo, 0))
             fail_msg("section %s, features %d, p_ov %g, n = %zu: outputs differ", v[k]->name, f, p_ov[q], n);
-          if ((f & TD_SEC_BUCKLE) && memcmp(os, rs, sizeof os) != 0)
+          if ((f & TD_SEC_BUCKLE) && !same_bits(os, rs, sizeof os, 0))
             fail_msg("section %s, features %d, p_ov %g, n = %zu: states differ", v[k]->name, f, p_ov[q], n);
         }
         /* the state updated in place (state_out == state_in), as the
@@ -394,7 +424,7 @@ static void test_joint_finish(void **st)
         for (int k = 1; k < nv; k++) {
           memcpy(oo, b0, sizeof oo);
           int of = v[k]->joint_finish(&def, n, kin, oo);
-          if (of != rf || memcmp(oo, ro, sizeof oo) != 0)
+          if (of != rf || !same_bits(oo, ro, sizeof oo, 0))
             fail_msg("joint_finish %s, def variant %d, bad %d, n = %zu: differs", v[k]->name, variant, bad, n);
         }
       }
@@ -458,7 +488,7 @@ static void test_contact_linear(void **st)
       for (size_t n = 0; n <= N; n++) {
         memset(out, 0, sizeof out);
         v[k]->contact_linear(&p, n, in, out);
-        if (memcmp(out, ref, n * sizeof out[0]) != 0)
+        if (!same_contacts(out, ref, n))
           fail_msg("contact_linear %s, denting %d, n = %zu: outputs differ", v[k]->name, dent, n);
       }
   }
@@ -543,7 +573,7 @@ static void test_kick_check(void **st)
       for (int k = 1; k < nv; k++) {
         memcpy(out, s0, sizeof out);
         size_t b = v[k]->kick_check(&out[o], &f0[o], &m[o], n);
-        if (b != rb || memcmp(out, ref, sizeof out) != 0)
+        if (b != rb || !same_bits(out, ref, sizeof out, 0))
           fail_msg("kick_check %s, from %zu, n = %zu: differs (first bad %zu, scalar %zu)", v[k]->name, o, n, b, rb);
       }
     }
@@ -575,7 +605,7 @@ static void test_joint_inputs(void **st)
     for (int k = 1; k < nv; k++) {
       memset(out, 0xA5, sizeof out);
       v[k]->joint_inputs(s0, n, 0.037, out);
-      if (memcmp(out, ref, sizeof out) != 0)
+      if (!same_bits(out, ref, sizeof out, 0))
         fail_msg("joint_inputs %s, n = %zu: differs", v[k]->name, n);
     }
   }
@@ -604,7 +634,7 @@ static void test_segment_setup(void **st)
       memset(of, 0xA5, sizeof of);
       memset(oe, 0xA5, sizeof oe);
       v[k]->segment_setup(s0, n, 0.021, gmass, g, of, oe);
-      if (memcmp(of, rf, sizeof of) != 0 || memcmp(oe, re, sizeof oe) != 0)
+      if (!same_bits(of, rf, sizeof of, 0) || !same_bits(oe, re, sizeof oe, 0))
         fail_msg("segment_setup %s, n = %zu: differs", v[k]->name, n);
     }
   }

@@ -9,7 +9,10 @@
  * library is compiled in ISO C mode, where GCC does not contract a * b + c,
  * and the variants are built with -mno-fma), and branches become selections
  * between values both sides compute. A lane on a rare branch the batch does
- * not render is handed back to the scalar kernel.
+ * not render is handed back to the scalar kernel. (Which NaN comes out of
+ * an operation on NaNs depends on the operands' order in the instruction,
+ * which the compiler picks: a NaN is a NaN in every variant, but its bits
+ * may differ. A NaN fails the step, so nothing depends on them.)
  */
 #ifndef TUBEDEM_SIMD_LANES_H
 #define TUBEDEM_SIMD_LANES_H
