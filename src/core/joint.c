@@ -14,6 +14,7 @@
 
 #include "core/alloc.h"
 #include "core/check.h"
+#include "core/joint_internal.h"
 #include "core/joint_kin.h"
 #include "core/mathx.h"
 #include "simd/simd.h"
@@ -105,6 +106,28 @@ static inline void zero_output(tubedem_joint_output *o)
  * joints per call without the kernel allocating. */
 enum { TD_KIN_BLOCK = 32 };
 
+/* The law and the kernel's own springs on kinematics already computed
+ * (tubedem_joint_evaluate after its kinematics; the world computes those
+ * for many tubes at once). */
+static int evaluate_with(const tubedem_joint_law *law, const tubedem_joint_def *def, size_t n,
+                         const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
+                         tubedem_joint_output *out, const td_simd_ops *simd)
+{
+  for (size_t i = 0; i < n; i++)
+    zero_output(&out[i]);
+  law->type->evaluate(law->params, def, n, kin, state_in, state_out, out);
+  return simd->joint_finish(def, n, kin, out);
+}
+
+tubedem_status tubedem_i_joint_evaluate_kin(const tubedem_joint_law *law, const tubedem_joint_def *def,
+                                            size_t count, const tubedem_joint_kinematics *kin,
+                                            const void *state_in, void *state_out, tubedem_joint_output *out)
+{
+  return evaluate_with(law, def, count, kin, state_in, state_out, out, tubedem_i_simd())
+             ? TUBEDEM_OK
+             : TUBEDEM_E_NUMERIC;
+}
+
 tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubedem_joint_def *def,
                                       size_t count, const tubedem_joint_input *input,
                                       const void *state_in, void *state_out,
@@ -112,8 +135,7 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
 {
   if (!law || !def || (count > 0 && (!input || !out)))
     return TUBEDEM_E_INVALID;
-  const tubedem_joint_law_type *type = law->type;
-  size_t ss = type->state_size;
+  size_t ss = law->type->state_size;
   if (ss > 0 && count > 0 && (!state_in || !state_out))
     return TUBEDEM_E_INVALID;
 
@@ -123,12 +145,9 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
   for (size_t start = 0; start < count; start += TD_KIN_BLOCK) {
     size_t n = count - start < TD_KIN_BLOCK ? count - start : TD_KIN_BLOCK;
     simd->joint_kinematics(&input[start], n, kin);
-    for (size_t i = 0; i < n; i++)
-      zero_output(&out[start + i]);
     const void *sin_ = ss ? (const char *)state_in + start * ss : NULL;
     void *sout = ss ? (char *)state_out + start * ss : NULL;
-    type->evaluate(law->params, def, n, kin, sin_, sout, &out[start]);
-    finite &= simd->joint_finish(def, n, kin, &out[start]);
+    finite &= evaluate_with(law, def, n, kin, sin_, sout, &out[start], simd);
   }
   return finite ? TUBEDEM_OK : TUBEDEM_E_NUMERIC;
 }

@@ -15,6 +15,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
+#include "core/joint_internal.h"
 #include "simd/simd.h"
 #include "world/body_kernels.h"
 
@@ -251,6 +252,21 @@ tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n
       tubedem_joint_evaluate(info->law, &info->joint, nj, work_in, state_in, state_out, work_out);
   if (s != TUBEDEM_OK && s != TUBEDEM_E_NUMERIC)
     return s;
+  for (size_t j = 0; j < nj; j++)
+    joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j], &forces[j + 1]);
+  return s;
+}
+
+tubedem_status tubedem_i_tube_joint_forces_kin(const tubedem_tube_info *info, size_t n,
+                                               const tubedem_body_state *seg, const void *state_in,
+                                               void *state_out, const tubedem_joint_input *work_in,
+                                               const tubedem_joint_kinematics *kin,
+                                               tubedem_joint_output *work_out, tubedem_body_force *forces)
+{
+  if (n < 2)
+    return TUBEDEM_OK;
+  size_t nj = n - 1;
+  tubedem_status s = tubedem_i_joint_evaluate_kin(info->law, &info->joint, nj, kin, state_in, state_out, work_out);
   for (size_t j = 0; j < nj; j++)
     joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j], &forces[j + 1]);
   return s;

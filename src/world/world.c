@@ -40,6 +40,7 @@
 
 #include "core/alloc.h"
 #include "core/check.h"
+#include "core/joint_internal.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
@@ -900,8 +901,10 @@ typedef struct td_tl {
   size_t n_pairs, cap_pairs;
   uint32_t *cand; /* candidates of one segment during the build */
   size_t cap_cand;
-  tubedem_joint_input *jin; /* joint inputs of the tube being evaluated */
+  tubedem_joint_input *jin; /* joint inputs of the tubes being evaluated */
   size_t cap_jin;
+  tubedem_joint_kinematics *kin; /* and their kinematics */
+  size_t cap_kin;
   uint64_t *reach; /* element reach masks of that tube's segments */
   size_t cap_reach;
   /* that tube's element contacts, found but not yet evaluated */
@@ -1442,26 +1445,54 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
   size_t lo, hi;
   share(w->n_tubes, t, nt, &lo, &hi);
   tubedem_status joint_status = TUBEDEM_OK;
-  for (size_t ti = lo; ti < hi; ti++) {
-    const td_tube *tb = &w->tubes[ti];
-    if (!(tb->generation & 1u))
-      continue;
-    /* gravity, no torque yet, the axis ends (batched: simd/segment.h) */
-    w->simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length, &w->gmass[tb->seg0],
-                           g, &f[tb->seg0], &w->ends[6 * tb->seg0]);
-    if (tb->njoint > 0) {
-      /* joint inputs are scratch: one tube's worth per thread, so they stay
-       * in cache instead of streaming 208 B per joint through memory */
-      if (!tl_grow(w, (void **)&tl->jin, &tl->cap_jin, tb->njoint, sizeof *tl->jin)) {
-        tl->status = TUBEDEM_E_NOMEM;
-        return;
+  /* Tubes in chunks of up to TD_JCHUNK joints: each tube's setup and joint
+   * inputs, then the kinematics of the whole chunk in one batched call
+   * (simd/joint_kin.h: full vector registers, where a 6-joint tube alone
+   * fills one and a half), then each tube's joints and their scatter: the
+   * pieces of host.h's tubedem_tube_joint_forces, in its order for each
+   * tube. A chunk's inputs and kinematics (about 100 kB) stay in cache. */
+  enum { TD_JCHUNK = 256 };
+  for (size_t t0 = lo, t1; t0 < hi; t0 = t1) {
+    size_t nj = 0;
+    for (t1 = t0; t1 < hi; t1++) {
+      const td_tube *tb = &w->tubes[t1];
+      size_t add = (tb->generation & 1u) ? tb->njoint : 0;
+      if (nj > 0 && nj + add > TD_JCHUNK)
+        break;
+      nj += add;
+    }
+    if (!tl_grow(w, (void **)&tl->jin, &tl->cap_jin, nj, sizeof *tl->jin) ||
+        !tl_grow(w, (void **)&tl->kin, &tl->cap_kin, nj, sizeof *tl->kin)) {
+      tl->status = TUBEDEM_E_NOMEM;
+      return;
+    }
+    size_t off = 0;
+    for (size_t ti = t0; ti < t1; ti++) {
+      const td_tube *tb = &w->tubes[ti];
+      if (!(tb->generation & 1u))
+        continue;
+      /* gravity, no torque yet, the axis ends (batched: simd/segment.h) */
+      w->simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length,
+                             &w->gmass[tb->seg0], g, &f[tb->seg0], &w->ends[6 * tb->seg0]);
+      if (tb->njoint > 0) {
+        w->simd->joint_inputs(&seg[tb->seg0], tb->nseg, tb->info.segment_length, &tl->jin[off]);
+        off += tb->njoint;
       }
-      tubedem_status s = tubedem_tube_joint_forces(
+    }
+    if (nj > 0)
+      w->simd->joint_kinematics(tl->jin, nj, tl->kin);
+    off = 0;
+    for (size_t ti = t0; ti < t1; ti++) {
+      const td_tube *tb = &w->tubes[ti];
+      if (!(tb->generation & 1u) || tb->njoint == 0)
+        continue;
+      tubedem_status s = tubedem_i_tube_joint_forces_kin(
           &tb->info, tb->nseg, &seg[tb->seg0], tb->state_size ? w->jstate[0] + tb->state0 : NULL,
-          tb->state_size ? w->jstate[1] + tb->state0 : NULL, tl->jin,
+          tb->state_size ? w->jstate[1] + tb->state0 : NULL, &tl->jin[off], &tl->kin[off],
           &w->jout[1][tb->joint0], &f[tb->seg0]);
       if (s != TUBEDEM_OK)
         joint_status = s; /* the last failing tube's, as a serial loop reports */
+      off += tb->njoint;
     }
   }
   if (joint_status != TUBEDEM_OK) {
@@ -2109,6 +2140,7 @@ static void tl_free(tubedem_world *w)
     tubedem_i_free(&w->alloc, tl->pairs, tl->cap_pairs * sizeof *tl->pairs);
     tubedem_i_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
     tubedem_i_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
+    tubedem_i_free(&w->alloc, tl->kin, tl->cap_kin * sizeof *tl->kin);
     tubedem_i_free(&w->alloc, tl->reach, tl->cap_reach * sizeof *tl->reach);
     tubedem_i_free(&w->alloc, tl->ein, tl->cap_ein * sizeof *tl->ein);
     tubedem_i_free(&w->alloc, tl->eout, tl->cap_eout * sizeof *tl->eout);
@@ -2201,7 +2233,8 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
     const td_tl *tl = &w->tl[t];
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
              tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand +
-             tl->cap_jin * sizeof *tl->jin + tl->cap_reach * sizeof *tl->reach +
+             tl->cap_jin * sizeof *tl->jin + tl->cap_kin * sizeof *tl->kin +
+             tl->cap_reach * sizeof *tl->reach +
              tl->cap_ein * sizeof *tl->ein + tl->cap_eout * sizeof *tl->eout +
              tl->cap_epend * sizeof *tl->epend;
   }
