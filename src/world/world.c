@@ -170,6 +170,8 @@ struct tubedem_world {
   double skin;
   int pairs_valid;
   int rebuild_now;
+  int fuse_drift;      /* compute_forces() starts with the first half kick and drift */
+  int tube_contacts_now;
   uint64_t n_builds;
   size_t n_buckets;
   double *ref;  /* 6 per segment: centre and axis at the last build */
@@ -1426,6 +1428,45 @@ static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl)
   return TUBEDEM_OK;
 }
 
+/* The first half kick and drift of tubes t0..t1's segments (the step's
+ * first pass, fused into the force pass so that each segment's new state is
+ * still in cache when its forces read it), and the largest displacement
+ * since the pair list was built into tl->moved. Contiguous segments go in
+ * one batched call. */
+static void drift_range(tubedem_world *w, td_tl *tl, size_t a, size_t b)
+{
+  if (b <= a)
+    return;
+  const double dt = w->def.dt;
+  tubedem_body_state *s1 = w->seg[1];
+  w->simd->kick_drift(&w->seg[0][a], &w->force[0][a], &w->minv[a], dt, &s1[a], b - a);
+  if (w->pairs_valid && w->def.tube_contact != NULL) {
+    double moved = tl->moved;
+    for (size_t i = a; i < b; i++) {
+      double m = moved_measure(w, i, &s1[i]);
+      if (!(m <= moved))
+        moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
+    }
+    tl->moved = moved;
+  }
+}
+
+static void drift_tubes(tubedem_world *w, td_tl *tl, size_t t0, size_t t1)
+{
+  size_t a = 0, b = 0; /* the current run of contiguous segments */
+  for (size_t ti = t0; ti < t1; ti++) {
+    const td_tube *tb = &w->tubes[ti];
+    if (!(tb->generation & 1u) || tb->nseg == 0)
+      continue;
+    if (tb->seg0 != b) {
+      drift_range(w, tl, a, b);
+      a = tb->seg0;
+    }
+    b = tb->seg0 + tb->nseg;
+  }
+  drift_range(w, tl, a, b);
+}
+
 /*
  * Thread t's share of the bodies' own forces: for each of its tubes,
  * gravity, the joints (tubedem_tube_joint_forces, which scatters onto the
@@ -1466,6 +1507,8 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
       tl->status = TUBEDEM_E_NOMEM;
       return;
     }
+    if (w->fuse_drift)
+      drift_tubes(w, tl, t0, t1);
     size_t off = 0;
     for (size_t ti = t0; ti < t1; ti++) {
       const td_tube *tb = &w->tubes[ti];
@@ -1575,6 +1618,20 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   }
 }
 
+/* Whether the pair list must be rebuilt before the pairs are evaluated,
+ * from the threads' displacements when the drift ran in this pass (every
+ * thread reads the same values after the barrier, so all agree). */
+static int rebuild_due(const tubedem_world *w)
+{
+  if (!w->fuse_drift)
+    return w->rebuild_now;
+  double moved = w->pairs_valid ? 0.0 : INFINITY;
+  for (int t = 0; t < w->nthreads; t++)
+    if (!(w->tl[t].moved <= moved))
+      moved = w->tl[t].moved;
+  return w->tube_contacts_now && pairs_stale(w, moved);
+}
+
 static void forces_part(tubedem_world *w, int t, int nt)
 {
   own_forces_part(w, t, nt);
@@ -1586,7 +1643,7 @@ static void forces_part(tubedem_world *w, int t, int nt)
   if (nt > 1) {
     TD_BARRIER();
   }
-  if (w->tl[t].status == TUBEDEM_OK && !w->rebuild_now)
+  if (w->tl[t].status == TUBEDEM_OK && !rebuild_due(w))
     pair_contacts_part(w, t, nt);
 }
 
@@ -1642,7 +1699,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
  * elements' force[1]. `moved` is the largest displacement measure of the
  * trial state since the pair list was built (INFINITY: unknown).
  */
-static tubedem_status compute_forces(tubedem_world *w, double moved, int kick)
+static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, int drift)
 {
   if (!tl_reserve(w))
     return TUBEDEM_E_NOMEM;
@@ -1676,7 +1733,10 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick)
                                                                 : TD_ER_SPHERE_ONLY;
   }
   int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
-  w->rebuild_now = tube_contacts && pairs_stale(w, moved);
+  w->fuse_drift = drift;
+  w->tube_contacts_now = tube_contacts;
+  /* with the drift in this pass, decided in it (rebuild_due) */
+  w->rebuild_now = !drift && tube_contacts && pairs_stale(w, moved);
   if (!tube_contacts)
     w->n_pairs = 0;
   /* reset here, not only in the workers: OpenMP may start fewer threads
@@ -1688,6 +1748,8 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick)
     w->tl[t].status = TUBEDEM_OK;
   }
   run_parallel(w, forces_part);
+  w->rebuild_now = rebuild_due(w);
+  w->fuse_drift = 0;
   for (int t = 0; t < nt; t++)
     if (w->tl[t].status != TUBEDEM_OK)
       return w->tl[t].status;
@@ -1979,7 +2041,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
   memcpy(w->seg[1], w->seg[0], w->n_seg * sizeof *w->seg[1]);
   for (size_t e = 0; e < w->n_elements; e++)
     w->elements[e].state[1] = w->elements[e].state[0];
-  tubedem_status s = compute_forces(w, INFINITY, 0);
+  tubedem_status s = compute_forces(w, INFINITY, 0, 0);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   for (size_t i = 0; i < w->n_seg; i++)
@@ -1988,29 +2050,6 @@ static tubedem_status refresh_forces(tubedem_world *w)
   commit(w);
   w->dirty = 0;
   return TUBEDEM_OK;
-}
-
-/* Thread t's share of the first half kick and the drift (trial copy made
- * on the way), and the largest displacement since the pair list was built. */
-static void drift_part(tubedem_world *w, int t, int nt)
-{
-  const double dt = w->def.dt;
-  tubedem_body_state *s1 = w->seg[1];
-  const int track = w->pairs_valid && w->def.tube_contact != NULL;
-  double moved = 0;
-  size_t lo, hi;
-  share(w->n_seg, t, nt, &lo, &hi);
-  /* host.h's kick and drift, several bodies per vector register (the same
-   * bits: simd/kick_drift.h) */
-  w->simd->kick_drift(&w->seg[0][lo], &w->force[0][lo], &w->minv[lo], dt, &s1[lo], hi - lo);
-  if (track) {
-    for (size_t i = lo; i < hi; i++) {
-      double m = moved_measure(w, i, &s1[i]);
-      if (!(m <= moved))
-        moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
-    }
-  }
-  w->tl[t].moved = moved;
 }
 
 /* One step on the trial buffers; commit by swapping on success. */
@@ -2029,11 +2068,6 @@ static tubedem_status step_once(tubedem_world *w)
       td_body_prepare(&w->mass[i], 0.5 * dt, &w->minv[i]);
     w->minv_h = 0.5 * dt;
   }
-  run_parallel(w, drift_part);
-  double moved = w->pairs_valid ? 0.0 : INFINITY;
-  for (int t = 0; t < nt; t++)
-    if (!(w->tl[t].moved <= moved))
-      moved = w->tl[t].moved;
   static const tubedem_body_mass kinematic = {INFINITY, INFINITY, INFINITY};
   for (size_t e = 0; e < w->n_elements; e++) {
     td_element *el = &w->elements[e];
@@ -2041,10 +2075,9 @@ static tubedem_status step_once(tubedem_world *w)
     if (el->generation & 1u)
       tubedem_body_drift(&el->state[1], &kinematic, dt);
   }
-  for (int t = 0; t < nt; t++)
-    w->tl[t].bad = SIZE_MAX;
-  /* with the second half kick fused into its last pass */
-  tubedem_status s = compute_forces(w, moved, 1);
+  /* with the first half kick and the drift fused into its first pass and
+   * the second half kick into its last */
+  tubedem_status s = compute_forces(w, INFINITY, 1, 1);
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   size_t bad = SIZE_MAX;
