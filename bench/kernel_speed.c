@@ -27,19 +27,25 @@ static double rnd(uint64_t *x)
   return (double)(*x >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 
+/* a random unit vector of n components (3, or 4 for a quaternion) */
+static void rnd_unit(uint64_t *x, double *v, int n)
+{
+  double l = 0;
+  for (int c = 0; c < n; c++) {
+    v[c] = rnd(x);
+    l += v[c] * v[c];
+  }
+  l = sqrt(l);
+  for (int c = 0; c < n; c++)
+    v[c] /= l;
+}
+
 /* bodies as a pile's: unit orientations, slow turning, small forces */
 static void make(size_t n, tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, double h)
 {
   uint64_t x = 777;
   for (size_t i = 0; i < n; i++) {
-    double q[4], nn = 0;
-    for (int c = 0; c < 4; c++) {
-      q[c] = rnd(&x);
-      nn += q[c] * q[c];
-    }
-    nn = sqrt(nn);
-    for (int c = 0; c < 4; c++)
-      s[i].rot[c] = q[c] / nn;
+    rnd_unit(&x, s[i].rot, 4);
     for (int c = 0; c < 3; c++) {
       s[i].pos[c] = 0.1 * rnd(&x);
       s[i].vel[c] = 0.01 * rnd(&x);
@@ -59,22 +65,15 @@ static void make_joints(size_t n, tubedem_joint_input *in)
   uint64_t x = 31337;
   memset(in, 0, n * sizeof *in);
   for (size_t i = 0; i < n; i++) {
-    double q[4], nn = 0;
-    for (int c = 0; c < 4; c++) {
-      q[c] = rnd(&x);
-      nn += q[c] * q[c];
-    }
-    nn = sqrt(nn);
+    rnd_unit(&x, in[i].rot_a, 4);
     double d[3] = {0.02 * rnd(&x), 0.02 * rnd(&x), 0.002 * rnd(&x)};
-    for (int c = 0; c < 4; c++)
-      in[i].rot_a[c] = q[c] / nn;
     const double *a = in[i].rot_a;
     /* rot_b = rot_a * (1, d/2), normalised */
     double b[4] = {a[0] - 0.5 * (a[1] * d[0] + a[2] * d[1] + a[3] * d[2]),
                    a[1] + 0.5 * (a[0] * d[0] + a[2] * d[2] - a[3] * d[1]),
                    a[2] + 0.5 * (a[0] * d[1] - a[1] * d[2] + a[3] * d[0]),
                    a[3] + 0.5 * (a[0] * d[2] + a[1] * d[1] - a[2] * d[0])};
-    nn = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3]);
+    double nn = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3]);
     for (int c = 0; c < 4; c++)
       in[i].rot_b[c] = b[c] / nn;
     for (int c = 0; c < 3; c++) {
@@ -89,16 +88,12 @@ static void make_capsules(size_t n, double *ends, double *rad, uint32_t *ab)
 {
   uint64_t x = 2718;
   for (size_t i = 0; i < n; i++) {
-    double u[3], nn = 0;
-    for (int k = 0; k < 3; k++) {
-      u[k] = rnd(&x);
-      nn += u[k] * u[k];
-    }
-    nn = sqrt(nn);
+    double u[3];
+    rnd_unit(&x, u, 3);
     for (int k = 0; k < 3; k++) {
       double c = (k == 0 ? 0.01 * (double)i : 0.0) + 0.01 * rnd(&x);
-      ends[6 * i + k] = c - 0.02 * u[k] / nn;
-      ends[6 * i + 3 + k] = c + 0.02 * u[k] / nn;
+      ends[6 * i + k] = c - 0.02 * u[k];
+      ends[6 * i + 3 + k] = c + 0.02 * u[k];
     }
     rad[i] = 0.005;
   }

@@ -24,18 +24,24 @@ static double rnd(uint64_t *x)
   return (double)(*x >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 
+/* a random unit vector of n components (3, or 4 for a quaternion) */
+static void rnd_unit(uint64_t *x, double *v, int n)
+{
+  double l = 0;
+  for (int c = 0; c < n; c++) {
+    v[c] = rnd(x);
+    l += v[c] * v[c];
+  }
+  l = sqrt(l);
+  for (int c = 0; c < n; c++)
+    v[c] /= l;
+}
+
 static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, double h)
 {
   uint64_t x = 12345;
   for (int i = 0; i < NB; i++) {
-    double q[4], n = 0;
-    for (int c = 0; c < 4; c++) {
-      q[c] = rnd(&x);
-      n += q[c] * q[c];
-    }
-    n = sqrt(n);
-    for (int c = 0; c < 4; c++)
-      s[i].rot[c] = q[c] / n;
+    rnd_unit(&x, s[i].rot, 4);
     for (int c = 0; c < 3; c++) {
       s[i].pos[c] = 0.1 * rnd(&x);
       s[i].vel[c] = 0.01 * rnd(&x);
@@ -144,15 +150,11 @@ static void test_kick_drift(void **st)
 /* rotation by angle about a random axis, as a quaternion */
 static void rand_rot(uint64_t *x, double angle, double *q)
 {
-  double u[3], n = 0;
-  for (int c = 0; c < 3; c++) {
-    u[c] = rnd(x);
-    n += u[c] * u[c];
-  }
-  n = sqrt(n);
+  double u[3];
+  rnd_unit(x, u, 3);
   q[0] = cos(0.5 * angle);
   for (int c = 0; c < 3; c++)
-    q[c + 1] = sin(0.5 * angle) * u[c] / n;
+    q[c + 1] = sin(0.5 * angle) * u[c];
 }
 
 static void qmul(double *r, const double *a, const double *b)
@@ -230,17 +232,14 @@ static void test_capsule_pairs(void **st)
   double ends[6 * NS], rad[NS];
   uint64_t x = 4242;
   for (int i = 0; i < NS; i++) {
-    double c[3], u[3], n = 0;
-    for (int k = 0; k < 3; k++) {
+    double c[3], u[3];
+    for (int k = 0; k < 3; k++)
       c[k] = 0.03 * rnd(&x);
-      u[k] = rnd(&x);
-      n += u[k] * u[k];
-    }
-    n = sqrt(n);
+    rnd_unit(&x, u, 3);
     double h = 0.02 * (1.2 + rnd(&x));
     for (int k = 0; k < 3; k++) {
-      ends[6 * i + k] = c[k] - h * u[k] / n;
-      ends[6 * i + 3 + k] = c[k] + h * u[k] / n;
+      ends[6 * i + k] = c[k] - h * u[k];
+      ends[6 * i + 3 + k] = c[k] + h * u[k];
     }
     rad[i] = 0.004 * (1.5 + rnd(&x));
   }
@@ -439,15 +438,9 @@ static void test_contact_linear(void **st)
   tubedem_contact_input in[N];
   uint64_t x = 1212;
   for (int i = 0; i < N; i++) {
-    double nn[3], l = 0;
-    for (int c = 0; c < 3; c++) {
-      nn[c] = rnd(&x);
-      l += nn[c] * nn[c];
-    }
-    l = sqrt(l);
+    rnd_unit(&x, in[i].normal, 3);
     for (int c = 0; c < 3; c++) {
       in[i].point[c] = rnd(&x);
-      in[i].normal[c] = nn[c] / l;
       in[i].rel_vel[c] = 0.05 * rnd(&x);
     }
     in[i].overlap = 1e-5 * (rnd(&x) + 0.6); /* some apart */
@@ -509,16 +502,9 @@ static void test_element_reach(void **st)
   memset(ec, 0, sizeof ec);
   for (int e = 0; e < NE; e++) {
     double *c = &ec[e * TD_ER_SIZE];
-    double nn[3], l = 0;
-    for (int k = 0; k < 3; k++) {
-      nn[k] = rnd(&x);
-      l += nn[k] * nn[k];
-    }
-    l = sqrt(l);
-    for (int k = 0; k < 3; k++) {
-      c[TD_ER_AXIS + k] = nn[k] / l;
+    rnd_unit(&x, &c[TD_ER_AXIS], 3);
+    for (int k = 0; k < 3; k++)
       c[TD_ER_POS + k] = 0.05 * rnd(&x);
-    }
     c[TD_ER_SPHERE] = 0.03;
     c[TD_ER_HALF_LENGTH] = 0.02;
     c[TD_ER_RADIUS] = 0.01;

@@ -19,10 +19,9 @@ static void joint_input_lanes(const tubedem_body_state *seg, double S, tubedem_j
       vst(po + TD_JI(rot_a, i), TD_JIS, qa[i]);
       vst(po + TD_JI(rot_b, i), TD_JIS, qb[i]);
     }
-    const td_vd na[3] = {2.0 * (qa[1] * qa[3] + qa[0] * qa[2]), 2.0 * (qa[2] * qa[3] - qa[0] * qa[1]),
-                         1.0 - 2.0 * (qa[1] * qa[1] + qa[2] * qa[2])};
-    const td_vd nb[3] = {2.0 * (qb[1] * qb[3] + qb[0] * qb[2]), 2.0 * (qb[2] * qb[3] - qb[0] * qb[1]),
-                         1.0 - 2.0 * (qb[1] * qb[1] + qb[2] * qb[2])};
+    td_vd na[3], nb[3];
+    vaxis(qa, na);
+    vaxis(qb, nb);
     for (int i = 0; i < 3; i++) {
       ra[i] = na[i] * (0.5 * S);
       rb[i] = nb[i] * (-0.5 * S);

@@ -32,15 +32,7 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
   kin |= (unsigned)(m[l].kinematic != 0) << (l);
   TD_EACH(TD_M)
 #undef TD_M
-  for (int i = 0; i < 3; i++)
-    vel[i] = vel[i] + hm * fo[i];
-  const td_vd n0 = 2.0 * (rot[1] * rot[3] + rot[0] * rot[2]);
-  const td_vd n1 = 2.0 * (rot[2] * rot[3] - rot[0] * rot[1]);
-  const td_vd n2 = 1.0 - 2.0 * (rot[1] * rot[1] + rot[2] * rot[2]);
-  const td_vd k = (ha - ht) * (tq[0] * n0 + tq[1] * n1 + tq[2] * n2);
-  om[0] = om[0] + (ht * tq[0] + k * n0);
-  om[1] = om[1] + (ht * tq[1] + k * n1);
-  om[2] = om[2] + (ht * tq[2] + k * n2);
+  vkick(vel, om, rot, fo, tq, hm, ht, ha);
   if (kin) {
     /* kinematic bodies are not kicked: store their values unchanged */
     td_vm keep;

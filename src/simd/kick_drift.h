@@ -8,6 +8,19 @@
  */
 #include "world/body_kernels.h"
 
+/* td_body_kick's arithmetic (kinematic bodies left to the caller) */
+static inline void vkick(td_vd *vel, td_vd *om, const td_vd *rot, const td_vd *fo, const td_vd *tq, td_vd hm,
+                         td_vd ht, td_vd ha)
+{
+  for (int i = 0; i < 3; i++)
+    vel[i] = vel[i] + hm * fo[i];
+  td_vd n[3];
+  vaxis(rot, n);
+  const td_vd k = (ha - ht) * (tq[0] * n[0] + tq[1] * n[1] + tq[2] * n[2]);
+  for (int i = 0; i < 3; i++)
+    om[i] = om[i] + (ht * tq[i] + k * n[i]);
+}
+
 /* q_exp_coeffs (mathx.h) for the lanes with a2 < 1e-4; *ok clears the
  * others (the scalar kernel's sin/cos branch, and NaN). */
 static inline void vexp_coeffs(td_vd a2, td_vd *s, td_vd *c, td_vm *ok)
@@ -59,16 +72,10 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
   ok[l] = m[l].kinematic ? 0 : -1;
   TD_EACH(TD_M)
 #undef TD_M
-  /* td_body_kick */
-  for (int i = 0; i < 3; i++)
-    vel[i] = vel[i] + hm * fo[i];
-  td_vd n0 = 2.0 * (rot[1] * rot[3] + rot[0] * rot[2]);
-  td_vd n1 = 2.0 * (rot[2] * rot[3] - rot[0] * rot[1]);
-  td_vd n2 = 1.0 - 2.0 * (rot[1] * rot[1] + rot[2] * rot[2]);
-  const td_vd k = (ha - ht) * (tq[0] * n0 + tq[1] * n1 + tq[2] * n2);
-  om[0] = om[0] + (ht * tq[0] + k * n0);
-  om[1] = om[1] + (ht * tq[1] + k * n1);
-  om[2] = om[2] + (ht * tq[2] + k * n2);
+  vkick(vel, om, rot, fo, tq, hm, ht, ha);
+  td_vd n[3];
+  vaxis(rot, n);
+  td_vd n0 = n[0], n1 = n[1], n2 = n[2];
 
   /* td_body_drift, free-body branch */
   for (int i = 0; i < 3; i++)
@@ -105,9 +112,11 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
   x *= inv;
   y *= inv;
   z *= inv;
-  n0 = 2.0 * (x * z + w * y);
-  n1 = 2.0 * (y * z - w * x);
-  n2 = 1.0 - 2.0 * (x * x + y * y);
+  {
+    const td_vd q[4] = {w, x, y, z};
+    vaxis(q, n);
+    n0 = n[0], n1 = n[1], n2 = n[2];
+  }
   om[0] = lt[0] + spin * n0;
   om[1] = lt[1] + spin * n1;
   om[2] = lt[2] + spin * n2;

@@ -114,6 +114,14 @@ static inline unsigned vmask_clear(td_vm m)
   return r;
 }
 
+/* td_axis_of (world/body_kernels.h): the body axis of unit quaternions q */
+static inline void vaxis(const td_vd *q, td_vd *n)
+{
+  n[0] = 2.0 * (q[1] * q[3] + q[0] * q[2]);
+  n[1] = 2.0 * (q[2] * q[3] - q[0] * q[1]);
+  n[2] = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+}
+
 /* On leaving a batch for code without AVX: a dirty upper half of the vector
  * registers makes every later SSE instruction wait on a merge (measured:
  * the step's SSE code after an AVX batch ran markedly slower). GCC adds

@@ -12,9 +12,10 @@ static void segment_setup_lanes(const tubedem_body_state *seg, double half, cons
 {
   const double *ps = (const double *)seg;
   double *pf = (double *)f;
-  const td_vd q0 = vld(ps + TD_BS(rot, 0), TD_SS), q1 = vld(ps + TD_BS(rot, 1), TD_SS),
-              q2 = vld(ps + TD_BS(rot, 2), TD_SS), q3 = vld(ps + TD_BS(rot, 3), TD_SS);
-  const td_vd n[3] = {2.0 * (q1 * q3 + q0 * q2), 2.0 * (q2 * q3 - q0 * q1), 1.0 - 2.0 * (q1 * q1 + q2 * q2)};
+  const td_vd q[4] = {vld(ps + TD_BS(rot, 0), TD_SS), vld(ps + TD_BS(rot, 1), TD_SS),
+                      vld(ps + TD_BS(rot, 2), TD_SS), vld(ps + TD_BS(rot, 3), TD_SS)};
+  td_vd n[3];
+  vaxis(q, n);
   const td_vd gm = vld(gmass, 1), zero = vsplat(0.0);
   for (int i = 0; i < 3; i++) {
     vst(pf + TD_BF(force, i), TD_FS, g[i] * gm);
