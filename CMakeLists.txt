@@ -137,31 +137,38 @@ else()
   set(TUBEDEM_SOVERSION "${PROJECT_VERSION_MAJOR}")
 endif()
 
-# The batched step kernels (src/simd/): on x86-64 with GCC or
-# Clang, an AVX2 and an AVX-512F variant beside the baseline, picked at run
-# time by the CPU (src/simd/simd.c). No -mfma: every variant must give
-# the same bits, and contraction into FMA would change them.
+# The batched step kernels (src/simd/), written with GCC/Clang vector
+# extensions: with those compilers on a 64-bit target, a 2-lane variant
+# (SSE2 on x86-64), and on x86-64 an AVX2 and an AVX-512F one beside it,
+# picked at run time by the CPU (src/simd/simd.c); elsewhere the scalar
+# kernels only. Every variant must give the same bits, so nothing may fuse
+# a * b + c into an FMA: -ffp-contract=off on the whole library (GCC's
+# default in ISO C mode, not Clang's).
 #
-# In an optimised build they are compiled at -O3 (the rest of the library
-# stays at -O2, and auto-vectorisation stays off everywhere): their loops
-# over the three components of arrays of vectors are unrolled only there,
-# and left as loops they keep those arrays on the stack (measured: twice
-# the instructions per batch).
-if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+# In an optimised build the variants are compiled at -O3 (the rest of the
+# library stays at -O2, and auto-vectorisation stays off everywhere): their
+# loops over the three components of arrays of vectors are unrolled only
+# there, and left as loops they keep those arrays on the stack (measured:
+# twice the instructions per batch).
+set(TUBEDEM_SIMD_VECTOR OFF)
+set(TUBEDEM_BATCH_X86 OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
+  set(TUBEDEM_SIMD_VECTOR ON)
   set_property(SOURCE
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/w2.c"
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
-    APPEND PROPERTY COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
-endif()
-set(TUBEDEM_BATCH_X86 OFF)
-if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang"
-   AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  set(TUBEDEM_BATCH_X86 ON)
-  set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
-    APPEND PROPERTY COMPILE_OPTIONS "-mavx2;-mno-fma")
-  set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
-    APPEND PROPERTY COMPILE_OPTIONS "-mavx512f;-mno-fma")
+    APPEND PROPERTY COMPILE_OPTIONS
+      "$<$<OR:$<CONFIG:Release>,$<CONFIG:RelWithDebInfo>>:-O3>")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+    # the sources check __x86_64__ themselves (a multi-architecture or -m32
+    # build compiles them to nothing)
+    set(TUBEDEM_BATCH_X86 ON)
+    set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
+      APPEND PROPERTY COMPILE_OPTIONS "-mavx2")
+    set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+      APPEND PROPERTY COMPILE_OPTIONS "-mavx512f")
+  endif()
 endif()
 
 add_library(tubedem_shared SHARED ${TUBEDEM_LIB_SOURCES})
@@ -177,6 +184,9 @@ foreach(_t tubedem_shared tubedem_static)
     PRIVATE
       "${CMAKE_CURRENT_SOURCE_DIR}/src")
   target_compile_definitions(${_t} PRIVATE TUBEDEM_BUILDING)
+  if(TUBEDEM_SIMD_VECTOR)
+    target_compile_definitions(${_t} PRIVATE TD_SIMD_VECTOR)
+  endif()
   if(TUBEDEM_BATCH_X86)
     target_compile_definitions(${_t} PRIVATE TD_BATCH_X86)
   endif()
@@ -192,7 +202,7 @@ foreach(_t tubedem_shared tubedem_static)
   # every such call from inside the shared library goes through the PLT, in
   # case a program interposes the symbol, which no user of tubedem may do.
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${_t} PRIVATE -fno-semantic-interposition)
+    target_compile_options(${_t} PRIVATE -fno-semantic-interposition -ffp-contract=off)
   endif()
   # No auto-vectorisation in the library: the kernels write a body's or a
   # joint's fields one double at a time and read them back soon after, and

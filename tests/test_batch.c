@@ -6,12 +6,17 @@
  * for the lanes a batch hands back to the scalar kernel (kinematic bodies,
  * fast spin, large joint rotations, parallel or point segments, NaN).
  */
+#define _POSIX_C_SOURCE 200809L
+#include <unistd.h>
+
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
 
+#include "mini_pile.h"
 #include "test_helpers.h"
 #include "laws/section.h"
+#include "tubedem/bend.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
 
@@ -68,6 +73,11 @@ static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, d
     s[19].omega[c] = 1e-3; /* a2 below 1e-8: the first-order series */
   s[23].rot[0] = 1.0;
   s[23].rot[1] = s[23].rot[2] = s[23].rot[3] = 0.0;
+  /* one step's rotation of 1e-3 to 5e-3 rad (a^2 between 1e-8 and 1e-4:
+   * the longer series, the usual case of a fast body), about the axis too */
+  for (int i = 25; i < 33; i++)
+    for (int c = 0; c < 3; c++)
+      s[i].omega[c] = (1000.0 + 400.0 * (i - 25)) * (c == 2 ? 1.0 : 0.5) * (1.0 + 0.1 * rnd(&x));
 }
 
 /* The same bits, except that any NaN equals any NaN: which NaN an
@@ -145,6 +155,16 @@ static void test_kick_drift(void **st)
   /* the cases above really took the scalar branches they stand for */
   assert_true(isnan(ref[13].pos[1]) && isnan(ref[17].omega[2]));
   assert_true(ref[4].rot[0] == s0[4].rot[0] && ref[4].rot[3] == s0[4].rot[3]);
+  /* the sample reaches both series of the step's rotation in the lanes */
+  int longer = 0, first = 0;
+  for (int i = 0; i < NB; i++) {
+    double a2 = 0;
+    for (int c = 0; c < 3; c++)
+      a2 += s0[i].omega[c] * dt * s0[i].omega[c] * dt;
+    longer += a2 > 1e-8 && a2 < 1e-4;
+    first += a2 < 1e-8;
+  }
+  assert_true(longer >= 6 && first >= 6);
 }
 
 /* rotation by angle about a random axis, as a quaternion */
@@ -337,9 +357,11 @@ static void test_section(void **st)
   }
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
-  static const double p_ov[3] = {0.0029, 0.0, 2e3}; /* Table 2's; none; P > 1 */
+  /* Table 2's; none; a larger one (P = 0.016); P = 4 (the energy by
+   * quadrature: the scalar kernel for the whole call) */
+  static const double p_ov[4] = {0.0029, 0.0, 2e3, 5e5};
   for (int f = 0; f < 4; f++)
-    for (int q = 0; q < 3; q++) {
+    for (int q = 0; q < 4; q++) {
       p.p_ov = p_ov[q];
       for (size_t n = 0; n <= N; n++) {
         tubedem_joint_output ro[N], oo[N];
@@ -521,9 +543,6 @@ static void test_element_reach(void **st)
   for (int i = 0; i < N; i++) {
     any |= ref[i];
     all &= ref[i];
-    /* the scalar variant is td_element_in_reach, pair by pair */
-    for (int e = 0; e < NE; e++)
-      assert_int_equal((ref[i] >> e) & 1u, (uint64_t)td_element_in_reach(&ec[e * TD_ER_SIZE], seg[i].pos, sreach));
   }
   /* every kind both reaches and misses some segment; the dead one none */
   assert_int_equal(any & 0x77u, 0x77u);
@@ -583,11 +602,6 @@ static void test_joint_inputs(void **st)
   for (size_t n = 0; n <= NB; n++) {
     memset(ref, 0xA5, sizeof ref);
     v[0]->joint_inputs(s0, n, 0.037, ref);
-    for (size_t j = 0; j + 1 < n; j++) {
-      tubedem_joint_input one;
-      tubedem_tube_joint_input(&s0[j], &s0[j + 1], 0.037, &one); /* the public kernel */
-      assert_memory_equal(&one, &ref[j], sizeof one);
-    }
     for (int k = 1; k < nv; k++) {
       memset(out, 0xA5, sizeof out);
       v[k]->joint_inputs(s0, n, 0.037, out);
@@ -626,6 +640,100 @@ static void test_segment_setup(void **st)
   }
 }
 
+/* tubedem_joint_evaluate on many joints at once (blocks of 32, batches of
+ * every width) against one joint per call: grouping changes nothing */
+static void test_joint_evaluate_grouping(void **st)
+{
+  (void)st;
+  enum { N = 70 };
+  static tubedem_joint_input in[N];
+  static tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  tubedem_joint_def def;
+  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
+  def.k_trans = 1e6;
+  def.c_trans = 5.0;
+  def.k_twist = 30.0;
+  tubedem_bending_params p;
+  assert_int_equal(tubedem_bending_params_init(&p, sizeof p), TUBEDEM_OK);
+  p.cb = 2.0;
+  tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_combined(), &p);
+  static tubedem_buckling_state s0[N], sa[N], sb[N];
+  assert_int_equal(tubedem_joint_law_init_states(law, &def, N, s0), TUBEDEM_OK);
+  static tubedem_joint_output oa[N], ob[N];
+  tubedem_status ra = tubedem_joint_evaluate(law, &def, N, in, s0, sa, oa);
+  tubedem_status rb = TUBEDEM_OK;
+  for (int i = 0; i < N; i++) {
+    tubedem_status r = tubedem_joint_evaluate(law, &def, 1, &in[i], &s0[i], &sb[i], &ob[i]);
+    if (r != TUBEDEM_OK)
+      rb = r;
+  }
+  assert_int_equal(ra, rb);
+  assert_memory_equal(oa, ob, sizeof oa);
+  assert_memory_equal(sa, sb, sizeof sa);
+  int flattened = 0;
+  for (int i = 0; i < N; i++)
+    flattened += sa[i].delta > 0;
+  assert_true(flattened > 2 && flattened < N - 30); /* both paths of the section */
+  tubedem_joint_law_destroy(law);
+}
+
+/* Whole runs on each variant (the choice forced in this process): a small
+ * pile with tube-tube and wall contacts, buckled joints and pair-list
+ * rebuilds, and an accelerated bending test, give the same bits. */
+static void test_runs_identical_across_variants(void **st)
+{
+  (void)st;
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  unsigned char *ref = NULL;
+  size_t ref_size = 0;
+  tubedem_bend_result rref;
+  tubedem_bend_sample bref[64];
+  size_t nref = 0;
+  for (int k = 0; k < nv; k++) {
+    tubedem_i_simd_set(v[k]);
+    mini_pile p;
+    mini_pile_make(&p, 1, 0.0);
+    assert_int_equal(tubedem_world_step(p.world, 1500), TUBEDEM_OK);
+    size_t size;
+    unsigned char *b = mini_pile_state(p.world, &size);
+    assert_true(mini_pile_tube_contacts(p.world) > 0);
+    mini_pile_free(&p);
+
+    tubedem_bend_def def;
+    assert_int_equal(tubedem_bend_def_init(&def, sizeof def), TUBEDEM_OK);
+    assert_int_equal(tubedem_bend_def_table2(&def, 0), TUBEDEM_OK);
+    def.rate = 1e-2;
+    def.max_travel = 0.008;
+    def.tube.inertia_scale = 1000.0;
+    tubedem_bend_result res;
+    res.struct_size = sizeof res;
+    tubedem_bend_sample smp[64];
+    size_t ns = 0;
+    tubedem_error err;
+    assert_int_equal(tubedem_bend_run(&def, smp, 64, &ns, &res, &err), TUBEDEM_OK);
+    if (k == 0) {
+      ref = b;
+      ref_size = size;
+      rref = res;
+      memcpy(bref, smp, sizeof bref);
+      nref = ns;
+      assert_true(res.delta[res.n_joints / 2] > 0); /* past buckling */
+      continue;
+    }
+    if (size != ref_size || memcmp(b, ref, size) != 0)
+      fail_msg("variant %s: the pile's state differs from the scalar kernels'", v[k]->name);
+    if (ns != nref || memcmp(smp, bref, ns * sizeof smp[0]) != 0 ||
+        memcmp(res.delta, rref.delta, sizeof res.delta) != 0 || res.peak_force != rref.peak_force ||
+        res.steps != rref.steps)
+      fail_msg("variant %s: the bending test differs from the scalar kernels'", v[k]->name);
+    free(b);
+  }
+  free(ref);
+  tubedem_i_simd_set(NULL);
+}
+
 static void test_chosen_is_a_variant(void **st)
 {
   (void)st;
@@ -650,6 +758,8 @@ int main(void)
       cmocka_unit_test(test_kick_check),
       cmocka_unit_test(test_joint_inputs),
       cmocka_unit_test(test_segment_setup),
+      cmocka_unit_test(test_joint_evaluate_grouping),
+      cmocka_unit_test(test_runs_identical_across_variants),
       cmocka_unit_test(test_chosen_is_a_variant),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

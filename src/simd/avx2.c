@@ -1,5 +1,8 @@
-/* Four lanes, compiled with -mavx2 -mno-fma (CMakeLists.txt); used only where the CPU has AVX2 (simd.c). */
-#if defined(TD_BATCH_X86)
+/* Four lanes, compiled with -mavx2 (CMakeLists.txt); used only where the CPU has AVX2 (simd.c). */
+#if defined(TD_BATCH_X86) && defined(__x86_64__)
+#if !defined(__AVX2__)
+#error "avx2.c needs -mavx2 (CMakeLists.txt)"
+#endif
 #define TD_W 4
 #include "simd/lanes.h"
 #include "simd/simd.h"

@@ -1,5 +1,8 @@
-/* Eight lanes, compiled with -mavx512f -mno-fma (CMakeLists.txt); used only where the CPU has AVX-512F (simd.c). */
-#if defined(TD_BATCH_X86)
+/* Eight lanes, compiled with -mavx512f (CMakeLists.txt); used only where the CPU has AVX-512F (simd.c). */
+#if defined(TD_BATCH_X86) && defined(__x86_64__)
+#if !defined(__AVX512F__)
+#error "avx512.c needs -mavx512f (CMakeLists.txt)"
+#endif
 #define TD_W 8
 #include "simd/lanes.h"
 #include "simd/simd.h"

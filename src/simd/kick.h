@@ -64,7 +64,7 @@ static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *
   for (; i + TD_W <= n; i += TD_W) {
     unsigned b = kick_check_lanes(&s[i], &f[i], &m[i]);
     if (b && bad == n)
-      bad = i + (size_t)__builtin_ctz(b);
+      bad = i + (size_t)__builtin_ctz(b); /* this file is GCC/Clang only */
   }
   vleave();
   if (i < n) {

@@ -136,7 +136,7 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
     int all = 1;
     for (int l = 0; l < TD_W; l++) {
       const double th = 0.5 * kin[i + l].alpha;
-      all &= th < 0.1; /* false for NaN */
+      all &= fabs(th) < 0.1; /* false for NaN */
       if (buckle)
         all &= si[l * TD_BKS] == 0.0 && !(th > p->theta_b);
     }

@@ -98,9 +98,11 @@ const td_simd_ops *tubedem_i_simd_variant(int level)
   switch (level) {
   case TD_ISA_SCALAR:
     return &tubedem_i_simd_scalar;
+#if defined(TD_SIMD_VECTOR)
   case TD_ISA_W2:
     return &tubedem_i_simd_w2;
-#if defined(TD_BATCH_X86)
+#endif
+#if defined(TD_BATCH_X86) && defined(__x86_64__)
   case TD_ISA_AVX2:
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2") ? &tubedem_i_simd_avx2 : NULL;
@@ -135,6 +137,11 @@ static const td_simd_ops *choose(void)
 /* Every thread that finds it unset computes the same answer, so a race
  * only repeats the work. */
 static _Atomic(const td_simd_ops *) chosen;
+
+void tubedem_i_simd_set(const td_simd_ops *ops)
+{
+  atomic_store_explicit(&chosen, ops, memory_order_release);
+}
 
 const td_simd_ops *tubedem_i_simd(void)
 {

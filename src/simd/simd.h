@@ -4,7 +4,8 @@
  * the same bits as the scalar kernel it batches (simd/lanes.h says how), so
  * which one runs changes the speed only: the CPU's widest, unless the
  * environment variable TUBEDEM_ISA names another ("scalar", "w2", "avx2",
- * "avx512"; for benchmarks and tests). Internal.
+ * "avx512"; for benchmarks and tests; a name this build or CPU lacks is
+ * ignored). Internal.
  */
 #ifndef TUBEDEM_SIMD_H
 #define TUBEDEM_SIMD_H
@@ -123,6 +124,11 @@ void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,
  * safe to call from any thread). Never NULL. */
 const td_simd_ops *tubedem_i_simd(void);
 
+/* Make ops the variant in use (NULL: choose again), for tests that compare
+ * whole runs on each variant in one process. Worlds keep the variant they
+ * were created with; call it only while no kernel runs. */
+void tubedem_i_simd_set(const td_simd_ops *ops);
+
 /* Variant `level` (TD_ISA_*), or NULL where this build or CPU lacks it; for
  * the tests and benchmarks. */
 const td_simd_ops *tubedem_i_simd_variant(int level);
@@ -130,8 +136,10 @@ const td_simd_ops *tubedem_i_simd_variant(int level);
 /* The variants' tables (simd.c, w2.c, avx2.c, avx512.c). Each hands a call
  * with fewer items than its lanes to the next narrower one. */
 extern const td_simd_ops tubedem_i_simd_scalar;
+#if defined(TD_SIMD_VECTOR)
 extern const td_simd_ops tubedem_i_simd_w2;
-#if defined(TD_BATCH_X86)
+#endif
+#if defined(TD_BATCH_X86) && defined(__x86_64__)
 extern const td_simd_ops tubedem_i_simd_avx2;
 extern const td_simd_ops tubedem_i_simd_avx512;
 #endif

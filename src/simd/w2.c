@@ -1,5 +1,6 @@
-/* Two lanes: the baseline of any 64-bit target (SSE2 on x86-64). */
-
+/* Two lanes: the baseline of any 64-bit target (SSE2 on x86-64), with
+ * GCC or Clang (CMakeLists.txt defines TD_SIMD_VECTOR). */
+#if defined(TD_SIMD_VECTOR)
 #define TD_W 2
 #include "simd/lanes.h"
 #include "simd/simd.h"
@@ -21,4 +22,6 @@ const td_simd_ops tubedem_i_simd_w2 = {"w2", kick_drift_batch, joint_kin_batch, 
                                          contact_linear_batch, element_reach_batch,
                                          kick_check_batch, joint_inputs_batch,
                                          segment_setup_batch};
-
+#else
+typedef int tubedem_i_simd_w2_unused; /* ISO C: no empty translation unit */
+#endif

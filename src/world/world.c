@@ -1304,13 +1304,28 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
 static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei);
 static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl);
 
+/* Index of the lowest set bit of m != 0. */
+static inline size_t td_ctz64(uint64_t m)
+{
+#if defined(__GNUC__)
+  return (size_t)__builtin_ctzll(m);
+#else
+  size_t i = 0;
+  while (!(m & 1u)) {
+    m >>= 1;
+    i++;
+  }
+  return i;
+#endif
+}
+
 /* Segment k against the elements whose bits are set in mask (elements
  * base, base + 1, ...), in element order. */
 static tubedem_status element_contacts_masked(tubedem_world *w, td_tl *tl, size_t k, size_t base,
                                               uint64_t mask)
 {
   while (mask) {
-    size_t j = (size_t)__builtin_ctzll(mask);
+    size_t j = td_ctz64(mask);
     mask &= mask - 1;
     TD_TRY(element_contact(w, tl, k, base + j));
   }
