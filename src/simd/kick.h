@@ -15,14 +15,7 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
   double *ps = (double *)s;
   const double *pf = (const double *)f;
   td_vd rot[4], vel[3], om[3], fo[3], tq[3];
-  for (int i = 0; i < 3; i++) {
-    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
-    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
-    fo[i] = vld(pf + TD_BF(force, i), TD_FS);
-    tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
-  }
-  for (int i = 0; i < 4; i++)
-    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+  vload_kick(ps, pf, rot, vel, om, fo, tq);
   td_vd hm, ht, ha;
   unsigned kin = 0;
 #define TD_M(l)                                                                                    \

@@ -8,6 +8,29 @@
  */
 #include "world/body_kernels.h"
 
+_Static_assert(sizeof(tubedem_body_state) == 13 * sizeof(double), "kick_drift: body state of 13 doubles");
+_Static_assert(sizeof(tubedem_body_force) == 6 * sizeof(double), "kick_drift: body force of 6 doubles");
+
+#define TD_BS(field, i) (offsetof(tubedem_body_state, field) / sizeof(double) + (i))
+#define TD_BF(field, i) (offsetof(tubedem_body_force, field) / sizeof(double) + (i))
+
+enum { TD_SS = sizeof(tubedem_body_state) / sizeof(double), TD_FS = sizeof(tubedem_body_force) / sizeof(double) };
+
+/* What the kick reads of TD_W consecutive bodies (ps: states, pf: forces,
+ * as doubles) */
+static inline void vload_kick(const double *ps, const double *pf, td_vd *rot, td_vd *vel, td_vd *om,
+                              td_vd *fo, td_vd *tq)
+{
+  for (int i = 0; i < 3; i++) {
+    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
+    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
+    fo[i] = vld(pf + TD_BF(force, i), TD_FS);
+    tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
+  }
+  for (int i = 0; i < 4; i++)
+    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+}
+
 /* td_body_kick's arithmetic (kinematic bodies left to the caller) */
 static inline void vkick(td_vd *vel, td_vd *om, const td_vd *rot, const td_vd *fo, const td_vd *tq, td_vd hm,
                          td_vd ht, td_vd ha)
@@ -37,13 +60,6 @@ static inline void vexp_coeffs(td_vd a2, td_vd *s, td_vd *c, td_vm *ok)
   *ok &= a2 < 1e-4;
 }
 
-_Static_assert(sizeof(tubedem_body_state) == 13 * sizeof(double), "kick_drift: body state of 13 doubles");
-_Static_assert(sizeof(tubedem_body_force) == 6 * sizeof(double), "kick_drift: body force of 6 doubles");
-
-#define TD_BS(field, i) (offsetof(tubedem_body_state, field) / sizeof(double) + (i))
-#define TD_BF(field, i) (offsetof(tubedem_body_force, field) / sizeof(double) + (i))
-
-enum { TD_SS = sizeof(tubedem_body_state) / sizeof(double), TD_FS = sizeof(tubedem_body_force) / sizeof(double) };
 
 /* Bodies 0..TD_W-1 of s0, f0, m to s1. Returns the lanes the scalar kernel
  * must redo, as bits. */
@@ -53,15 +69,9 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
   const double *ps = (const double *)s0, *pf = (const double *)f0;
   double *po = (double *)s1;
   td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
-  for (int i = 0; i < 3; i++) {
+  for (int i = 0; i < 3; i++)
     pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
-    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
-    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
-    fo[i] = vld(pf + TD_BF(force, i), TD_FS);
-    tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
-  }
-  for (int i = 0; i < 4; i++)
-    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+  vload_kick(ps, pf, rot, vel, om, fo, tq);
   td_vd hm, ht, ha, rho;
   td_vm ok;
 #define TD_M(l)                                                                                    \
