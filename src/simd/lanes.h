@@ -133,10 +133,4 @@ static inline void vleave(void)
 #endif
 }
 
-static inline td_vm vmask_all(void)
-{
-  td_vd z = vsplat(0.0);
-  return z == z;
-}
-
 #endif

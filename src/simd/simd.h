@@ -125,8 +125,7 @@ void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,
 const td_simd_ops *tubedem_i_simd(void);
 
 /* Make ops the variant in use (NULL: choose again), for tests that compare
- * whole runs on each variant in one process. Worlds keep the variant they
- * were created with; call it only while no kernel runs. */
+ * whole runs on each variant in one process; call it only while no kernel runs. */
 void tubedem_i_simd_set(const td_simd_ops *ops);
 
 /* Variant `level` (TD_ISA_*), or NULL where this build or CPU lacks it; for

@@ -116,7 +116,6 @@ struct tubedem_world {
   tubedem_body_mass *mass;
   td_body_inv *minv; /* masses prepared for the integrator's half step minv_h */
   double minv_h;      /* NAN: stale (tubes added, dt changed) */
-  const td_simd_ops *simd; /* batched kernels (the same bits as the per-item ones) */
   double *radius, *kdent, *cdent, *gmass;
   uint32_t *seg_tube; /* tube slot of each segment */
 
@@ -301,7 +300,6 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->crit_dt = NAN;
   w->warned_dt = NAN;
   w->nthreads = resolve_threads(def->threads);
-  w->simd = tubedem_i_simd();
   *out = w;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
@@ -1050,6 +1048,7 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
   const td_item *items = w->bucket_items;
   const int dense = w->dense_n[0] != 0;
   const double reach_pad = w->def.contact_margin + w->skin;
+  const td_simd_ops *simd = tubedem_i_simd();
   size_t lo, hi;
   share(w->n_seg, t, nt, &lo, &hi);
   for (size_t i = lo; i < hi && tl->status == TUBEDEM_OK; i++) {
@@ -1107,7 +1106,7 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
           ab[2 * c] = (uint32_t)i;
           ab[2 * c + 1] = tl->cand[a + c];
         }
-        w->simd->capsule_pairs(w->ends, w->radius, ab, m, gc);
+        simd->capsule_pairs(w->ends, w->radius, ab, m, gc);
       }
       if (!(gc[a % CHUNK].overlap > -reach_pad))
         continue;
@@ -1345,7 +1344,7 @@ static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const t
   const double sreach = 0.5 * tb->info.segment_length + w->radius[tb->seg0];
   for (size_t base = 0; base < w->n_elements; base += 64) {
     size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
-    w->simd->element_reach(&w->elem_cache[TD_EC * base], m, &w->seg[1][tb->seg0], ns, sreach, tl->reach);
+    tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, &w->seg[1][tb->seg0], ns, sreach, tl->reach);
     for (size_t i = 0; i < ns; i++)
       TD_TRY(element_contacts_masked(w, tl, tb->seg0 + i, base, tl->reach[i]));
   }
@@ -1454,7 +1453,7 @@ static void drift_range(tubedem_world *w, td_tl *tl, size_t a, size_t b)
     return;
   const double dt = w->def.dt;
   tubedem_body_state *s1 = w->seg[1];
-  w->simd->kick_drift(&w->seg[0][a], &w->force[0][a], &w->minv[a], dt, &s1[a], b - a);
+  tubedem_i_simd()->kick_drift(&w->seg[0][a], &w->force[0][a], &w->minv[a], dt, &s1[a], b - a);
   if (w->pairs_valid && w->def.tube_contact != NULL) {
     double moved = tl->moved;
     for (size_t i = a; i < b; i++) {
@@ -1498,6 +1497,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
   const tubedem_body_state *seg = w->seg[1];
   tubedem_body_force *f = w->force[1];
   const double *g = w->def.gravity;
+  const td_simd_ops *simd = tubedem_i_simd();
   size_t lo, hi;
   share(w->n_tubes, t, nt, &lo, &hi);
   tubedem_status joint_status = TUBEDEM_OK;
@@ -1530,15 +1530,15 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
       if (!(tb->generation & 1u))
         continue;
       /* gravity, no torque yet, the axis ends (batched: simd/segment.h) */
-      w->simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length,
+      simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length,
                              &w->gmass[tb->seg0], g, &f[tb->seg0], &w->ends[6 * tb->seg0]);
       if (tb->njoint > 0) {
-        w->simd->joint_inputs(&seg[tb->seg0], tb->nseg, tb->info.segment_length, &tl->jin[off]);
+        simd->joint_inputs(&seg[tb->seg0], tb->nseg, tb->info.segment_length, &tl->jin[off]);
         off += tb->njoint;
       }
     }
     if (nj > 0)
-      w->simd->joint_kinematics(tl->jin, nj, tl->kin);
+      simd->joint_kinematics(tl->jin, nj, tl->kin);
     off = 0;
     for (size_t ti = t0; ti < t1; ti++) {
       const td_tube *tb = &w->tubes[ti];
@@ -1592,7 +1592,7 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   _Static_assert(sizeof(td_pair) == 2 * sizeof(uint32_t), "td_pair: a, b packed");
   for (size_t p0 = lo; p0 < hi; p0 += CHUNK) {
     const size_t m = hi - p0 < CHUNK ? hi - p0 : CHUNK;
-    w->simd->capsule_pairs(w->ends, w->radius, &w->pairs[p0].a, m, gc);
+    tubedem_i_simd()->capsule_pairs(w->ends, w->radius, &w->pairs[p0].a, m, gc);
     size_t nh = 0;
     for (size_t q = 0; q < m; q++) {
       w->pslot[p0 + q].on = 0;
@@ -1701,7 +1701,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
   if (kick && hi > lo) {
     /* batched (simd/kick.h); each body's kick reads only its own row, now
      * complete */
-    size_t bad = w->simd->kick_check(&s1[lo], &f[lo], &w->minv[lo], hi - lo);
+    size_t bad = tubedem_i_simd()->kick_check(&s1[lo], &f[lo], &w->minv[lo], hi - lo);
     if (bad < hi - lo)
       tl->bad = lo + bad;
   }
