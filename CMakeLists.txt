@@ -46,6 +46,7 @@ option(TUBEDEM_OPENMP "Use OpenMP inside the library when the compiler offers it
 option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
+option(TUBEDEM_LTO "Link-time optimisation of the shared library in optimised builds" ON)
 
 # Single-config generators: Release unless told otherwise.
 get_property(_tubedem_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
@@ -223,6 +224,26 @@ foreach(_t tubedem_shared tubedem_static)
 endforeach()
 
 target_compile_definitions(tubedem_shared PUBLIC TUBEDEM_SHARED)
+# Link-time optimisation, for the shared library only: the step crosses
+# translation units at every stage (world -> tube kernels -> joint law ->
+# section, world -> contact model -> law), and inlining across them made the
+# bending test's step 5% faster on gcc 12 (bench/ab.sh), with the same bits
+# (nothing reassociates: -ffp-contract=off is recorded per function and kept
+# at link time). Not the static library: its archive would hold the
+# compiler's intermediate code, which only the same compiler can link.
+# Not under the sanitizers, nor in Debug.
+if(TUBEDEM_LTO AND NOT TUBEDEM_SANITIZE)
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT _tubedem_ipo OUTPUT _tubedem_ipo_msg LANGUAGES C)
+  if(_tubedem_ipo)
+    set_target_properties(tubedem_shared PROPERTIES
+      INTERPROCEDURAL_OPTIMIZATION_RELEASE ON
+      INTERPROCEDURAL_OPTIMIZATION_RELWITHDEBINFO ON
+      INTERPROCEDURAL_OPTIMIZATION_MINSIZEREL ON)
+  else()
+    message(STATUS "tubedem: no link-time optimisation (${_tubedem_ipo_msg})")
+  endif()
+endif()
 set_target_properties(tubedem_shared PROPERTIES
   EXPORT_NAME tubedem
   VERSION "${PROJECT_VERSION}"
