@@ -589,6 +589,50 @@ static void test_kick_check(void **st)
   assert_memory_equal(&ref[3], &s0[3], sizeof ref[3]);
 }
 
+/* The fused kick, check and next drift: the same bits as kick_check then
+ * kick_drift of what it left (the scalar kernels), for every count and
+ * start, with the rare branches and NaN in the sample. */
+static void test_kick_check_drift(void **st)
+{
+  (void)st;
+  const double dt = 1e-6;
+  tubedem_body_state s0[NB], ref[NB], out[NB], nref[NB], nout[NB];
+  tubedem_body_force f0[NB];
+  td_body_inv m[NB];
+  make(s0, f0, m, 0.5 * dt);
+  f0[29].torque[0] = INFINITY;
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  unsigned char fill[sizeof out[0]];
+  memset(fill, 0xA5, sizeof fill);
+  for (size_t o = 0; o < 3; o++)
+    for (size_t n = 0; n + o <= NB; n++) {
+      memcpy(ref, s0, sizeof ref);
+      size_t rb = v[0]->kick_check(&ref[o], &f0[o], &m[o], n);
+      v[0]->kick_drift(&ref[o], &f0[o], &m[o], dt, &nref[o], n);
+      for (int k = 0; k < nv; k++) {
+        memcpy(out, s0, sizeof out);
+        memset(nout, 0xA5, sizeof nout);
+        size_t b = v[k]->kick_check_drift(&out[o], &f0[o], &m[o], dt, &nout[o], n);
+        if (b != rb || !same_bits(out, ref, sizeof out, 0))
+          fail_msg("kick_check_drift %s, from %zu, n = %zu: the kick differs (first bad %zu, scalar %zu)",
+                   v[k]->name, o, n, b, rb);
+        for (size_t i = o; i < o + n; i++)
+          if (!same_bits(&nout[i], &nref[i], sizeof nout[i], 0))
+            fail_msg("kick_check_drift %s, from %zu, n = %zu: body %zu's drift differs", v[k]->name, o, n, i);
+        for (size_t i = 0; i < NB; i++)
+          if ((i < o || i >= o + n) && memcmp(&nout[i], fill, sizeof fill) != 0)
+            fail_msg("kick_check_drift %s, from %zu, n = %zu: body %zu written", v[k]->name, o, n, i);
+      }
+    }
+  /* the sample holds a kinematic body, which the drift turns (a rigid
+   * rotation), and the kick left alone */
+  memcpy(out, s0, sizeof out);
+  v[nv - 1]->kick_check_drift(out, f0, m, dt, nout, NB);
+  assert_memory_equal(&out[3], &s0[3], sizeof out[3]);
+  assert_true(nout[3].rot[0] != s0[3].rot[0] || nout[3].rot[1] != s0[3].rot[1]);
+}
+
 static void test_joint_inputs(void **st)
 {
   (void)st;
@@ -756,6 +800,7 @@ int main(void)
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_kick_check),
+      cmocka_unit_test(test_kick_check_drift),
       cmocka_unit_test(test_joint_inputs),
       cmocka_unit_test(test_segment_setup),
       cmocka_unit_test(test_joint_evaluate_grouping),

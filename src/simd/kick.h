@@ -3,7 +3,9 @@
  * the finiteness check of what it leaves, for TD_W bodies at once; included
  * by the variants' source files after simd/kick_drift.h. A kinematic body's
  * lane goes back to the scalar kernel; the kick works in place, so a tail
- * shorter than TD_W goes to the next narrower variant.
+ * shorter than TD_W goes to the next narrower variant. Then the two fused:
+ * the kick and check, and the next step's kick and drift from the values
+ * the kick leaves (kick_check_drift: world.c's drift done ahead).
  * tests/test_batch.c compares bit for bit.
  */
 
@@ -65,5 +67,82 @@ static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *
     if (bad == n && t < n - i)
       bad = i + t;
   }
+  return bad;
+}
+
+/*
+ * kick_check_lanes, then the next step's kick_drift_lanes from the values
+ * it leaves, still in registers: the body is loaded once for the two
+ * (world.c's drift done ahead). *bad as kick_check_lanes returns; returns
+ * the lanes whose drift the scalar kernel must redo from s (kinematic ones
+ * among them: they are left unkicked, as kick_check_lanes leaves them).
+ */
+static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tubedem_body_force *restrict f,
+                                       const td_body_inv *restrict m, double dt,
+                                       tubedem_body_state *restrict s_next, unsigned *bad)
+{
+  double *ps = (double *)s;
+  const double *pf = (const double *)f;
+  td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
+  vload_kick(ps, pf, rot, vel, om, fo, tq);
+  for (int i = 0; i < 3; i++)
+    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
+  td_vd hm, ht, ha, rho;
+  td_vm ok;
+  vload_inv(m, &hm, &ht, &ha, &rho, &ok);
+  td_vd vel0[3], om0[3];
+  for (int i = 0; i < 3; i++) {
+    vel0[i] = vel[i];
+    om0[i] = om[i];
+  }
+  vkick(vel, om, rot, fo, tq, hm, ht, ha);
+  /* kinematic bodies (ok clear) are not kicked */
+  td_vd z = vsplat(0.0);
+  for (int i = 0; i < 3; i++) {
+    vel[i] = vsel(ok, vel[i], vel0[i]);
+    om[i] = vsel(ok, om[i], om0[i]);
+    vst(ps + TD_BS(vel, i), TD_SS, vel[i]);
+    vst(ps + TD_BS(omega, i), TD_SS, om[i]);
+    z += (pos[i] - pos[i]) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
+  }
+  for (int i = 0; i < 4; i++)
+    z += rot[i] - rot[i];
+  *bad = vmask_clear(z == 0.0);
+  return vkick_drift_store(pos, rot, vel, om, fo, tq, hm, ht, ha, rho, ok, dt, (double *)s_next);
+}
+
+/* Batches of TD_W; fewer than TD_W bodies go to the next narrower variant.
+ * The kick is in place, so a batch cannot be moved back over bodies already
+ * kicked: a tail's kick goes to the narrower variant, and its drift, which
+ * only reads s, is one batch moved back to end at n (its first lanes redo
+ * drifts already done, to the same bits). Lanes a batch cannot render are
+ * redone by the scalar kernels, from s as the kick left it. */
+static size_t kick_check_drift_batch(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
+                                     double dt, tubedem_body_state *s_next, size_t n)
+{
+  if (n < TD_W)
+    return TD_NARROWER.kick_check_drift(s, f, m, dt, s_next, n);
+  size_t bad = n, i = 0;
+  for (; i + TD_W <= n; i += TD_W) {
+    unsigned b;
+    unsigned redo = kick_check_drift_lanes(&s[i], &f[i], &m[i], dt, &s_next[i], &b);
+    if (b && bad == n)
+      bad = i + (size_t)__builtin_ctz(b);
+    for (int l = 0; redo; l++, redo >>= 1)
+      if (redo & 1u)
+        kick_drift_one(&s[i + l], &f[i + l], &m[i + l], dt, &s_next[i + l]);
+  }
+  if (i < n) {
+    vleave();
+    size_t t = TD_NARROWER.kick_check(&s[i], &f[i], &m[i], n - i);
+    if (bad == n && t < n - i)
+      bad = i + t;
+    const size_t j = n - TD_W;
+    unsigned redo = kick_drift_lanes(&s[j], &f[j], &m[j], dt, &s_next[j]);
+    for (int l = 0; redo; l++, redo >>= 1)
+      if (redo & 1u)
+        kick_drift_one(&s[j + l], &f[j + l], &m[j + l], dt, &s_next[j + l]);
+  }
+  vleave();
   return bad;
 }

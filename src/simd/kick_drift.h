@@ -61,27 +61,28 @@ static inline void vexp_coeffs(td_vd a2, td_vd *s, td_vd *c, td_vm *ok)
 }
 
 
-/* Bodies 0..TD_W-1 of s0, f0, m to s1. Returns the lanes the scalar kernel
- * must redo, as bits. */
-static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tubedem_body_force *restrict f0,
-                                 const td_body_inv *restrict m, double dt, tubedem_body_state *restrict s1)
+/* The mass properties of bodies 0..TD_W-1, and in *ok the lanes that are
+ * not kinematic (a kinematic body's drift goes back to the scalar kernel). */
+static inline void vload_inv(const td_body_inv *restrict m, td_vd *hm, td_vd *ht, td_vd *ha, td_vd *rho,
+                             td_vm *ok)
 {
-  const double *ps = (const double *)s0, *pf = (const double *)f0;
-  double *po = (double *)s1;
-  td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
-  for (int i = 0; i < 3; i++)
-    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
-  vload_kick(ps, pf, rot, vel, om, fo, tq);
-  td_vd hm, ht, ha, rho;
-  td_vm ok;
 #define TD_M(l)                                                                                    \
-  hm[l] = m[l].hm;                                                                                 \
-  ht[l] = m[l].ht;                                                                                 \
-  ha[l] = m[l].ha;                                                                                 \
-  rho[l] = m[l].rho;                                                                               \
-  ok[l] = m[l].kinematic ? 0 : -1;
+  (*hm)[l] = m[l].hm;                                                                              \
+  (*ht)[l] = m[l].ht;                                                                              \
+  (*ha)[l] = m[l].ha;                                                                              \
+  (*rho)[l] = m[l].rho;                                                                            \
+  (*ok)[l] = m[l].kinematic ? 0 : -1;
   TD_EACH(TD_M)
 #undef TD_M
+}
+
+/* td_body_kick then td_body_drift of bodies in registers (pos, rot, vel,
+ * om; forces fo, tq), stored to po. Returns the lanes the scalar kernel
+ * must redo (ok clear, or a rare branch), as bits. */
+static inline __attribute__((always_inline)) unsigned vkick_drift_store(td_vd *pos, const td_vd *rot, td_vd *vel, td_vd *om, const td_vd *fo,
+                                         const td_vd *tq, td_vd hm, td_vd ht, td_vd ha, td_vd rho, td_vm ok,
+                                         double dt, double *po)
+{
   vkick(vel, om, rot, fo, tq, hm, ht, ha);
   td_vd n[3];
   vaxis(rot, n);
@@ -141,6 +142,22 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
   vst(po + TD_BS(rot, 2), TD_SS, y);
   vst(po + TD_BS(rot, 3), TD_SS, z);
   return vmask_clear(ok);
+}
+
+/* Bodies 0..TD_W-1 of s0, f0, m to s1. Returns the lanes the scalar kernel
+ * must redo, as bits. */
+static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tubedem_body_force *restrict f0,
+                                 const td_body_inv *restrict m, double dt, tubedem_body_state *restrict s1)
+{
+  const double *ps = (const double *)s0, *pf = (const double *)f0;
+  td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
+  for (int i = 0; i < 3; i++)
+    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
+  vload_kick(ps, pf, rot, vel, om, fo, tq);
+  td_vd hm, ht, ha, rho;
+  td_vm ok;
+  vload_inv(m, &hm, &ht, &ha, &rho, &ok);
+  return vkick_drift_store(pos, rot, vel, om, fo, tq, hm, ht, ha, rho, ok, dt, (double *)s1);
 }
 
 static void kick_drift_one(const tubedem_body_state *s0, const tubedem_body_force *f0, const td_body_inv *m,

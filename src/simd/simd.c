@@ -87,11 +87,21 @@ static void segment_setup_scalar(const tubedem_body_state *seg, size_t n, double
   }
 }
 
+static size_t kick_check_drift_scalar(tubedem_body_state *s, const tubedem_body_force *f,
+                                      const td_body_inv *m, double dt, tubedem_body_state *s_next,
+                                      size_t n)
+{
+  size_t bad = kick_check_scalar(s, f, m, n);
+  kick_drift_scalar(s, f, m, dt, s_next, n);
+  return bad;
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
                                            joint_finish_scalar, tubedem_i_contact_linear_scalar,
                                            element_reach_scalar, kick_check_scalar,
-                                           joint_inputs_scalar, segment_setup_scalar};
+                                           joint_inputs_scalar, segment_setup_scalar,
+                                           kick_check_drift_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

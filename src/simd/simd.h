@@ -81,6 +81,13 @@ typedef struct td_simd_ops {
    * 0, and tubedem_body_segment_ends(&seg[i], half, ends + 6 i, ends + 6 i + 3). */
   void (*segment_setup)(const tubedem_body_state *seg, size_t n, double half, const double *gmass,
                         const double *g, tubedem_body_force *f, double *ends);
+  /* kick_check, then kick_drift of what it leaves: s[i] kicked in place (a
+   * step's second half kick) and s_next[i] what kick_drift makes of that
+   * s[i] with the same f[i] (the next step's first half kick and drift,
+   * done ahead: its forces at its start are these). Returns as kick_check.
+   * s_next must not overlap s. */
+  size_t (*kick_check_drift)(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
+                             double dt, tubedem_body_state *s_next, size_t n);
 } td_simd_ops;
 
 /* The reach test of one element and one segment centred at pos (what

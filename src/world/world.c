@@ -14,6 +14,17 @@
  * The step is the sequence of public host kernels documented in host.h; a
  * host that calls them in the same order reproduces it bit for bit.
  *
+ * Drift ahead. A step's last pass kicks each body with its new forces and,
+ * while the body is in registers, also makes the next step's first half
+ * kick and drift from the same committed state and forces, into a third
+ * state buffer (seg_ahead): the next step starts from it instead of reading
+ * every body again. The same kernel on the same inputs, so the same bits;
+ * it is used only when nothing changed in between (no refresh of the
+ * forces, which every change to tubes, segments or masses triggers, the
+ * same dt, the next step number, no state loaded; tests/test_drift_ahead.c
+ * goes through each). It saves a pass over the bodies' states, forces and
+ * masses: 5% of the step of 10000 tubes, whose states stream from memory.
+ *
  * Broad phase (tube-tube): a Verlet list of pairs within a skin, rebuilt
  * when some segment has moved by 0.45 skin, from a uniform grid of cells as
  * wide as the largest bounding sphere plus the skin, hashed into buckets
@@ -45,6 +56,7 @@
 #include "tubedem/host.h"
 #include "simd/simd.h"
 #include "world/body_kernels.h"
+#include "world/world_internal.h"
 #include "tubedem/world.h"
 
 typedef struct td_tube {
@@ -113,6 +125,18 @@ struct tubedem_world {
   size_t n_seg, cap_seg;
   tubedem_body_state *seg[2];
   tubedem_body_force *force[2];
+  /* The next step's first half kick and drift, done ahead by the end of
+   * this one while each body is in registers (finish_part): the trial state
+   * it starts from, valid for the step after step number ahead_steps if
+   * nothing was changed in between (refresh_forces() runs after any change
+   * and clears it) and dt is ahead_dt. ahead_moved: its displacement
+   * measure since the pair list was built (tl->moved of the drift). */
+  tubedem_body_state *seg_ahead;
+  int ahead_on;    /* drift ahead at all (1; 0 for tests comparing the two) */
+  int ahead_make;  /* this force evaluation drifts ahead */
+  int ahead_valid;
+  uint64_t ahead_steps, n_ahead; /* n_ahead: steps that started from one */
+  double ahead_dt, ahead_moved;
   tubedem_body_mass *mass;
   td_body_inv *minv; /* masses prepared for the integrator's half step minv_h */
   double minv_h;      /* NAN: stale (tubes added, dt changed) */
@@ -299,6 +323,7 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->alloc = a;
   w->crit_dt = NAN;
   w->warned_dt = NAN;
+  w->ahead_on = 1;
   w->nthreads = resolve_threads(def->threads);
   *out = w;
   tubedem_error_clear(err);
@@ -325,6 +350,7 @@ void tubedem_world_destroy(tubedem_world *w)
   }
   tubedem_i_free(a, w->mass, w->cap_seg * sizeof *w->mass);
   tubedem_i_free(a, w->minv, w->cap_seg * sizeof *w->minv);
+  tubedem_i_free(a, w->seg_ahead, w->cap_seg * sizeof *w->seg_ahead);
   tubedem_i_free(a, w->radius, w->cap_seg * sizeof(double));
   tubedem_i_free(a, w->kdent, w->cap_seg * sizeof(double));
   tubedem_i_free(a, w->cdent, w->cap_seg * sizeof(double));
@@ -415,13 +441,14 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->gmass, sizeof(double)},         {(void **)&w->seg_tube, sizeof(uint32_t)},
       {(void **)&w->cell, 3 * sizeof(int32_t)},     {(void **)&w->ref, 6 * sizeof(double)},
       {(void **)&w->ends, 6 * sizeof(double)},      {(void **)&w->minv, sizeof *w->minv},
+      {(void **)&w->seg_ahead, sizeof *w->seg_ahead},
   };
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
       {(void **)&w->jout[1], sizeof *w->jout[1]},
   };
   const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
-  return grow_set(&w->alloc, segs, 14, &w->cap_seg, w->n_seg + ns, 64) &&
+  return grow_set(&w->alloc, segs, sizeof segs / sizeof segs[0], &w->cap_seg, w->n_seg + ns, 64) &&
          grow_set(&w->alloc, joints, 2, &w->cap_joint, w->n_joint + nj, 64) &&
          grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
 }
@@ -915,6 +942,7 @@ typedef struct td_tl {
   tubedem_status status;
   size_t bad;       /* first segment that left finite values (SIZE_MAX: none) */
   double moved;     /* largest displacement measure since the last build */
+  double ahead_moved; /* the same, of its share of the drift done ahead */
   char pad[64];     /* keeps neighbouring threads' counters off one cache line */
 } td_tl;
 
@@ -1698,7 +1726,27 @@ static void finish_part(tubedem_world *w, int t, int nt)
                                  &f[i]);
       }
   }
-  if (kick && hi > lo) {
+  if (kick && hi > lo && w->ahead_make) {
+    /* the kick and the next step's kick and drift, one load of each body
+     * (simd/kick.h), in blocks whose new states are still in cache for
+     * their displacement measure */
+    const double dt = w->def.dt;
+    const int measure = w->pairs_valid && w->def.tube_contact != NULL;
+    double moved = 0.0;
+    enum { BLOCK = 64 };
+    for (size_t a = lo; a < hi; a += BLOCK) {
+      const size_t b = hi - a < BLOCK ? hi : a + BLOCK;
+      size_t bad = tubedem_i_simd()->kick_check_drift(&s1[a], &f[a], &w->minv[a], dt, &w->seg_ahead[a], b - a);
+      if (bad < b - a && tl->bad == SIZE_MAX)
+        tl->bad = a + bad;
+      for (size_t i = a; i < b && measure; i++) {
+        double m = moved_measure(w, i, &w->seg_ahead[i]);
+        if (!(m <= moved))
+          moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails) */
+      }
+    }
+    tl->ahead_moved = moved;
+  } else if (kick && hi > lo) {
     /* batched (simd/kick.h); each body's kick reads only its own row, now
      * complete */
     size_t bad = tubedem_i_simd()->kick_check(&s1[lo], &f[lo], &w->minv[lo], hi - lo);
@@ -1813,7 +1861,16 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, i
   }
   w->n_contacts[1] = off;
   w->finish_kick = kick;
+  for (int t = 0; t < nt; t++)
+    w->tl[t].ahead_moved = 0.0;
   run_parallel(w, finish_part);
+  if (kick && w->ahead_make) {
+    double m = 0.0;
+    for (int t = 0; t < nt; t++)
+      if (!(w->tl[t].ahead_moved <= m))
+        m = w->tl[t].ahead_moved;
+    w->ahead_moved = m;
+  }
   return TUBEDEM_OK;
 }
 
@@ -2053,6 +2110,7 @@ static tubedem_status force_error(tubedem_world *w, tubedem_status s)
  * that the first half kick of the next step uses them. */
 static tubedem_status refresh_forces(tubedem_world *w)
 {
+  w->ahead_valid = 0;
   memcpy(w->seg[1], w->seg[0], w->n_seg * sizeof *w->seg[1]);
   for (size_t e = 0; e < w->n_elements; e++)
     w->elements[e].state[1] = w->elements[e].state[0];
@@ -2090,9 +2148,20 @@ static tubedem_status step_once(tubedem_world *w)
     if (el->generation & 1u)
       tubedem_body_drift(&el->state[1], &kinematic, dt);
   }
-  /* with the first half kick and the drift fused into its first pass and
-   * the second half kick into its last */
-  tubedem_status s = compute_forces(w, INFINITY, 1, 1);
+  /* The first half kick and drift: done ahead by the last step when nothing
+   * changed since (the same kernel on the same committed state, forces, dt
+   * and masses, so the same bits), else fused into the force pass's first
+   * pass. The second half kick is fused into its last, and drifts the next
+   * step ahead. A failed step leaves no drift ahead. */
+  const int ahead = w->ahead_valid && w->ahead_steps == w->steps && w->ahead_dt == dt && !w->dirty;
+  w->ahead_valid = 0;
+  if (ahead) {
+    swap_ptr((void **)&w->seg[1], (void **)&w->seg_ahead);
+    w->n_ahead++;
+  }
+  w->ahead_make = w->ahead_on;
+  tubedem_status s = compute_forces(w, ahead ? w->ahead_moved : INFINITY, 1, !ahead);
+  w->ahead_make = 0;
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   size_t bad = SIZE_MAX;
@@ -2106,6 +2175,11 @@ static tubedem_status step_once(tubedem_world *w)
                        (unsigned long long)w->steps, bad);
   commit(w);
   w->steps++;
+  if (w->ahead_on) {
+    w->ahead_valid = 1;
+    w->ahead_steps = w->steps;
+    w->ahead_dt = dt;
+  }
   return TUBEDEM_OK;
 }
 
@@ -2211,6 +2285,14 @@ tubedem_status tubedem_world_set_threads(tubedem_world *w, int threads)
 }
 
 int tubedem_world_threads(const tubedem_world *w) { return w ? w->nthreads : 0; }
+
+void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on)
+{
+  w->ahead_on = on != 0;
+  w->ahead_valid = 0;
+}
+
+uint64_t tubedem_i_world_steps_ahead(const tubedem_world *w) { return w->n_ahead; }
 
 double tubedem_world_top(const tubedem_world *w)
 {
@@ -2614,6 +2696,7 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
   w->steps = steps;
   w->def.dt = dt;
   w->dirty = (int)dirty;
+  w->ahead_valid = 0;
   w->warned_dt = warned;
   w->pairs_valid = 0;
   tubedem_error_clear(err);

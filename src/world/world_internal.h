@@ -1,0 +1,19 @@
+/*
+ * The world's internals that tests reach (tests linked with the static
+ * library; not part of the ABI).
+ */
+#ifndef TUBEDEM_WORLD_INTERNAL_H
+#define TUBEDEM_WORLD_INTERNAL_H
+
+#include <stdint.h>
+
+#include "tubedem/world.h"
+
+/* Whether steps drift the next step ahead (world.c, step_once; default 1).
+ * Off, every step drifts at its start: tests compare the two bit for bit. */
+void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on);
+
+/* How many steps so far started from a drift done ahead. */
+uint64_t tubedem_i_world_steps_ahead(const tubedem_world *w);
+
+#endif
