@@ -10,6 +10,7 @@
 #include "tubedem/bend.h"
 #include "tubedem/contact_model.h"
 #include "tubedem/host.h"
+#include "world/world_internal.h"
 
 typedef struct table2_row {
   const char *label;
@@ -358,10 +359,13 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       tubedem_element_get_force(sc.world, sc.el_s2, f2, NULL);
       res.support_reaction = -(f1[2] + f2[2]);
     }
-    tubedem_tube_get_joints(sc.world, sc.tube, jo, (size_t)nj);
-    for (int j = 0; j < nj; j++)
-      if (jo[j].alpha > res.alpha_max[j])
-        res.alpha_max[j] = jo[j].alpha;
+    /* in place: a copy of every joint's whole output each step cost 2% of
+     * the step at the paper's settings */
+    size_t njo = 0;
+    const tubedem_joint_output *jc = tubedem_i_tube_joints(sc.world, sc.tube, &njo);
+    for (size_t j = 0; jc && j < njo && j < TUBEDEM_BEND_MAX_JOINTS; j++)
+      if (jc[j].alpha > res.alpha_max[j])
+        res.alpha_max[j] = jc[j].alpha;
     if (loading && travel >= d->max_travel - 1e-12) {
       loading = 0;
       t_turn = tubedem_world_time(sc.world);

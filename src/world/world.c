@@ -666,6 +666,15 @@ tubedem_status tubedem_tube_get_joints(const tubedem_world *w, tubedem_tube_id i
   return TUBEDEM_OK;
 }
 
+const tubedem_joint_output *tubedem_i_tube_joints(const tubedem_world *w, tubedem_tube_id id, size_t *n)
+{
+  const td_tube *t = tube_get(w, id);
+  if (!t)
+    return NULL;
+  *n = t->njoint;
+  return &w->jout[0][t->joint0];
+}
+
 tubedem_status tubedem_tube_get_joint_states(const tubedem_world *w, tubedem_tube_id id,
                                              void *states, size_t size)
 {
@@ -1528,7 +1537,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
   const td_simd_ops *simd = tubedem_i_simd();
   size_t lo, hi;
   share(w->n_tubes, t, nt, &lo, &hi);
-  tubedem_status joint_status = TUBEDEM_OK;
+  tubedem_status joint_status = TUBEDEM_OK, elem_status = TUBEDEM_OK;
   /* Tubes in chunks of up to TD_JCHUNK joints: each tube's setup and joint
    * inputs, then the kinematics of the whole chunk in one batched call
    * (simd/joint_kin.h: full vector registers, where a 6-joint tube alone
@@ -1580,21 +1589,19 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
         joint_status = s; /* the last failing tube's, as a serial loop reports */
       off += tb->njoint;
     }
-  }
-  if (joint_status != TUBEDEM_OK) {
-    tl->status = joint_status;
-    return;
-  }
-  for (size_t ti = lo; ti < hi && w->n_elements > 0; ti++) {
-    const td_tube *tb = &w->tubes[ti];
-    if (!(tb->generation & 1u))
-      continue;
-    tubedem_status s = tube_element_contacts(w, tl, tb);
-    if (s != TUBEDEM_OK) {
-      tl->status = s;
-      return;
+    /* the chunk's element contacts, after its joints (each segment's sum:
+     * gravity, joints, elements), while its states and ends are in cache;
+     * not once the step has failed. A joint's failure is reported before
+     * an element contact's, as when all joints came first. */
+    for (size_t ti = t0; ti < t1 && w->n_elements > 0 && joint_status == TUBEDEM_OK &&
+                         elem_status == TUBEDEM_OK;
+         ti++) {
+      const td_tube *tb = &w->tubes[ti];
+      if (tb->generation & 1u)
+        elem_status = tube_element_contacts(w, tl, tb);
     }
   }
+  tl->status = joint_status != TUBEDEM_OK ? joint_status : elem_status;
 }
 
 /* Thread t's share of the pair list: geometry and contact law, into its
