@@ -1,7 +1,7 @@
 /*
  * bend_speed: the cost of the three-point bending test.
  *
- *   bend_speed [--runs N] [--travel MM]
+ *   bend_speed [--runs N] [--travel MM] [--paper-only]
  *
  * 1. The paper's settings (Cu200-12.9, seven segments, 20 springs per joint,
  *    dt = 1e-6 s, 1 mm/s): microseconds per step over --travel mm of
@@ -13,7 +13,9 @@
  *    within 0.2% of the paper's 1 mm/s, see docs/validation.md).
  *
  * Each figure is the median of --runs runs (default 5). Prints CSV lines
- * "name,value,unit" after a header naming the machine.
+ * "name,value,unit" after a header naming the machine. --paper-only: part
+ * 1 alone (for instruction counts of the step at the paper's settings:
+ * valgrind --tool=callgrind bend_speed --runs 1 --travel 0.05 --paper-only).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -43,15 +45,17 @@ static int run(const tubedem_bend_def *def, double *seconds, tubedem_bend_result
 
 int main(int argc, char **argv)
 {
-  int runs = 5;
+  int runs = 5, paper_only = 0;
   double travel_mm = 1.0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--runs") && i + 1 < argc)
       runs = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--travel") && i + 1 < argc)
       travel_mm = atof(argv[++i]);
+    else if (!strcmp(argv[i], "--paper-only"))
+      paper_only = 1;
     else {
-      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM]\n");
+      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM] [--paper-only]\n");
       return 2;
     }
   }
@@ -86,6 +90,9 @@ int main(int argc, char **argv)
   double us = 1e6 * tp / (double)steps;
   printf("paper_settings_us_per_step,%.4f,us\n", us);
   printf("paper_settings_30mm_estimate,%.2f,s\n", us * 3e7 * 1e-6);
+  printf("paper_settings_steps,%llu,steps\n", (unsigned long long)steps);
+  if (paper_only)
+    return 0;
 
   /* 2. accelerated mode against a reference */
   tubedem_bend_def_init(&def, sizeof def);
