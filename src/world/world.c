@@ -430,8 +430,9 @@ static int grow_set(const tubedem_allocator *a, const td_arr *arr, int count, si
   return 1;
 }
 
-/* Make room for ns more segments, nj more joints and sb more state bytes. */
-static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
+/* The per-segment arrays, for growing them together and for the memory
+ * count (tubedem_world_get_stats). Returns how many (at most 16). */
+static int segment_arrays(tubedem_world *w, td_arr *a)
 {
   const td_arr segs[] = {
       {(void **)&w->seg[0], sizeof *w->seg[0]},     {(void **)&w->seg[1], sizeof *w->seg[1]},
@@ -443,12 +444,23 @@ static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
       {(void **)&w->ends, 6 * sizeof(double)},      {(void **)&w->minv, sizeof *w->minv},
       {(void **)&w->seg_ahead, sizeof *w->seg_ahead},
   };
+  const int n = (int)(sizeof segs / sizeof segs[0]);
+  _Static_assert(sizeof segs / sizeof segs[0] <= 16, "segment_arrays: at most 16");
+  memcpy(a, segs, sizeof segs);
+  return n;
+}
+
+/* Make room for ns more segments, nj more joints and sb more state bytes. */
+static int reserve_bodies(tubedem_world *w, size_t ns, size_t nj, size_t sb)
+{
+  td_arr segs[16];
+  const int nsa = segment_arrays(w, segs);
   const td_arr joints[] = {
       {(void **)&w->jout[0], sizeof *w->jout[0]},
       {(void **)&w->jout[1], sizeof *w->jout[1]},
   };
   const td_arr states[] = {{(void **)&w->jstate[0], 1}, {(void **)&w->jstate[1], 1}};
-  return grow_set(&w->alloc, segs, sizeof segs / sizeof segs[0], &w->cap_seg, w->n_seg + ns, 64) &&
+  return grow_set(&w->alloc, segs, nsa, &w->cap_seg, w->n_seg + ns, 64) &&
          grow_set(&w->alloc, joints, 2, &w->cap_joint, w->n_joint + nj, 64) &&
          grow_set(&w->alloc, states, 2, &w->cap_state, w->state_bytes + sb, 1024);
 }
@@ -2355,10 +2367,10 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   st->skin = w->skin;
   size_t bytes = sizeof *w;
   bytes += w->cap_tubes * sizeof *w->tubes + w->cap_elements * sizeof *w->elements;
-  bytes += w->cap_seg * (2 * sizeof(tubedem_body_state) + 2 * sizeof(tubedem_body_force) +
-                         sizeof(tubedem_body_mass) + sizeof(td_body_inv) + 5 * sizeof(double) +
-                         sizeof(uint32_t) +
-                         3 * sizeof(int32_t) + 12 * sizeof(double));
+  td_arr segs[16];
+  const int nsa = segment_arrays((tubedem_world *)w, segs);
+  for (int k = 0; k < nsa; k++)
+    bytes += w->cap_seg * segs[k].elem;
   bytes += w->cap_joint * 2 * sizeof(tubedem_joint_output);
   bytes += 2 * w->cap_state;
   bytes += (w->cap_contacts[0] + w->cap_contacts[1]) * sizeof(td_contact);
