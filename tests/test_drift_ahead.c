@@ -43,13 +43,19 @@ static void assert_same(pair *p, const char *after)
   free(y);
 }
 
+/* Two copies of the small pile, the second never drifting ahead. */
+static void pair_make(pair *p)
+{
+  mini_pile_make(&p->a, 1, 0.0);
+  mini_pile_make(&p->b, 1, 0.0);
+  tubedem_i_world_set_drift_ahead(p->b.world, 0);
+}
+
 static void test_same_bits_through_changes(void **st)
 {
   (void)st;
   pair p;
-  mini_pile_make(&p.a, 1, 0.0);
-  mini_pile_make(&p.b, 1, 0.0);
-  tubedem_i_world_set_drift_ahead(p.b.world, 0);
+  pair_make(&p);
 
   step_both(&p, 400);
   assert_same(&p, "400 steps");
@@ -175,9 +181,7 @@ static void test_failed_step(void **st)
 {
   (void)st;
   pair p;
-  mini_pile_make(&p.a, 1, 0.0);
-  mini_pile_make(&p.b, 1, 0.0);
-  tubedem_i_world_set_drift_ahead(p.b.world, 0);
+  pair_make(&p);
   step_both(&p, 300);
   assert_int_equal(tubedem_i_world_steps_ahead(p.a.world), 299);
   size_t n0, n1;
