@@ -62,6 +62,10 @@ static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, d
   static const tubedem_body_mass kin = {INFINITY, INFINITY, INFINITY};
   td_body_prepare(&kin, h, &m[3]);
   s[3].omega[0] = 1.0;
+  /* a kick would change a kinematic body's -0 (-0 + 0 * f is +0): the
+   * batches must leave its lane alone, not only add nothing to it */
+  s[3].vel[1] = -0.0;
+  f[3].force[1] = 1.0;
   td_body_prepare(&kin, h, &m[4]);
   s[4].omega[0] = s[4].omega[1] = s[4].omega[2] = 0.0;
   for (int c = 0; c < 3; c++)

@@ -31,8 +31,17 @@ static void step_both(pair *p, uint64_t n)
   both_ok(p, tubedem_world_step(p->a.world, n), tubedem_world_step(p->b.world, n));
 }
 
+/* The same state, and the same pair-list builds: a wrong displacement
+ * measure done ahead would build the list at other steps, which the state
+ * alone need not show (the list only decides which pairs are tested). */
 static void assert_same(pair *p, const char *after)
 {
+  tubedem_world_stats sa, sb;
+  TH_ASSERT_OK(tubedem_world_get_stats(p->a.world, &sa));
+  TH_ASSERT_OK(tubedem_world_get_stats(p->b.world, &sb));
+  if (sa.pair_builds != sb.pair_builds || sa.pairs != sb.pairs)
+    fail_msg("after %s: pair-list builds %llu / %llu, pairs %zu / %zu (drifting ahead / not)", after,
+             (unsigned long long)sa.pair_builds, (unsigned long long)sb.pair_builds, sa.pairs, sb.pairs);
   size_t na, nb;
   unsigned char *x = mini_pile_state(p->a.world, &na);
   unsigned char *y = mini_pile_state(p->b.world, &nb);

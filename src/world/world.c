@@ -408,10 +408,12 @@ static int grow_set(const tubedem_allocator *a, const td_arr *arr, int count, si
 {
   if (need <= *cap)
     return 1;
+  void *fresh[16];
+  if (count > (int)(sizeof fresh / sizeof fresh[0]))
+    return 0;
   size_t n = *cap ? *cap : first;
   while (n < need)
     n *= 2;
-  void *fresh[16];
   for (int i = 0; i < count; i++) {
     fresh[i] = tubedem_i_alloc(a, n * arr[i].elem);
     if (!fresh[i]) {
@@ -681,10 +683,8 @@ tubedem_status tubedem_tube_get_joints(const tubedem_world *w, tubedem_tube_id i
 const tubedem_joint_output *tubedem_i_tube_joints(const tubedem_world *w, tubedem_tube_id id, size_t *n)
 {
   const td_tube *t = tube_get(w, id);
-  if (!t)
-    return NULL;
-  *n = t->njoint;
-  return &w->jout[0][t->joint0];
+  *n = t ? t->njoint : 0;
+  return t && t->njoint ? &w->jout[0][t->joint0] : NULL;
 }
 
 tubedem_status tubedem_tube_get_joint_states(const tubedem_world *w, tubedem_tube_id id,
@@ -2172,6 +2172,9 @@ static tubedem_status step_once(tubedem_world *w)
    * and masses, so the same bits), else fused into the force pass's first
    * pass. The second half kick is fused into its last, and drifts the next
    * step ahead. A failed step leaves no drift ahead. */
+  /* (the step number and dirty flag are belt and braces: load_state and
+   * refresh_forces, the only ways to change either between steps, already
+   * clear ahead_valid) */
   const int ahead = w->ahead_valid && w->ahead_steps == w->steps && w->ahead_dt == dt && !w->dirty;
   w->ahead_valid = 0;
   if (ahead) {

@@ -14,7 +14,8 @@
 void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on);
 
 /* The committed outputs of tube id's joints, in place (valid until the
- * world next steps or changes), and their number in *n; NULL for a stale id.
+ * world next steps or changes), and their number in *n; NULL (and *n = 0)
+ * for a stale id or a tube without joints.
  * For the library's own scenes, which read a joint's angle every step
  * (tubedem_tube_get_joints copies all of every output). */
 const tubedem_joint_output *tubedem_i_tube_joints(const tubedem_world *w, tubedem_tube_id id, size_t *n);
