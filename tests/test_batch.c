@@ -19,28 +19,9 @@
 #include "tubedem/bend.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
+#include "random_vectors.h"
 
 enum { NB = 37, NJ = 29, NS = 40, NP = 61 };
-
-/* deterministic uniform in [-1, 1) */
-static double rnd(uint64_t *x)
-{
-  *x = *x * 6364136223846793005ull + 1442695040888963407ull;
-  return (double)(*x >> 11) * (2.0 / 9007199254740992.0) - 1.0;
-}
-
-/* a random unit vector of n components (3, or 4 for a quaternion) */
-static void rnd_unit(uint64_t *x, double *v, int n)
-{
-  double l = 0;
-  for (int c = 0; c < n; c++) {
-    v[c] = rnd(x);
-    l += v[c] * v[c];
-  }
-  l = sqrt(l);
-  for (int c = 0; c < n; c++)
-    v[c] /= l;
-}
 
 static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, double h)
 {

@@ -1491,6 +1491,23 @@ static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl)
   return TUBEDEM_OK;
 }
 
+/* The largest of moved and the displacement measures of segments a..b-1
+ * at states s (indexed as the segments), when there is a pair list to keep
+ * valid; else moved. NaN counts as infinite: the list is rebuilt, and the
+ * step fails later. */
+static double moved_max(const tubedem_world *w, size_t a, size_t b, const tubedem_body_state *s,
+                        double moved)
+{
+  if (!(w->pairs_valid && w->def.tube_contact != NULL))
+    return moved;
+  for (size_t i = a; i < b; i++) {
+    double m = moved_measure(w, i, &s[i]);
+    if (!(m <= moved))
+      moved = isnan(m) ? INFINITY : m;
+  }
+  return moved;
+}
+
 /* The first half kick and drift of tubes t0..t1's segments (the step's
  * first pass, fused into the force pass so that each segment's new state is
  * still in cache when its forces read it), and the largest displacement
@@ -1503,15 +1520,7 @@ static void drift_range(tubedem_world *w, td_tl *tl, size_t a, size_t b)
   const double dt = w->def.dt;
   tubedem_body_state *s1 = w->seg[1];
   tubedem_i_simd()->kick_drift(&w->seg[0][a], &w->force[0][a], &w->minv[a], dt, &s1[a], b - a);
-  if (w->pairs_valid && w->def.tube_contact != NULL) {
-    double moved = tl->moved;
-    for (size_t i = a; i < b; i++) {
-      double m = moved_measure(w, i, &s1[i]);
-      if (!(m <= moved))
-        moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails later) */
-    }
-    tl->moved = moved;
-  }
+  tl->moved = moved_max(w, a, b, s1, tl->moved);
 }
 
 static void drift_tubes(tubedem_world *w, td_tl *tl, size_t t0, size_t t1)
@@ -1750,7 +1759,6 @@ static void finish_part(tubedem_world *w, int t, int nt)
      * (simd/kick.h), in blocks whose new states are still in cache for
      * their displacement measure */
     const double dt = w->def.dt;
-    const int measure = w->pairs_valid && w->def.tube_contact != NULL;
     double moved = 0.0;
     enum { BLOCK = 64 };
     for (size_t a = lo; a < hi; a += BLOCK) {
@@ -1758,11 +1766,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
       size_t bad = tubedem_i_simd()->kick_check_drift(&s1[a], &f[a], &w->minv[a], dt, &w->seg_ahead[a], b - a);
       if (bad < b - a && tl->bad == SIZE_MAX)
         tl->bad = a + bad;
-      for (size_t i = a; i < b && measure; i++) {
-        double m = moved_measure(w, i, &w->seg_ahead[i]);
-        if (!(m <= moved))
-          moved = isnan(m) ? INFINITY : m; /* NaN: rebuild (and the step fails) */
-      }
+      moved = moved_max(w, a, b, w->seg_ahead, moved);
     }
     tl->ahead_moved = moved;
   } else if (kick && hi > lo) {
