@@ -76,10 +76,13 @@ static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *
  * (world.c's drift done ahead). *bad as kick_check_lanes returns; returns
  * the lanes whose drift the scalar kernel must redo from s (kinematic ones
  * among them: they are left unkicked, as kick_check_lanes leaves them).
+ * The lanes set in `done` were kicked by an earlier call: they are left as
+ * they are and only drifted again (from the same values, so to the same
+ * bits), which lets a tail be one batch moved back.
  */
 static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tubedem_body_force *restrict f,
                                        const td_body_inv *restrict m, double dt,
-                                       tubedem_body_state *restrict s_next, unsigned *bad)
+                                       tubedem_body_state *restrict s_next, unsigned done, unsigned *bad)
 {
   double *ps = (double *)s;
   const double *pf = (const double *)f;
@@ -96,49 +99,47 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
     om0[i] = om[i];
   }
   vkick(vel, om, rot, fo, tq, hm, ht, ha);
-  /* kinematic bodies (ok clear) are not kicked */
+  /* kinematic bodies (ok clear) and those already kicked are not kicked */
+  td_vm kick = ok;
+  if (done) {
+#define TD_D(l) kick[l] = (done >> (l)) & 1u ? 0 : kick[l];
+    TD_EACH(TD_D)
+#undef TD_D
+  }
   td_vd z = vsplat(0.0);
   for (int i = 0; i < 3; i++) {
-    vel[i] = vsel(ok, vel[i], vel0[i]);
-    om[i] = vsel(ok, om[i], om0[i]);
+    vel[i] = vsel(kick, vel[i], vel0[i]);
+    om[i] = vsel(kick, om[i], om0[i]);
     vst(ps + TD_BS(vel, i), TD_SS, vel[i]);
     vst(ps + TD_BS(omega, i), TD_SS, om[i]);
     z += (pos[i] - pos[i]) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
   }
   for (int i = 0; i < 4; i++)
     z += rot[i] - rot[i];
-  *bad = vmask_clear(z == 0.0);
+  *bad = vmask_clear(z == 0.0) & ~done;
   return vkick_drift_store(pos, rot, vel, om, fo, tq, hm, ht, ha, rho, ok, dt, (double *)s_next);
 }
 
 /* Batches of TD_W; fewer than TD_W bodies go to the next narrower variant.
- * The kick is in place, so a batch cannot be moved back over bodies already
- * kicked: a tail's kick goes to the narrower variant, and its drift, which
- * only reads s, is one batch moved back to end at n (its first lanes redo
- * drifts already done, to the same bits). Lanes a batch cannot render are
- * redone by the scalar kernels, from s as the kick left it. */
+ * A tail is one batch moved back to end at n: its first lanes, kicked
+ * already, are not kicked again, only drifted again to the same bits (one
+ * batch instead of a narrower kick and a moved-back drift: for a tube of 7
+ * segments in batches of 4, 0.3 of the kick's instructions). Lanes a batch
+ * cannot render are redone by the scalar kernels, from s as the kick left
+ * it. */
 static size_t kick_check_drift_batch(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
                                      double dt, tubedem_body_state *s_next, size_t n)
 {
   if (n < TD_W)
     return TD_NARROWER.kick_check_drift(s, f, m, dt, s_next, n);
-  size_t bad = n, i = 0;
-  for (; i + TD_W <= n; i += TD_W) {
+  size_t bad = n;
+  for (size_t i = 0; i < n; i += TD_W) {
+    /* the tail: moved back, its first lanes done */
+    const size_t j = i + TD_W <= n ? i : n - TD_W;
     unsigned b;
-    unsigned redo = kick_check_drift_lanes(&s[i], &f[i], &m[i], dt, &s_next[i], &b);
+    unsigned redo = kick_check_drift_lanes(&s[j], &f[j], &m[j], dt, &s_next[j], (1u << (i - j)) - 1u, &b);
     if (b && bad == n)
-      bad = i + (size_t)__builtin_ctz(b);
-    for (int l = 0; redo; l++, redo >>= 1)
-      if (redo & 1u)
-        kick_drift_one(&s[i + l], &f[i + l], &m[i + l], dt, &s_next[i + l]);
-  }
-  if (i < n) {
-    vleave();
-    size_t t = TD_NARROWER.kick_check(&s[i], &f[i], &m[i], n - i);
-    if (bad == n && t < n - i)
-      bad = i + t;
-    const size_t j = n - TD_W;
-    unsigned redo = kick_drift_lanes(&s[j], &f[j], &m[j], dt, &s_next[j]);
+      bad = j + (size_t)__builtin_ctz(b);
     for (int l = 0; redo; l++, redo >>= 1)
       if (redo & 1u)
         kick_drift_one(&s[j + l], &f[j + l], &m[j + l], dt, &s_next[j + l]);
