@@ -86,7 +86,7 @@ static void closest_segment_params(const double *a0, const double *da, const dou
      * dominated by rounding, while the distance barely depends on s. */
     if (denom <= 1e-12 * a * e) {
       double sb0 = -c * ia, sb1 = (b - c) * ia; /* projections of b0, b1 on A */
-      double lo = fmax(0.0, fmin(sb0, sb1)), hi = fmin(1.0, fmax(sb0, sb1));
+      double lo = td_fmax(0.0, td_fmin(sb0, sb1)), hi = td_fmin(1.0, td_fmax(sb0, sb1));
       s = (lo <= hi) ? 0.5 * (lo + hi) : clamp01(sb0);
     } else {
       s = clamp01((b * f - c * e) * id);
@@ -126,7 +126,7 @@ int tubedem_geometry_capsule_capsule(const double a0[3], const double a1[3], dou
    * and the choice must not flicker with noise. The scene's scale is
    * max(|da|, |db|, ra + rb); compared squared, so no square roots. */
   double rs = ra + rb;
-  double scale2 = fmax(fmax(v3_dot(da, da), v3_dot(db, db)), rs * rs);
+  double scale2 = td_fmax(td_fmax(v3_dot(da, da), v3_dot(db, db)), rs * rs);
   if (d2 > 1e-28 * scale2) {
     /* 1/dist = dist / d2: the division runs beside the sqrt (1/d2 is
      * finite unless d2 is subnormal, and then 1/dist is taken) */
@@ -309,8 +309,8 @@ int tubedem_geometry_box_capsule(const double centre[3], const double rot[4],
   double ulo = INFINITY, uhi = -INFINITY;
   for (int k = 0; k < nc; k++)
     if (val[k] <= best + tol) {
-      ulo = fmin(ulo, cand[k]);
-      uhi = fmax(uhi, cand[k]);
+      ulo = td_fmin(ulo, cand[k]);
+      uhi = td_fmax(uhi, cand[k]);
     }
   double u = (ulo <= uhi) ? 0.5 * (ulo + uhi) : NAN; /* NAN: no finite candidate */
 

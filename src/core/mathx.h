@@ -6,6 +6,11 @@
 
 #define TD_PI 3.14159265358979323846
 
+/* fmax and fmin as C99 defines them (NaN loses to a number), inline: without
+ * -ffinite-math-only GCC calls libm for them. Of two equal values (+0 and
+ * -0) the second, as glibc's x86-64 fmax and fmin (maxsd, minsd) give. */
+static inline double td_fmax(double a, double b) { return a > b || isnan(b) ? a : b; }
+static inline double td_fmin(double a, double b) { return a < b || isnan(b) ? a : b; }
 static inline void v3_set(double *r, double x, double y, double z) { r[0] = x; r[1] = y; r[2] = z; }
 static inline void v3_copy(double *r, const double *a) { r[0] = a[0]; r[1] = a[1]; r[2] = a[2]; }
 static inline double v3_dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
