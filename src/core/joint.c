@@ -85,21 +85,13 @@ void tubedem_joint_apply_moment(const tubedem_joint_kinematics *kin, const doubl
   v3_axpy(out->moment, 1.0, m);
 }
 
-/* The law sees a zeroed output. Field by field rather than memset: for this
+/* The law sees a zeroed output. By assignment rather than memset: for this
  * size GCC's memset is a `rep stos`, slow to start and slow to forward to
- * the law's first read-modify-writes. */
+ * the law's first read-modify-writes; the assignment is eleven 16-byte
+ * stores (a third of the instructions of a store per field). */
 static inline void zero_output(tubedem_joint_output *o)
 {
-  for (int i = 0; i < 3; i++) {
-    o->force_a[i] = 0.0;
-    o->torque_a[i] = 0.0;
-    o->force_b[i] = 0.0;
-    o->torque_b[i] = 0.0;
-    o->moment[i] = 0.0;
-  }
-  o->bend_moment = o->alpha = o->theta = o->d_max = o->xi = o->delta = o->energy = 0.0;
-  _Static_assert(sizeof(tubedem_joint_output) == 22 * sizeof(double),
-                 "zero_output: every field of tubedem_joint_output");
+  *o = (tubedem_joint_output){0};
 }
 
 /* Kinematics are computed in blocks on the stack so that the law sees many
