@@ -1797,8 +1797,7 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, i
   for (size_t ei = 0; ei < w->n_elements; ei++) {
     const td_element *el = &w->elements[ei];
     double *ec = &w->elem_cache[TD_EC * ei];
-    for (int k = 0; k < TD_EC; k++)
-      ec[k] = 0.0;
+    _Static_assert(TD_EC == 16 && TD_ER_POS == 10, "elem_cache: every field written below");
     td_axis_of(el->state[1].rot, ec);
     if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
       ec[3] = el->def.half_length + el->def.radius;
@@ -1807,8 +1806,10 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, i
         ec[4 + k] = el->state[1].pos[k] - el->def.half_length * ec[k];
         ec[7 + k] = el->state[1].pos[k] + el->def.half_length * ec[k];
       }
-    } else if (el->def.kind == TUBEDEM_ELEMENT_BOX) {
-      ec[3] = v3_norm(el->def.half_extents);
+    } else {
+      ec[3] = el->def.kind == TUBEDEM_ELEMENT_BOX ? v3_norm(el->def.half_extents) : 0.0;
+      for (int k = 4; k < 10; k++)
+        ec[k] = 0.0;
     }
     v3_copy(&ec[TD_ER_POS], el->state[1].pos);
     ec[TD_ER_HALF_LENGTH] = el->def.half_length;
