@@ -8,7 +8,11 @@
 #     simulated seconds per wall second at the stable dt on 2 threads;
 #  2. scaling: N = 1000 and N = 10000 after the same 0.05 s of deposition
 #     (lower layers landed, upper ones falling: the same stage of the same
-#     scene at both sizes), ms per step on 1 and 2 threads, and the ratio.
+#     scene at both sizes), ms per step on 1 and 2 threads, and the ratio;
+#     also ten 1000-tube worlds stepped in turn (bulk_speed --cold 10: each
+#     step's data comes from memory, as all of a 10000-tube world's does),
+#     and the 10000-tube step over ten of those, the ratio the step's
+#     arrangement can still change (docs/bulk.md).
 # Settled and deposited states are kept as checkpoints in --states (default
 # build/bench-states), so a second invocation only times. Settling 1000
 # tubes takes about 10^5 steps; depositing 10000 tubes about 1.2 10^4 steps
@@ -43,14 +47,19 @@ ms1="$(val ms_per_step_threads_1 "$s1")" ms2="$(val ms_per_step_threads_2 "$s1")
 sps2="$(val sim_s_per_wall_s_threads_2 "$s1")"
 
 echo "== scaling, after 0.05 s of deposition"
-d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck")"
+cold=""
+[ "$big" = 1 ] && cold="--cold 10"
+# shellcheck disable=SC2086 # $cold is two words or none
+d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" $cold)"
 echo "$d1"
-r1="" r2=""
+r1="" r2="" c1="" c2=""
 if [ "$big" = 1 ]; then
   d10="$("$bench" --n 10000 --threads 1,2 --runs 3 --steps 100 --deposit 0.05 --state "$states/deposit10000.tdck")"
   echo "$d10"
   r1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
   r2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  c1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  c2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
 fi
 
 echo "== summary (targets of issue 5 in brackets)"
@@ -58,5 +67,10 @@ echo "settled_1000_ms_per_step_1_thread,$ms1,ms [<= 1.1]"
 echo "settled_1000_ms_per_step_2_threads,$ms2,ms [a real gain]"
 echo "settled_1000_speedup_2_threads,$(awk -v a="$ms1" -v b="$ms2" 'BEGIN { printf "%.2f", a / b }'),"
 echo "settled_1000_sim_s_per_wall_s_2_threads,$sps2,s/s [>= 2.2e-3]"
-[ -n "$r1" ] && echo "ratio_10000_over_1000_1_thread,$r1, [<= 11]" && echo "ratio_10000_over_1000_2_threads,$r2, [<= 11]"
+if [ -n "$r1" ]; then
+  echo "ratio_10000_over_1000_1_thread,$r1, [<= 11]"
+  echo "ratio_10000_over_1000_2_threads,$r2, [<= 11]"
+  echo "ratio_10000_over_cold_1000_1_thread,$c1, [10 would be no loss from the step's arrangement]"
+  echo "ratio_10000_over_cold_1000_2_threads,$c2,"
+fi
 exit 0

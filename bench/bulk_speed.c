@@ -2,7 +2,7 @@
  * bulk_speed: the cost of a step of the bulk scene (bulk.h, docs/bulk.md).
  *
  *   bulk_speed [--n N] [--threads LIST] [--runs R] [--steps S] [--seed K]
- *              [--settle-max T] [--deposit T] [--state FILE]
+ *              [--settle-max T] [--deposit T] [--state FILE] [--cold K]
  *
  * Builds the scene with N tubes (default 1000), deposits it until settled
  * (or --settle-max simulated seconds; --deposit T instead stops after T
@@ -14,6 +14,14 @@
  * the same work; the final states of all thread counts are compared bit for
  * bit (they must be equal). --state FILE saves/loads the settled state as a
  * checkpoint (checkpoint.h), so a second invocation skips the settling.
+ *
+ * --cold K (K >= 2) then also builds K - 1 more worlds of the same scene,
+ * restores the same state in all K and steps them in turn, one step each:
+ * every world's step starts with its data pushed out of the caches by the
+ * others (K copies of a 1000-tube world, 13 MB each, do not fit in the
+ * caches). That is the cost per step of a world of N tubes whose data comes
+ * from memory: a world of K N tubes can do no better per tube, however its
+ * step is arranged (docs/bulk.md, "Why 10000 tubes cost ...").
  *
  * Prints CSV lines "name,value,unit" after a header naming the machine:
  * ms per step (median, min, max) per thread count, the stable dt, simulated
@@ -68,6 +76,63 @@ static void passive_wait_unless_chosen(char **argv)
     execv("/proc/self/exe", argv);
 }
 
+/* --cold K: K worlds of the scene, each restored to `state`, stepped in
+ * turn; prints ms per world-step for each thread count, median of `runs`
+ * runs of `steps` rounds. */
+static int cold_runs(const tubedem_bulk_def *def0, int k, const int *tl, int ntl, int runs, long steps,
+                     const unsigned char *state, size_t size)
+{
+  tubedem_bulk_def def = *def0;
+  def.settle_time_max = 1.0;
+  tubedem_bulk **bs = calloc((size_t)k, sizeof *bs);
+  double *ms = malloc(sizeof(double) * (size_t)runs);
+  tubedem_error err;
+  int rc = 1;
+  if (!bs || !ms)
+    goto done;
+  for (int i = 0; i < k; i++)
+    if (tubedem_bulk_create(&def, &bs[i], &err) != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
+      goto done;
+    }
+  for (int t = 0; t < ntl; t++) {
+    for (int r = 0; r < runs; r++) {
+      for (int i = 0; i < k; i++) {
+        tubedem_world *w = tubedem_bulk_world(bs[i]);
+        tubedem_world_set_threads(w, tl[t]);
+        if (tubedem_world_load_state(w, state, size, &err) != TUBEDEM_OK) {
+          fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
+          goto done;
+        }
+      }
+      double t0 = now();
+      for (long s = 0; s < steps; s++)
+        for (int i = 0; i < k; i++) {
+          tubedem_world *w = tubedem_bulk_world(bs[i]);
+          if (tubedem_world_step(w, 1) != TUBEDEM_OK) {
+            fprintf(stderr, "bulk_speed: --cold: %s\n", tubedem_world_last_error(w));
+            goto done;
+          }
+        }
+      ms[r] = 1e3 * (now() - t0) / ((double)steps * k);
+    }
+    double lo = ms[0], hi = ms[0];
+    for (int r = 0; r < runs; r++) {
+      if (ms[r] < lo) lo = ms[r];
+      if (ms[r] > hi) hi = ms[r];
+    }
+    printf("ms_per_step_cold_%d_worlds_threads_%d,%.4f,ms (min %.4f max %.4f)\n", k,
+           tubedem_world_threads(tubedem_bulk_world(bs[0])), median(ms, runs), lo, hi);
+  }
+  rc = 0;
+done:
+  for (int i = 0; bs && i < k; i++)
+    tubedem_bulk_destroy(bs[i]);
+  free(bs);
+  free(ms);
+  return rc;
+}
+
 int main(int argc, char **argv)
 {
   passive_wait_unless_chosen(argv);
@@ -76,6 +141,7 @@ int main(int argc, char **argv)
   long steps = 2000;
   unsigned long long seed = 1;
   double settle_max = 1.0, deposit = 0;
+  int cold = 0;
   const char *threads_list = "1,2", *state_file = NULL;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--n") && i + 1 < argc)
@@ -94,9 +160,11 @@ int main(int argc, char **argv)
       deposit = atof(argv[++i]);
     else if (!strcmp(argv[i], "--state") && i + 1 < argc)
       state_file = argv[++i];
+    else if (!strcmp(argv[i], "--cold") && i + 1 < argc)
+      cold = atoi(argv[++i]);
     else {
       fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
-                      "[--settle-max T] [--deposit T] [--state FILE]\n");
+                      "[--settle-max T] [--deposit T] [--state FILE] [--cold K]\n");
       return 2;
     }
   }
@@ -108,8 +176,9 @@ int main(int argc, char **argv)
       break;
     p++;
   }
-  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0)) {
-    fprintf(stderr, "bulk_speed: bad arguments\n");
+  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0) ||
+      cold == 1 || cold < 0 || cold > 64) {
+    fprintf(stderr, "bulk_speed: bad arguments (--cold K: K from 2 to 64)\n");
     return 2;
   }
   char host[256] = "unknown", cpu[256];
@@ -247,6 +316,8 @@ int main(int argc, char **argv)
   }
   if (isfinite(ms1) && isfinite(ms_best_multi))
     printf("speedup_multi_vs_1,%.3f,\n", ms1 / ms_best_multi);
+  if (cold >= 2 && cold_runs(&def, cold, tl, ntl, runs, steps, settled, size) != 0)
+    return 1;
   printf("identical_across_threads,%d,\n", identical);
   tubedem_world_stats st;
   tubedem_world_get_stats(w, &st);
