@@ -104,15 +104,10 @@ const void *tubedem_contact_model_params(const tubedem_contact_model *model)
   return model ? model->params : NULL;
 }
 
-/* x - x is 0 for a finite x and NaN otherwise, so the sum is 0 exactly when
- * every field is finite: one test instead of a branch per field. */
 static int output_finite(const tubedem_contact_output *o)
 {
-  const double z = (o->force[0] - o->force[0]) + (o->force[1] - o->force[1]) +
-                   (o->force[2] - o->force[2]) + (o->normal_force - o->normal_force) +
-                   (o->tangential_force - o->tangential_force) + (o->dent - o->dent) +
-                   (o->energy - o->energy);
-  return z == 0.0;
+  return v3_finite(o->force) && isfinite(o->normal_force) && isfinite(o->tangential_force) &&
+         isfinite(o->dent) && isfinite(o->energy);
 }
 
 tubedem_status tubedem_contact_evaluate(const tubedem_contact_model *model, size_t count,
