@@ -52,7 +52,7 @@ cold=""
 # shellcheck disable=SC2086 # $cold is two words or none
 d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" $cold)"
 echo "$d1"
-r1="" r2="" c1="" c2=""
+r1="" r2="" c1="" c2="" w1="" w2=""
 if [ "$big" = 1 ]; then
   d10="$("$bench" --n 10000 --threads 1,2 --runs 3 --steps 100 --deposit 0.05 --state "$states/deposit10000.tdck")"
   echo "$d10"
@@ -60,6 +60,7 @@ if [ "$big" = 1 ]; then
   r2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
   c1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
   c2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  w1="$(val cold_over_warm_threads_1 "$d1")" w2="$(val cold_over_warm_threads_2 "$d1")"
 fi
 
 echo "== summary (targets of issue 5 in brackets)"
@@ -70,6 +71,8 @@ echo "settled_1000_sim_s_per_wall_s_2_threads,$sps2,s/s [>= 2.2e-3]"
 if [ -n "$r1" ]; then
   echo "ratio_10000_over_1000_1_thread,$r1, [<= 11]"
   echo "ratio_10000_over_1000_2_threads,$r2, [<= 11]"
+  echo "cold_1000_over_warm_1000_1_thread,$w1, [10 times this: the 10000/1000 ratio of a step arranged as ten 1000-tube worlds]"
+  echo "cold_1000_over_warm_1000_2_threads,$w2,"
   echo "ratio_10000_over_cold_1000_1_thread,$c1, [10 would be no loss from the step's arrangement]"
   echo "ratio_10000_over_cold_1000_2_threads,$c2,"
 fi

@@ -76,19 +76,49 @@ static void passive_wait_unless_chosen(char **argv)
     execv("/proc/self/exe", argv);
 }
 
-/* --cold K: K worlds of the scene, each restored to `state`, stepped in
- * turn; prints ms per world-step for each thread count, median of `runs`
- * runs of `steps` rounds. */
+/* Restores `state` in worlds bs[0..k) on `threads` threads, steps them in
+ * turn, one step each, `steps` times; returns ms per world-step, or NAN
+ * (the error printed). */
+static double in_turn(tubedem_bulk **bs, int k, int threads, long steps, const unsigned char *state,
+                      size_t size)
+{
+  tubedem_error err;
+  for (int i = 0; i < k; i++) {
+    tubedem_world *w = tubedem_bulk_world(bs[i]);
+    tubedem_world_set_threads(w, threads);
+    if (tubedem_world_load_state(w, state, size, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
+      return NAN;
+    }
+  }
+  double t0 = now();
+  for (long s = 0; s < steps; s++)
+    for (int i = 0; i < k; i++) {
+      tubedem_world *w = tubedem_bulk_world(bs[i]);
+      if (tubedem_world_step(w, 1) != TUBEDEM_OK) {
+        fprintf(stderr, "bulk_speed: --cold: %s\n", tubedem_world_last_error(w));
+        return NAN;
+      }
+    }
+  return 1e3 * (now() - t0) / ((double)steps * k);
+}
+
+/* --cold K: K worlds of the scene, each restored to `state`. Each run steps
+ * the first world alone (warm: its data stays in the caches from step to
+ * step) and then all K in turn (cold), one after the other, so that the
+ * ratio of the two is measured in the same spell of the machine. Prints
+ * for each thread count the medians over `runs` runs of ms per world-step,
+ * warm and cold, and of the per-run ratios. */
 static int cold_runs(const tubedem_bulk_def *def0, int k, const int *tl, int ntl, int runs, long steps,
                      const unsigned char *state, size_t size)
 {
   tubedem_bulk_def def = *def0;
-  def.settle_time_max = 1.0;
   tubedem_bulk **bs = calloc((size_t)k, sizeof *bs);
-  double *ms = malloc(sizeof(double) * (size_t)runs);
+  double *warm = malloc(sizeof(double) * (size_t)runs), *cold = malloc(sizeof(double) * (size_t)runs),
+         *ratio = malloc(sizeof(double) * (size_t)runs);
   tubedem_error err;
   int rc = 1;
-  if (!bs || !ms)
+  if (!bs || !warm || !cold || !ratio)
     goto done;
   for (int i = 0; i < k; i++)
     if (tubedem_bulk_create(&def, &bs[i], &err) != TUBEDEM_OK) {
@@ -97,39 +127,25 @@ static int cold_runs(const tubedem_bulk_def *def0, int k, const int *tl, int ntl
     }
   for (int t = 0; t < ntl; t++) {
     for (int r = 0; r < runs; r++) {
-      for (int i = 0; i < k; i++) {
-        tubedem_world *w = tubedem_bulk_world(bs[i]);
-        tubedem_world_set_threads(w, tl[t]);
-        if (tubedem_world_load_state(w, state, size, &err) != TUBEDEM_OK) {
-          fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
-          goto done;
-        }
-      }
-      double t0 = now();
-      for (long s = 0; s < steps; s++)
-        for (int i = 0; i < k; i++) {
-          tubedem_world *w = tubedem_bulk_world(bs[i]);
-          if (tubedem_world_step(w, 1) != TUBEDEM_OK) {
-            fprintf(stderr, "bulk_speed: --cold: %s\n", tubedem_world_last_error(w));
-            goto done;
-          }
-        }
-      ms[r] = 1e3 * (now() - t0) / ((double)steps * k);
+      warm[r] = in_turn(bs, 1, tl[t], steps, state, size);
+      cold[r] = in_turn(bs, k, tl[t], steps, state, size);
+      if (isnan(warm[r]) || isnan(cold[r]))
+        goto done;
+      ratio[r] = cold[r] / warm[r];
     }
-    double lo = ms[0], hi = ms[0];
-    for (int r = 0; r < runs; r++) {
-      if (ms[r] < lo) lo = ms[r];
-      if (ms[r] > hi) hi = ms[r];
-    }
-    printf("ms_per_step_cold_%d_worlds_threads_%d,%.4f,ms (min %.4f max %.4f)\n", k,
-           tubedem_world_threads(tubedem_bulk_world(bs[0])), median(ms, runs), lo, hi);
+    int used = tubedem_world_threads(tubedem_bulk_world(bs[0]));
+    printf("ms_per_step_warm_threads_%d,%.4f,ms\n", used, median(warm, runs));
+    printf("ms_per_step_cold_%d_worlds_threads_%d,%.4f,ms\n", k, used, median(cold, runs));
+    printf("cold_over_warm_threads_%d,%.3f,(median of the runs' ratios)\n", used, median(ratio, runs));
   }
   rc = 0;
 done:
   for (int i = 0; bs && i < k; i++)
     tubedem_bulk_destroy(bs[i]);
   free(bs);
-  free(ms);
+  free(warm);
+  free(cold);
+  free(ratio);
   return rc;
 }
 
