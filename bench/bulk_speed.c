@@ -20,8 +20,9 @@
  * every world's step starts with its data pushed out of the caches by the
  * others (K copies of a 1000-tube world, 13 MB each, do not fit in the
  * caches). That is the cost per step of a world of N tubes whose data comes
- * from memory: a world of K N tubes can do no better per tube, however its
- * step is arranged (docs/bulk.md, "Why 10000 tubes cost ...").
+ * from memory: an estimate of what a world of K N tubes would cost if its
+ * step were arranged as K blocks of N tubes, each in cache through all its
+ * passes (docs/bulk.md, "What blocking could give").
  *
  * Prints CSV lines "name,value,unit" after a header naming the machine:
  * ms per step (median, min, max) per thread count, the stable dt, simulated
@@ -118,8 +119,10 @@ static int cold_runs(const tubedem_bulk_def *def0, int k, const int *tl, int ntl
          *ratio = malloc(sizeof(double) * (size_t)runs);
   tubedem_error err;
   int rc = 1;
-  if (!bs || !warm || !cold || !ratio)
+  if (!bs || !warm || !cold || !ratio) {
+    fprintf(stderr, "bulk_speed: --cold: out of memory\n");
     goto done;
+  }
   for (int i = 0; i < k; i++)
     if (tubedem_bulk_create(&def, &bs[i], &err) != TUBEDEM_OK) {
       fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
@@ -176,8 +179,16 @@ int main(int argc, char **argv)
       deposit = atof(argv[++i]);
     else if (!strcmp(argv[i], "--state") && i + 1 < argc)
       state_file = argv[++i];
-    else if (!strcmp(argv[i], "--cold") && i + 1 < argc)
-      cold = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--cold") && i + 1 < argc) {
+      char *end = NULL;
+      long k = strtol(argv[++i], &end, 10);
+      if (end == argv[i] || *end != '\0' || k < 2 || k > 64) {
+        fprintf(stderr, "bulk_speed: --cold '%s': expected a whole number of worlds from 2 to 64\n",
+                argv[i]);
+        return 2;
+      }
+      cold = (int)k;
+    }
     else {
       fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
                       "[--settle-max T] [--deposit T] [--state FILE] [--cold K]\n");
@@ -192,9 +203,8 @@ int main(int argc, char **argv)
       break;
     p++;
   }
-  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0) ||
-      cold == 1 || cold < 0 || cold > 64) {
-    fprintf(stderr, "bulk_speed: bad arguments (--cold K: K from 2 to 64)\n");
+  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0)) {
+    fprintf(stderr, "bulk_speed: bad arguments\n");
     return 2;
   }
   char host[256] = "unknown", cpu[256];
@@ -278,11 +288,17 @@ int main(int argc, char **argv)
   tubedem_world_state_size(w, &size);
   unsigned char *settled = malloc(size), *final0 = NULL;
   size_t final0_size = 0;
-  if (!settled)
+  if (!settled) {
+    fprintf(stderr, "bulk_speed: out of memory for the settled state (%zu bytes)\n", size);
     return 1;
+  }
   tubedem_world_save_state(w, settled, size, NULL);
 
   double *ms = malloc(sizeof(double) * (size_t)runs);
+  if (!ms) {
+    fprintf(stderr, "bulk_speed: out of memory\n");
+    return 1;
+  }
   double ms1 = NAN, ms_best_multi = NAN;
   int identical = 1;
   for (int k = 0; k < ntl; k++) {
@@ -304,8 +320,10 @@ int main(int argc, char **argv)
     size_t sz2 = 0;
     tubedem_world_state_size(w, &sz2);
     unsigned char *mine = malloc(sz2);
-    if (!mine)
+    if (!mine) {
+      fprintf(stderr, "bulk_speed: out of memory for a final state (%zu bytes)\n", sz2);
       return 1;
+    }
     tubedem_world_save_state(w, mine, sz2, NULL);
     if (k == 0) {
       free(final0);

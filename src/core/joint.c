@@ -85,10 +85,11 @@ void tubedem_joint_apply_moment(const tubedem_joint_kinematics *kin, const doubl
   v3_axpy(out->moment, 1.0, m);
 }
 
-/* The law sees a zeroed output. By assignment rather than memset: for this
- * size GCC's memset is a `rep stos`, slow to start and slow to forward to
- * the law's first read-modify-writes; the assignment is eleven 16-byte
- * stores (a third of the instructions of a store per field). */
+/* The law sees a zeroed output. By assignment, not field by field: GCC turns
+ * the loop over a tube's joints into one call to memset for all of them,
+ * which for a few hundred bytes and up stores whole vector registers (a
+ * third of the instructions of a store per field). (An inline memset per
+ * output would be a `rep stos`, slow to start for 176 bytes.) */
 static inline void zero_output(tubedem_joint_output *o)
 {
   *o = (tubedem_joint_output){0};

@@ -2,8 +2,9 @@
  * The second half kick, td_body_kick (world/body_kernels.h), in place, and
  * the finiteness check of what it leaves, for TD_W bodies at once; included
  * by the variants' source files after simd/kick_drift.h. A kinematic body's
- * lane goes back to the scalar kernel; the kick works in place, so a tail
- * shorter than TD_W goes to the next narrower variant. Then the two fused:
+ * lane goes back to the scalar kernel; the kick works in place, so
+ * kick_check's tail shorter than TD_W goes to the next narrower variant
+ * (kick_check_drift's is one batch moved back, see there). Then the two fused:
  * the kick and check, and the next step's kick and drift from the values
  * the kick leaves (kick_check_drift: world.c's drift done ahead).
  * tests/test_batch.c compares bit for bit.

@@ -1797,7 +1797,9 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, i
   for (size_t ei = 0; ei < w->n_elements; ei++) {
     const td_element *el = &w->elements[ei];
     double *ec = &w->elem_cache[TD_EC * ei];
-    _Static_assert(TD_EC == 16 && TD_ER_POS == 10, "elem_cache: every field written below");
+    _Static_assert(TD_EC == 16 && TD_ER_AXIS == 0 && TD_ER_SPHERE == 3 && TD_ER_POS == 10 &&
+                       TD_ER_HALF_LENGTH == 13 && TD_ER_RADIUS == 14 && TD_ER_KIND == 15,
+                   "elem_cache: every field written below");
     td_axis_of(el->state[1].rot, ec);
     if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
       ec[3] = el->def.half_length + el->def.radius;
