@@ -202,8 +202,12 @@ foreach(_t tubedem_shared tubedem_static)
   # The step calls the public kernels (host.h) in its hot loops; without this
   # every such call from inside the shared library goes through the PLT, in
   # case a program interposes the symbol, which no user of tubedem may do.
+  # -fno-math-errno: tubedem never reads errno after a math function, and
+  # with it GCC no longer follows each inline square root with a test and a
+  # call to libm's sqrt, only to set errno for a negative argument. The
+  # values are the same (the instruction is correctly rounded either way).
   if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${_t} PRIVATE -fno-semantic-interposition -ffp-contract=off)
+    target_compile_options(${_t} PRIVATE -fno-semantic-interposition -ffp-contract=off -fno-math-errno)
   endif()
   # No auto-vectorisation in the library: the kernels write a body's or a
   # joint's fields one double at a time and read them back soon after, and
