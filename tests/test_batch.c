@@ -389,6 +389,100 @@ static void test_section(void **st)
   assert_true(beyond > 2);
 }
 
+/* section_finish (a built-in law and the kernel's springs fused) against
+ * the scalar steps it stands for: outputs zeroed, the scalar section, the
+ * scalar joint_finish; every variant, the laws' features, the energy in
+ * closed form and by quadrature, the kernel's springs on and off, joints the
+ * lanes render and joints they hand back, a non-finite input, every count,
+ * and the state updated in place. */
+static void test_section_finish(void **st)
+{
+  (void)st;
+  enum { N = 23 };
+  tubedem_joint_input in[N];
+  tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  uint64_t x = 4242;
+  for (int i = 0; i < N; i++)
+    for (int c = 0; c < 3; c++) {
+      in[i].pos_a[c] = rnd(&x);
+      in[i].pos_b[c] = in[i].pos_a[c] + 1e-4 * rnd(&x);
+      in[i].vel_a[c] = rnd(&x);
+      in[i].vel_b[c] = rnd(&x);
+    }
+  tubedem_joint_def def;
+  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
+  def.outer_radius = 0.0075;
+  def.wall = 0.0006;
+  def.segment_length = 0.04;
+  tubedem_bending_params p;
+  assert_int_equal(tubedem_bending_params_init(&p, sizeof p), TUBEDEM_OK);
+  p.cb = 3.0;
+  p.theta_b = 0.035;
+  tubedem_buckling_state sin_[N];
+  for (int i = 0; i < N; i++) {
+    sin_[i].delta = (i % 5 == 4 && i > 8) ? 1e-4 : 0.0;
+    sin_[i].dir[0] = 0.6;
+    sin_[i].dir[1] = -0.8;
+  }
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  static const double p_ov[3] = {0.0029, 0.0, 5e5};
+  /* both paths: a whole batch the lanes render, and joints they hand back */
+  int beyond = 0;
+  for (int i = 0; i < N; i++) {
+    if (i < 8)
+      assert_true(0.5 * kin[i].alpha < p.theta_b && sin_[i].delta == 0.0);
+    beyond += 0.5 * kin[i].alpha > p.theta_b;
+  }
+  assert_true(beyond > 2);
+  for (int springs = 0; springs < 4; springs++) {
+    def.k_trans = springs & 1 ? 3e6 : 0.0;
+    def.c_trans = springs & 1 ? 20.0 : 0.0;
+    def.k_twist = springs & 2 ? 40.0 : 0.0;
+    def.c_twist = springs & 2 ? 1e-3 : 0.0;
+    for (int f = 0; f < 4; f++)
+      for (int q = 0; q < 3; q++)
+        for (int bad = 0; bad < 2; bad++) {
+          p.p_ov = p_ov[q];
+          tubedem_joint_kinematics k2[N];
+          memcpy(k2, kin, sizeof k2);
+          if (bad)
+            k2[10].bend_rate[1] = INFINITY;
+          for (size_t n = 0; n <= N; n++) {
+            tubedem_joint_output ro[N], oo[N];
+            tubedem_buckling_state rs[N], os[N];
+            memset(ro, 0, sizeof ro);
+            memset(rs, 0xA5, sizeof rs);
+            tubedem_i_section_evaluate_scalar(&p, &def, f, n, k2, sin_, rs, ro);
+            int rf = v[0]->joint_finish(&def, n, k2, ro);
+            assert_int_equal(rf, !(bad && n > 10));
+            for (int k = 0; k < nv; k++) {
+              memset(oo, 0xA5, sizeof oo); /* section_finish zeroes what it fills */
+              memset(os, 0xA5, sizeof os);
+              int of = v[k]->section_finish(&p, &def, f, n, k2, sin_, os, oo);
+              if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0))
+                fail_msg("section_finish %s, springs %d, features %d, p_ov %g, bad %d, n = %zu: outputs differ",
+                         v[k]->name, springs, f, p_ov[q], bad, n);
+              if ((f & TD_SEC_BUCKLE) && !same_bits(os, rs, n * sizeof os[0], 0))
+                fail_msg("section_finish %s, features %d, n = %zu: states differ", v[k]->name, f, n);
+            }
+            if ((f & TD_SEC_BUCKLE) && n == N) {
+              tubedem_buckling_state a[N], b[N];
+              memcpy(a, sin_, sizeof a);
+              memcpy(b, sin_, sizeof b);
+              memset(ro, 0, sizeof ro);
+              tubedem_i_section_evaluate_scalar(&p, &def, f, n, k2, a, a, ro);
+              v[0]->joint_finish(&def, n, k2, ro);
+              v[nv - 1]->section_finish(&p, &def, f, n, k2, b, b, oo);
+              assert_memory_equal(a, b, sizeof a);
+              assert_memory_equal(ro, oo, sizeof ro);
+            }
+          }
+        }
+  }
+}
+
 static void test_joint_finish(void **st)
 {
   (void)st;
@@ -782,6 +876,7 @@ int main(void)
       cmocka_unit_test(test_capsule_pairs),
       cmocka_unit_test(test_section),
       cmocka_unit_test(test_joint_finish),
+      cmocka_unit_test(test_section_finish),
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_kick_check),

@@ -17,6 +17,7 @@
 #include "core/joint_internal.h"
 #include "core/joint_kin.h"
 #include "core/mathx.h"
+#include "laws/section.h"
 #include "simd/simd.h"
 #include "tubedem/joint_law.h"
 
@@ -99,6 +100,21 @@ static inline void zero_output(tubedem_joint_output *o)
  * joints per call without the kernel allocating. */
 enum { TD_KIN_BLOCK = 32 };
 
+/* The section features of a built-in law (each in laws/ is the section
+ * kernel with its features), or -1 for any other law. */
+static int section_features(const tubedem_joint_law_type *t)
+{
+  if (t == tubedem_joint_law_type_combined())
+    return TD_SEC_OVAL | TD_SEC_BUCKLE;
+  if (t == tubedem_joint_law_type_linear())
+    return 0;
+  if (t == tubedem_joint_law_type_ovalisation())
+    return TD_SEC_OVAL;
+  if (t == tubedem_joint_law_type_buckling())
+    return TD_SEC_BUCKLE;
+  return -1;
+}
+
 /* The law and the kernel's own springs on kinematics already computed
  * (tubedem_joint_evaluate after its kinematics; the world computes those
  * for many tubes at once). */
@@ -106,6 +122,11 @@ static int evaluate_with(const tubedem_joint_law *law, const tubedem_joint_def *
                          const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
                          tubedem_joint_output *out, const td_simd_ops *simd)
 {
+  /* a built-in law: the same operations, fused with the kernel's springs
+   * (simd/joint_finish.h), so the outputs are stored once */
+  const int features = section_features(law->type);
+  if (features >= 0)
+    return simd->section_finish(law->params, def, features, n, kin, state_in, state_out, out);
   for (size_t i = 0; i < n; i++)
     zero_output(&out[i]);
   law->type->evaluate(law->params, def, n, kin, state_in, state_out, out);

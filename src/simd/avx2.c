@@ -23,7 +23,7 @@ const td_simd_ops tubedem_i_simd_avx2 = {"avx2", kick_drift_batch, joint_kin_bat
                                          section_batch, joint_finish_batch,
                                          contact_linear_batch, element_reach_batch,
                                          kick_check_batch, joint_inputs_batch,
-                                         segment_setup_batch, kick_check_drift_batch};
+                                         segment_setup_batch, kick_check_drift_batch, section_finish_batch};
 #else
 typedef int tubedem_i_simd_avx2_unused; /* ISO C: no empty translation unit */
 #endif

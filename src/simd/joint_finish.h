@@ -5,22 +5,19 @@
  * rendered; it adds onto the outputs, so a tail shorter than TD_W goes to
  * the next narrower variant. tests/test_batch.c compares bit for bit.
  */
+#include <string.h>
+
 #include "core/joint_kin.h"
 
-/* joints 0..TD_W-1; returns 0 if any output is not finite */
-static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
-                              tubedem_joint_output *out)
+/* td_joint_finish_one's springs of joints 0..TD_W-1 in registers, added
+ * onto the forces fa, fb, the torques ta, tb, the twist moment *m2 and the
+ * energy. */
+static inline __attribute__((always_inline)) void finish_core(const tubedem_joint_def *def,
+                                                              const tubedem_joint_kinematics *kin, td_vd *fa,
+                                                              td_vd *fb, td_vd *ta, td_vd *tb, td_vd *m2,
+                                                              td_vd *energy)
 {
   const double *pk = (const double *)(const void *)kin;
-  double *po = (double *)out;
-  td_vd fa[3], fb[3], ta[3], tb[3];
-  for (int i = 0; i < 3; i++) {
-    fa[i] = vld(po + TD_JO(force_a, i), TD_JOS);
-    fb[i] = vld(po + TD_JO(force_b, i), TD_JOS);
-    ta[i] = vld(po + TD_JO(torque_a, i), TD_JOS);
-    tb[i] = vld(po + TD_JO(torque_b, i), TD_JOS);
-  }
-  td_vd energy = vld(po + TD_JO(energy, 0), TD_JOS);
   if (def->k_trans > 0 || def->c_trans > 0) {
     const double *pi[TD_W];
 #define TD_IN(l) pi[l] = (const double *)kin[l].input;
@@ -56,7 +53,7 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
     vcross_kin(t, ra, f);
     for (int i = 0; i < 3; i++)
       ta[i] = ta[i] + -1.0 * t[i];
-    energy = energy + 0.5 * def->k_trans * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    *energy = *energy + 0.5 * def->k_trans * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
   }
   if (def->k_twist > 0 || def->c_twist > 0) {
     const td_vd r2 = vld(pk + TD_JK(rotvec, 2), TD_JKS);
@@ -66,20 +63,15 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
       tb[i] = tb[i] + -1.0 * t;
       ta[i] = ta[i] + 1.0 * t;
     }
-    vst(po + TD_JO(moment, 2), TD_JOS, vld(po + TD_JO(moment, 2), TD_JOS) + mz);
-    energy = energy + 0.5 * def->k_twist * r2 * r2;
+    *m2 = *m2 + mz;
+    *energy = *energy + 0.5 * def->k_twist * r2 * r2;
   }
-  for (int i = 0; i < 3; i++) {
-    vst(po + TD_JO(force_a, i), TD_JOS, fa[i]);
-    vst(po + TD_JO(force_b, i), TD_JOS, fb[i]);
-    vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
-    vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
-  }
-  vst(po + TD_JO(energy, 0), TD_JOS, energy);
-  const td_vd m0 = vld(po + TD_JO(moment, 0), TD_JOS), m1 = vld(po + TD_JO(moment, 1), TD_JOS);
-  vst(po + TD_JO(bend_moment, 0), TD_JOS, vsqrt(m0 * m0 + m1 * m1));
-  /* td_joint_output_finite */
-  const td_vd delta = vld(po + TD_JO(delta, 0), TD_JOS);
+}
+
+/* td_joint_output_finite of the finished values */
+static inline int finish_finite(const td_vd *fa, const td_vd *fb, const td_vd *ta, const td_vd *tb,
+                                td_vd energy, td_vd delta)
+{
   td_vd za = (energy - energy) + (delta - delta), zb = vsplat(0.0), zc = vsplat(0.0), zd = vsplat(0.0);
   for (int i = 0; i < 3; i++) {
     za += fa[i] - fa[i];
@@ -89,6 +81,36 @@ static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_
   }
   const td_vm fin = (za + zb) + (zc + zd) == 0.0;
   return vmask_clear(fin) == 0;
+}
+
+/* joints 0..TD_W-1; returns 0 if any output is not finite */
+static int joint_finish_lanes(const tubedem_joint_def *def, const tubedem_joint_kinematics *kin,
+                              tubedem_joint_output *out)
+{
+  double *po = (double *)out;
+  td_vd fa[3], fb[3], ta[3], tb[3];
+  for (int i = 0; i < 3; i++) {
+    fa[i] = vld(po + TD_JO(force_a, i), TD_JOS);
+    fb[i] = vld(po + TD_JO(force_b, i), TD_JOS);
+    ta[i] = vld(po + TD_JO(torque_a, i), TD_JOS);
+    tb[i] = vld(po + TD_JO(torque_b, i), TD_JOS);
+  }
+  td_vd energy = vld(po + TD_JO(energy, 0), TD_JOS);
+  const int twist = def->k_twist > 0 || def->c_twist > 0;
+  td_vd m2 = twist ? vld(po + TD_JO(moment, 2), TD_JOS) : vsplat(0.0);
+  finish_core(def, kin, fa, fb, ta, tb, &m2, &energy);
+  if (twist)
+    vst(po + TD_JO(moment, 2), TD_JOS, m2);
+  for (int i = 0; i < 3; i++) {
+    vst(po + TD_JO(force_a, i), TD_JOS, fa[i]);
+    vst(po + TD_JO(force_b, i), TD_JOS, fb[i]);
+    vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
+    vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
+  }
+  vst(po + TD_JO(energy, 0), TD_JOS, energy);
+  const td_vd m0 = vld(po + TD_JO(moment, 0), TD_JOS), m1 = vld(po + TD_JO(moment, 1), TD_JOS);
+  vst(po + TD_JO(bend_moment, 0), TD_JOS, vsqrt(m0 * m0 + m1 * m1));
+  return finish_finite(fa, fb, ta, tb, energy, vld(po + TD_JO(delta, 0), TD_JOS));
 }
 
 static int joint_finish_batch(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
@@ -103,5 +125,87 @@ static int joint_finish_batch(const tubedem_joint_def *def, size_t n, const tube
   vleave();
   if (i < n)
     finite &= TD_NARROWER.joint_finish(def, n - i, &kin[i], &out[i]);
+  return finite;
+}
+
+/*
+ * The built-in laws' section and the kernel's own springs of joints
+ * 0..TD_W-1 (all rendered by the section: the caller checked) fused: what
+ * section_lanes and joint_finish_lanes make of a zeroed output, with the
+ * outputs held in registers from the zero to the one store of each field.
+ * Returns 0 if any output is not finite.
+ */
+static int section_finish_lanes(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                                const td_section_consts *sc, const tubedem_joint_kinematics *kin,
+                                const double *si, double *so, tubedem_joint_output *out)
+{
+  double *po = (double *)out;
+  const td_vd z = vsplat(0.0);
+  td_vd fa[3] = {z, z, z}, fb[3] = {z, z, z}, ta[3] = {z, z, z}, tb[3] = {z, z, z};
+  td_vd m[3] = {z, z, z}, energy = z, set[5];
+  section_core(p, features, def->outer_radius, sc, kin, si, so, ta, tb, m, &energy, set);
+  finish_core(def, kin, fa, fb, ta, tb, &m[2], &energy);
+  for (int i = 0; i < 3; i++) {
+    vst(po + TD_JO(force_a, i), TD_JOS, fa[i]);
+    vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
+    vst(po + TD_JO(force_b, i), TD_JOS, fb[i]);
+    vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
+    vst(po + TD_JO(moment, i), TD_JOS, m[i]);
+  }
+  vst(po + TD_JO(bend_moment, 0), TD_JOS, vsqrt(m[0] * m[0] + m[1] * m[1]));
+  vst(po + TD_JO(alpha, 0), TD_JOS, set[0]);
+  vst(po + TD_JO(theta, 0), TD_JOS, set[1]);
+  vst(po + TD_JO(d_max, 0), TD_JOS, set[2]);
+  vst(po + TD_JO(xi, 0), TD_JOS, set[3]);
+  vst(po + TD_JO(delta, 0), TD_JOS, set[4]);
+  vst(po + TD_JO(energy, 0), TD_JOS, energy);
+  _Static_assert(sizeof(tubedem_joint_output) == 22 * sizeof(double),
+                 "section_finish_lanes: every field of tubedem_joint_output stored");
+  return finish_finite(fa, fb, ta, tb, energy, set[4]);
+}
+
+/* As the scalar kernel: the outputs zeroed, the section
+ * (tubedem_i_section_evaluate_scalar), then joint_finish. Batches the
+ * section renders go through section_finish_lanes; the others get the
+ * section joint by joint and then joint_finish_lanes; a tail shorter than
+ * TD_W goes to the next narrower variant (the state may be updated in
+ * place, so no batch is moved back over joints done). */
+static int section_finish_batch(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                                size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                                void *state_out, tubedem_joint_output *out)
+{
+  if (count < TD_W)
+    return TD_NARROWER.section_finish(p, def, features, count, kin, state_in, state_out, out);
+  td_section_consts sc;
+  td_section_prepare(p, def, &sc);
+  if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
+    /* the energy by quadrature: not rendered */
+    memset(out, 0, count * sizeof *out);
+    tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+    return joint_finish_batch(def, count, kin, out);
+  }
+  const int buckle = (features & TD_SEC_BUCKLE) != 0;
+  const size_t ss = buckle ? sizeof(tubedem_buckling_state) : 0;
+  td_pitch pt = {0, 0.0, 0.0};
+  int finite = 1;
+  size_t i = 0;
+  for (; i + TD_W <= count; i += TD_W) {
+    const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;
+    double *so = buckle ? (double *)state_out + i * TD_BKS : NULL;
+    if (section_renders(p, buckle, &kin[i], si)) {
+      finite &= section_finish_lanes(p, def, features, &sc, &kin[i], si, so, &out[i]);
+    } else {
+      memset(&out[i], 0, TD_W * sizeof *out);
+      for (int l = 0; l < TD_W; l++)
+        td_section_one(p, def, features, &sc, &kin[i + l], buckle ? (const char *)state_in + (i + l) * ss : NULL,
+                       buckle ? (char *)state_out + (i + l) * ss : NULL, &out[i + l], &pt);
+      finite &= joint_finish_lanes(def, &kin[i], &out[i]);
+    }
+  }
+  vleave();
+  if (i < count)
+    finite &= TD_NARROWER.section_finish(p, def, features, count - i, &kin[i],
+                                         buckle ? (const char *)state_in + i * ss : NULL,
+                                         buckle ? (char *)state_out + i * ss : NULL, &out[i]);
   return finite;
 }

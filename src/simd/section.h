@@ -42,13 +42,18 @@ static inline void vsincos_small(td_vd x, td_vd *s, td_vd *c)
   *c = vsel(small, c1, c2);
 }
 
-/* Joints 0..TD_W-1, all of them rendered (the caller checked). */
-static void section_lanes(const tubedem_bending_params *p, int features, double r,
-                          const td_section_consts *sc, const tubedem_joint_kinematics *kin,
-                          const double *si, double *so, tubedem_joint_output *out)
+/* The section of joints 0..TD_W-1, all of them rendered (the caller
+ * checked), in registers: added onto the torques ta[3], tb[3], the moment
+ * m[2] and the energy (as the scalar kernel adds onto its output), and
+ * set[5] = alpha, theta, d_max, xi, delta. For section_lanes, and for the
+ * law and the kernel's own springs fused (simd/joint_finish.h). */
+static inline __attribute__((always_inline)) void section_core(const tubedem_bending_params *p, int features,
+                                                               double r, const td_section_consts *sc,
+                                                               const tubedem_joint_kinematics *kin,
+                                                               const double *si, double *so, td_vd *ta,
+                                                               td_vd *tb, td_vd *m, td_vd *energy, td_vd *set)
 {
   const double *pk = (const double *)(const void *)kin;
-  double *po = (double *)out;
   const td_vd alpha = vld(pk + TD_JK(alpha, 0), TD_JKS);
   const td_vd c0 = vld(pk + TD_JK(compress_dir, 0), TD_JKS), c1 = vld(pk + TD_JK(compress_dir, 1), TD_JKS);
   /* section_state */
@@ -85,11 +90,11 @@ static void section_lanes(const tubedem_bending_params *p, int features, double 
   const td_vd m0 = p->kb * ab0 + p->cb * ad0, m1 = p->kb * ab1 + p->cb * ad1;
   for (int i = 0; i < 3; i++) {
     const td_vd t = vld(pk + TD_JK(torque_map, 3 * i), TD_JKS) * m0 + vld(pk + TD_JK(torque_map, 3 * i + 1), TD_JKS) * m1;
-    vst(po + TD_JO(torque_b, i), TD_JOS, vld(po + TD_JO(torque_b, i), TD_JOS) - t);
-    vst(po + TD_JO(torque_a, i), TD_JOS, vld(po + TD_JO(torque_a, i), TD_JOS) + t);
+    tb[i] = tb[i] - t;
+    ta[i] = ta[i] + t;
   }
-  vst(po + TD_JO(moment, 0), TD_JOS, vld(po + TD_JO(moment, 0), TD_JOS) + m0);
-  vst(po + TD_JO(moment, 1), TD_JOS, vld(po + TD_JO(moment, 1), TD_JOS) + m1);
+  m[0] = m[0] + m0;
+  m[1] = m[1] + m1;
   td_vd en;
   if ((features & TD_SEC_OVAL) && sc->P > 0) {
     /* oval_energy_integral, P <= 1 */
@@ -103,12 +108,57 @@ static void section_lanes(const tubedem_bending_params *p, int features, double 
   } else {
     en = 0.5 * p->kb * half * alpha * alpha;
   }
-  vst(po + TD_JO(energy, 0), TD_JOS, vld(po + TD_JO(energy, 0), TD_JOS) + en);
-  vst(po + TD_JO(alpha, 0), TD_JOS, alpha);
-  vst(po + TD_JO(theta, 0), TD_JOS, theta);
-  vst(po + TD_JO(d_max, 0), TD_JOS, d_max);
-  vst(po + TD_JO(xi, 0), TD_JOS, xi);
-  vst(po + TD_JO(delta, 0), TD_JOS, delta);
+  *energy = *energy + en;
+  set[0] = alpha;
+  set[1] = theta;
+  set[2] = d_max;
+  set[3] = xi;
+  set[4] = delta;
+}
+
+/* Joints 0..TD_W-1, all of them rendered (the caller checked), added onto
+ * out. */
+static void section_lanes(const tubedem_bending_params *p, int features, double r,
+                          const td_section_consts *sc, const tubedem_joint_kinematics *kin,
+                          const double *si, double *so, tubedem_joint_output *out)
+{
+  double *po = (double *)out;
+  td_vd ta[3], tb[3], m[2], energy, set[5];
+  for (int i = 0; i < 3; i++) {
+    ta[i] = vld(po + TD_JO(torque_a, i), TD_JOS);
+    tb[i] = vld(po + TD_JO(torque_b, i), TD_JOS);
+  }
+  m[0] = vld(po + TD_JO(moment, 0), TD_JOS);
+  m[1] = vld(po + TD_JO(moment, 1), TD_JOS);
+  energy = vld(po + TD_JO(energy, 0), TD_JOS);
+  section_core(p, features, r, sc, kin, si, so, ta, tb, m, &energy, set);
+  for (int i = 0; i < 3; i++) {
+    vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
+    vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
+  }
+  vst(po + TD_JO(moment, 0), TD_JOS, m[0]);
+  vst(po + TD_JO(moment, 1), TD_JOS, m[1]);
+  vst(po + TD_JO(energy, 0), TD_JOS, energy);
+  vst(po + TD_JO(alpha, 0), TD_JOS, set[0]);
+  vst(po + TD_JO(theta, 0), TD_JOS, set[1]);
+  vst(po + TD_JO(d_max, 0), TD_JOS, set[2]);
+  vst(po + TD_JO(xi, 0), TD_JOS, set[3]);
+  vst(po + TD_JO(delta, 0), TD_JOS, set[4]);
+}
+
+/* Whether section_lanes renders joints 0..TD_W-1 (theta under 0.1 rad, and
+ * with buckling no flattening stored or due). */
+static inline int section_renders(const tubedem_bending_params *p, int buckle,
+                                  const tubedem_joint_kinematics *kin, const double *si)
+{
+  int all = 1;
+  for (int l = 0; l < TD_W; l++) {
+    const double th = 0.5 * kin[l].alpha;
+    all &= fabs(th) < 0.1; /* false for NaN */
+    if (buckle)
+      all &= si[l * TD_BKS] == 0.0 && !(th > p->theta_b);
+  }
+  return all;
 }
 
 static void section_batch(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
@@ -133,14 +183,7 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
   for (; i + TD_W <= count; i += TD_W) {
     const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;
     double *so = buckle ? (double *)state_out + i * TD_BKS : NULL;
-    int all = 1;
-    for (int l = 0; l < TD_W; l++) {
-      const double th = 0.5 * kin[i + l].alpha;
-      all &= fabs(th) < 0.1; /* false for NaN */
-      if (buckle)
-        all &= si[l * TD_BKS] == 0.0 && !(th > p->theta_b);
-    }
-    if (all) {
+    if (section_renders(p, buckle, &kin[i], si)) {
       section_lanes(p, features, def->outer_radius, &sc, &kin[i], si, so, &out[i]);
     } else {
       for (int l = 0; l < TD_W; l++)

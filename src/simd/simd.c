@@ -96,12 +96,22 @@ static size_t kick_check_drift_scalar(tubedem_body_state *s, const tubedem_body_
   return bad;
 }
 
+static int section_finish_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                                 size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                                 void *state_out, tubedem_joint_output *out)
+{
+  if (count > 0)
+    memset(out, 0, count * sizeof *out);
+  tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+  return joint_finish_scalar(def, count, kin, out);
+}
+
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
                                            capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
                                            joint_finish_scalar, tubedem_i_contact_linear_scalar,
                                            element_reach_scalar, kick_check_scalar,
                                            joint_inputs_scalar, segment_setup_scalar,
-                                           kick_check_drift_scalar};
+                                           kick_check_drift_scalar, section_finish_scalar};
 
 const td_simd_ops *tubedem_i_simd_variant(int level)
 {

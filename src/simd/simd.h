@@ -88,6 +88,13 @@ typedef struct td_simd_ops {
    * s_next must not overlap s. */
   size_t (*kick_check_drift)(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,
                              double dt, tubedem_body_state *s_next, size_t n);
+  /* A built-in law and the kernel's own springs: out zeroed, then section,
+   * then joint_finish (what evaluate_with in core/joint.c does for any
+   * law), fused where the section renders a batch; returns as
+   * joint_finish. */
+  int (*section_finish)(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                        size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                        void *state_out, tubedem_joint_output *out);
 } td_simd_ops;
 
 /* The reach test of one element and one segment centred at pos (what
