@@ -318,6 +318,61 @@ static void make_kin(size_t n, tubedem_joint_input *in, tubedem_joint_kinematics
   }
 }
 
+/* a tube's joint and law for the section tests, and n buckling states with
+ * a few joints flattened; theta_b low enough that some joints are past it */
+static void section_setup(tubedem_joint_def *def, tubedem_bending_params *p, size_t n,
+                          tubedem_buckling_state *sin_)
+{
+  assert_int_equal(tubedem_joint_def_init(def, sizeof *def), TUBEDEM_OK);
+  def->outer_radius = 0.0075;
+  def->wall = 0.0006;
+  def->segment_length = 0.04;
+  assert_int_equal(tubedem_bending_params_init(p, sizeof *p), TUBEDEM_OK);
+  p->cb = 3.0;
+  p->theta_b = 0.035;
+  for (size_t i = 0; i < n; i++) {
+    sin_[i].delta = (i % 5 == 4 && i > 8) ? 1e-4 : 0.0;
+    sin_[i].dir[0] = 0.6;
+    sin_[i].dir[1] = -0.8;
+  }
+}
+
+/* the kernel's own springs: bit 0 the axial ones, bit 1 the twist */
+static void set_springs(tubedem_joint_def *def, int which)
+{
+  def->k_trans = which & 1 ? 3e6 : 0.0;
+  def->c_trans = which & 1 ? 20.0 : 0.0;
+  def->k_twist = which & 2 ? 40.0 : 0.0;
+  def->c_twist = which & 2 ? 1e-3 : 0.0;
+}
+
+/* the joint ends' positions and velocities, for the kernel's own springs */
+static void make_translations(size_t n, uint64_t seed, tubedem_joint_input *in)
+{
+  uint64_t x = seed;
+  for (size_t i = 0; i < n; i++)
+    for (int c = 0; c < 3; c++) {
+      in[i].pos_a[c] = rnd(&x);
+      in[i].pos_b[c] = in[i].pos_a[c] + 1e-4 * rnd(&x);
+      in[i].vel_a[c] = rnd(&x);
+      in[i].vel_b[c] = rnd(&x);
+    }
+}
+
+/* the sample holds both kinds: a whole batch of round joints below theta_b
+ * and small angles (the lanes' path), and joints beyond */
+static void assert_both_paths(const tubedem_joint_kinematics *kin, const tubedem_buckling_state *sin_,
+                              size_t n, double theta_b)
+{
+  int beyond = 0;
+  for (size_t i = 0; i < n; i++) {
+    if (i < 8)
+      assert_true(0.5 * kin[i].alpha < theta_b && sin_[i].delta == 0.0);
+    beyond += 0.5 * kin[i].alpha > theta_b;
+  }
+  assert_true(beyond > 2);
+}
+
 static void test_section(void **st)
 {
   (void)st;
@@ -326,20 +381,9 @@ static void test_section(void **st)
   tubedem_joint_kinematics kin[N];
   make_kin(N, in, kin);
   tubedem_joint_def def;
-  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
-  def.outer_radius = 0.0075;
-  def.wall = 0.0006;
-  def.segment_length = 0.04;
   tubedem_bending_params p;
-  assert_int_equal(tubedem_bending_params_init(&p, sizeof p), TUBEDEM_OK);
-  p.cb = 3.0;
-  p.theta_b = 0.035; /* some joints past it */
   tubedem_buckling_state sin_[N];
-  for (int i = 0; i < N; i++) {
-    sin_[i].delta = (i % 5 == 4 && i > 8) ? 1e-4 : 0.0; /* a few flattened */
-    sin_[i].dir[0] = 0.6;
-    sin_[i].dir[1] = -0.8;
-  }
+  section_setup(&def, &p, N, sin_);
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
   /* Table 2's; none; a larger one (P = 0.016); P = 4 (the energy by
@@ -378,15 +422,7 @@ static void test_section(void **st)
         }
       }
     }
-  /* the sample holds both kinds: a whole batch of round joints below
-   * theta_b and small angles (the lanes' path), and joints beyond */
-  int beyond = 0;
-  for (int i = 0; i < N; i++) {
-    if (i < 8)
-      assert_true(0.5 * kin[i].alpha < p.theta_b && sin_[i].delta == 0.0);
-    beyond += 0.5 * kin[i].alpha > p.theta_b;
-  }
-  assert_true(beyond > 2);
+  assert_both_paths(kin, sin_, N, p.theta_b);
 }
 
 /* section_finish (a built-in law and the kernel's springs fused) against
@@ -402,45 +438,17 @@ static void test_section_finish(void **st)
   tubedem_joint_input in[N];
   tubedem_joint_kinematics kin[N];
   make_kin(N, in, kin);
-  uint64_t x = 4242;
-  for (int i = 0; i < N; i++)
-    for (int c = 0; c < 3; c++) {
-      in[i].pos_a[c] = rnd(&x);
-      in[i].pos_b[c] = in[i].pos_a[c] + 1e-4 * rnd(&x);
-      in[i].vel_a[c] = rnd(&x);
-      in[i].vel_b[c] = rnd(&x);
-    }
+  make_translations(N, 4242, in);
   tubedem_joint_def def;
-  assert_int_equal(tubedem_joint_def_init(&def, sizeof def), TUBEDEM_OK);
-  def.outer_radius = 0.0075;
-  def.wall = 0.0006;
-  def.segment_length = 0.04;
   tubedem_bending_params p;
-  assert_int_equal(tubedem_bending_params_init(&p, sizeof p), TUBEDEM_OK);
-  p.cb = 3.0;
-  p.theta_b = 0.035;
   tubedem_buckling_state sin_[N];
-  for (int i = 0; i < N; i++) {
-    sin_[i].delta = (i % 5 == 4 && i > 8) ? 1e-4 : 0.0;
-    sin_[i].dir[0] = 0.6;
-    sin_[i].dir[1] = -0.8;
-  }
+  section_setup(&def, &p, N, sin_);
+  assert_both_paths(kin, sin_, N, p.theta_b);
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
   static const double p_ov[3] = {0.0029, 0.0, 5e5};
-  /* both paths: a whole batch the lanes render, and joints they hand back */
-  int beyond = 0;
-  for (int i = 0; i < N; i++) {
-    if (i < 8)
-      assert_true(0.5 * kin[i].alpha < p.theta_b && sin_[i].delta == 0.0);
-    beyond += 0.5 * kin[i].alpha > p.theta_b;
-  }
-  assert_true(beyond > 2);
   for (int springs = 0; springs < 4; springs++) {
-    def.k_trans = springs & 1 ? 3e6 : 0.0;
-    def.c_trans = springs & 1 ? 20.0 : 0.0;
-    def.k_twist = springs & 2 ? 40.0 : 0.0;
-    def.c_twist = springs & 2 ? 1e-3 : 0.0;
+    set_springs(&def, springs);
     for (int f = 0; f < 4; f++)
       for (int q = 0; q < 3; q++)
         for (int bad = 0; bad < 2; bad++) {
@@ -490,14 +498,8 @@ static void test_joint_finish(void **st)
   tubedem_joint_input in[N];
   tubedem_joint_kinematics kin[N];
   make_kin(N, in, kin);
-  uint64_t x = 8080;
-  for (int i = 0; i < N; i++)
-    for (int c = 0; c < 3; c++) {
-      in[i].pos_a[c] = rnd(&x);
-      in[i].pos_b[c] = in[i].pos_a[c] + 1e-4 * rnd(&x);
-      in[i].vel_a[c] = rnd(&x);
-      in[i].vel_b[c] = rnd(&x);
-    }
+  make_translations(N, 8080, in);
+  uint64_t x = 8080 + 1;
   tubedem_joint_output base[N];
   double *b = (double *)base;
   for (size_t k = 0; k < N * (sizeof base[0] / sizeof(double)); k++)
@@ -507,10 +509,7 @@ static void test_joint_finish(void **st)
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
   for (int variant = 0; variant < 4; variant++) {
-    def.k_trans = variant & 1 ? 3e6 : 0.0;
-    def.c_trans = variant & 1 ? 20.0 : 0.0;
-    def.k_twist = variant & 2 ? 40.0 : 0.0;
-    def.c_twist = variant & 2 ? 1e-3 : 0.0;
+    set_springs(&def, variant);
     for (int bad = 0; bad < 2; bad++) {
       tubedem_joint_output b0[N];
       memcpy(b0, base, sizeof b0);
