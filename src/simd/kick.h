@@ -88,9 +88,21 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
   double *ps = (double *)s;
   const double *pf = (const double *)f;
   td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
-  vload_kick(ps, pf, rot, vel, om, fo, tq);
-  for (int i = 0; i < 3; i++)
-    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
+  {
+    /* the states by rows (the last step's, long stored); the forces, just
+     * summed, field by field */
+    td_vd row[13];
+    vld_row(ps, TD_SS, row, 13);
+    for (int i = 0; i < 3; i++) {
+      pos[i] = row[i];
+      vel[i] = row[7 + i];
+      om[i] = row[10 + i];
+      fo[i] = vld(pf + TD_BF(force, i), TD_FS);
+      tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
+    }
+    for (int i = 0; i < 4; i++)
+      rot[i] = row[3 + i];
+  }
   td_vd hm, ht, ha, rho;
   td_vm ok;
   vload_inv(m, &hm, &ht, &ha, &rho, &ok);
@@ -111,9 +123,11 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
   for (int i = 0; i < 3; i++) {
     vel[i] = vsel(kick, vel[i], vel0[i]);
     om[i] = vsel(kick, om[i], om0[i]);
-    vst(ps + TD_BS(vel, i), TD_SS, vel[i]);
-    vst(ps + TD_BS(omega, i), TD_SS, om[i]);
     z += (pos[i] - pos[i]) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
+  }
+  {
+    const td_vd row[6] = {vel[0], vel[1], vel[2], om[0], om[1], om[2]};
+    vst_row(ps + TD_BS(vel, 0), TD_SS, row, 6);
   }
   for (int i = 0; i < 4; i++)
     z += rot[i] - rot[i];

@@ -132,15 +132,10 @@ static inline __attribute__((always_inline)) unsigned vkick_drift_store(td_vd *p
   om[1] = lt[1] + spin * n1;
   om[2] = lt[2] + spin * n2;
 
-  for (int i = 0; i < 3; i++) {
-    vst(po + TD_BS(pos, i), TD_SS, pos[i]);
-    vst(po + TD_BS(vel, i), TD_SS, vel[i]);
-    vst(po + TD_BS(omega, i), TD_SS, om[i]);
-  }
-  vst(po + TD_BS(rot, 0), TD_SS, w);
-  vst(po + TD_BS(rot, 1), TD_SS, x);
-  vst(po + TD_BS(rot, 2), TD_SS, y);
-  vst(po + TD_BS(rot, 3), TD_SS, z);
+  _Static_assert(TD_BS(pos, 0) == 0 && TD_BS(rot, 0) == 3 && TD_BS(vel, 0) == 7 && TD_BS(omega, 0) == 10,
+                 "body state: pos, rot, vel, omega in this order");
+  const td_vd row[13] = {pos[0], pos[1], pos[2], w, x, y, z, vel[0], vel[1], vel[2], om[0], om[1], om[2]};
+  vst_row(po, TD_SS, row, 13);
   return vmask_clear(ok);
 }
 

@@ -87,6 +87,55 @@ static inline void vst(double *p, size_t stride, td_vd v)
 #undef TD_ST
 }
 
+/*
+ * Fields 0..n-1 of TD_W structs at p, stride doubles apart: v[k] lane l is
+ * p[l * stride + k]. With four lanes and AVX, each group of four fields is
+ * four 32-byte loads and a 4 x 4 transpose in registers (12 instructions for
+ * what vld does in 20); the rest go field by field. Only for rows written
+ * long before (the last step's states): a 32-byte load of bytes still in
+ * the store buffer from 8-byte stores is not forwarded and waits for them.
+ */
+static inline __attribute__((always_inline)) void vld_row(const double *p, size_t stride, td_vd *v, int n)
+{
+  int k = 0;
+#if TD_W == 4 && defined(__AVX__)
+  for (; k + 4 <= n; k += 4) {
+    const __m256d r0 = _mm256_loadu_pd(p + k), r1 = _mm256_loadu_pd(p + stride + k),
+                  r2 = _mm256_loadu_pd(p + 2 * stride + k), r3 = _mm256_loadu_pd(p + 3 * stride + k);
+    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+    v[k] = (td_vd)_mm256_permute2f128_pd(t0, t2, 0x20);
+    v[k + 1] = (td_vd)_mm256_permute2f128_pd(t1, t3, 0x20);
+    v[k + 2] = (td_vd)_mm256_permute2f128_pd(t0, t2, 0x31);
+    v[k + 3] = (td_vd)_mm256_permute2f128_pd(t1, t3, 0x31);
+  }
+#endif
+  for (; k < n; k++)
+    v[k] = vld(p + k, stride);
+}
+
+/* The inverse of vld_row: fields 0..n-1 of TD_W structs stored, groups of
+ * four as a transpose and four 32-byte stores (the fields' later readers
+ * load them one at a time, which the store buffer forwards). */
+static inline __attribute__((always_inline)) void vst_row(double *p, size_t stride, const td_vd *v, int n)
+{
+  int k = 0;
+#if TD_W == 4 && defined(__AVX__)
+  for (; k + 4 <= n; k += 4) {
+    const __m256d t0 = _mm256_unpacklo_pd((__m256d)v[k], (__m256d)v[k + 1]);
+    const __m256d t1 = _mm256_unpackhi_pd((__m256d)v[k], (__m256d)v[k + 1]);
+    const __m256d t2 = _mm256_unpacklo_pd((__m256d)v[k + 2], (__m256d)v[k + 3]);
+    const __m256d t3 = _mm256_unpackhi_pd((__m256d)v[k + 2], (__m256d)v[k + 3]);
+    _mm256_storeu_pd(p + k, _mm256_permute2f128_pd(t0, t2, 0x20));
+    _mm256_storeu_pd(p + stride + k, _mm256_permute2f128_pd(t1, t3, 0x20));
+    _mm256_storeu_pd(p + 2 * stride + k, _mm256_permute2f128_pd(t0, t2, 0x31));
+    _mm256_storeu_pd(p + 3 * stride + k, _mm256_permute2f128_pd(t1, t3, 0x31));
+  }
+#endif
+  for (; k < n; k++)
+    vst(p + k, stride, v[k]);
+}
+
 /* sqrt: correctly rounded in every form, so the scalar's bits */
 static inline td_vd vsqrt(td_vd x)
 {
