@@ -8,41 +8,43 @@
 
 static void joint_input_lanes(const tubedem_body_state *seg, double S, tubedem_joint_input *in)
 {
-  const double *pa = (const double *)seg, *pb = (const double *)(seg + 1);
-  double *po = (double *)in;
+  _Static_assert(TD_JI(pos_a, 0) == 0 && TD_JI(rot_a, 0) == 3 && TD_JI(vel_a, 0) == 7 && TD_JI(omega_a, 0) == 10 &&
+                     TD_JI(pos_b, 0) == 13 && TD_JI(rot_b, 0) == 16 && TD_JI(vel_b, 0) == 20 &&
+                     TD_JI(omega_b, 0) == 23 && TD_JIS == 26,
+                 "joint input: two rows laid out as body states");
+  /* the segments by rows (the last step's states, long stored); the
+   * joints' inputs, two body-state-shaped rows each, by rows */
+  td_vd a[13], b[13], o[26];
+  vld_row((const double *)seg, TD_SS, a, 13);
+  vld_row((const double *)(seg + 1), TD_SS, b, 13);
   td_vd ra[3], rb[3];
   {
-    td_vd qa[4], qb[4];
-    for (int i = 0; i < 4; i++) {
-      qa[i] = vld(pa + TD_BS(rot, i), TD_SS);
-      qb[i] = vld(pb + TD_BS(rot, i), TD_SS);
-      vst(po + TD_JI(rot_a, i), TD_JIS, qa[i]);
-      vst(po + TD_JI(rot_b, i), TD_JIS, qb[i]);
-    }
     td_vd na[3], nb[3];
-    vaxis(qa, na);
-    vaxis(qb, nb);
+    vaxis(&a[3], na);
+    vaxis(&b[3], nb);
     for (int i = 0; i < 3; i++) {
       ra[i] = na[i] * (0.5 * S);
       rb[i] = nb[i] * (-0.5 * S);
     }
   }
-  td_vd oa[3], ob[3];
-  for (int i = 0; i < 3; i++) {
-    vst(po + TD_JI(pos_a, i), TD_JIS, vld(pa + TD_BS(pos, i), TD_SS) + ra[i]);
-    vst(po + TD_JI(pos_b, i), TD_JIS, vld(pb + TD_BS(pos, i), TD_SS) + rb[i]);
-    oa[i] = vld(pa + TD_BS(omega, i), TD_SS);
-    ob[i] = vld(pb + TD_BS(omega, i), TD_SS);
-    vst(po + TD_JI(omega_a, i), TD_JIS, oa[i]);
-    vst(po + TD_JI(omega_b, i), TD_JIS, ob[i]);
-  }
   td_vd w[3];
-  vcross_kin(w, oa, ra);
-  for (int i = 0; i < 3; i++)
-    vst(po + TD_JI(vel_a, i), TD_JIS, vld(pa + TD_BS(vel, i), TD_SS) + w[i]);
-  vcross_kin(w, ob, rb);
-  for (int i = 0; i < 3; i++)
-    vst(po + TD_JI(vel_b, i), TD_JIS, vld(pb + TD_BS(vel, i), TD_SS) + w[i]);
+  vcross_kin(w, &a[10], ra);
+  for (int i = 0; i < 3; i++) {
+    o[i] = a[i] + ra[i];
+    o[7 + i] = a[7 + i] + w[i];
+    o[10 + i] = a[10 + i];
+  }
+  vcross_kin(w, &b[10], rb);
+  for (int i = 0; i < 3; i++) {
+    o[13 + i] = b[i] + rb[i];
+    o[20 + i] = b[7 + i] + w[i];
+    o[23 + i] = b[10 + i];
+  }
+  for (int i = 0; i < 4; i++) {
+    o[3 + i] = a[3 + i];
+    o[16 + i] = b[3 + i];
+  }
+  vst_row((double *)in, TD_JIS, o, 26);
 }
 
 /* Joints 0 .. n-2 of a tube of n segments. */
