@@ -91,24 +91,54 @@ static inline void vst(double *p, size_t stride, td_vd v)
  * Fields 0..n-1 of TD_W structs at p, stride doubles apart: v[k] lane l is
  * p[l * stride + k]. With four lanes and AVX, each group of four fields is
  * four 32-byte loads and a 4 x 4 transpose in registers (12 instructions for
- * what vld does in 20); the rest go field by field. Only for rows written
+ * what vld does in 20); with eight and AVX-512F two such transposes joined;
+ * the rest go field by field. Only for rows written
  * long before (the last step's states): a 32-byte load of bytes still in
  * the store buffer from 8-byte stores is not forwarded and waits for them.
  */
+#if (TD_W == 4 || TD_W == 8) && defined(__AVX__)
+/* rows p, p + stride, p + 2 stride, p + 3 stride of four doubles, transposed:
+ * c[j] holds field j of the four */
+static inline __attribute__((always_inline)) void td_ld4x4(const double *p, size_t stride, __m256d *c)
+{
+  const __m256d r0 = _mm256_loadu_pd(p), r1 = _mm256_loadu_pd(p + stride), r2 = _mm256_loadu_pd(p + 2 * stride),
+                r3 = _mm256_loadu_pd(p + 3 * stride);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+/* the inverse: field j of four structs in c[j], stored as four rows */
+static inline __attribute__((always_inline)) void td_st4x4(double *p, size_t stride, const __m256d *c)
+{
+  const __m256d t0 = _mm256_unpacklo_pd(c[0], c[1]), t1 = _mm256_unpackhi_pd(c[0], c[1]);
+  const __m256d t2 = _mm256_unpacklo_pd(c[2], c[3]), t3 = _mm256_unpackhi_pd(c[2], c[3]);
+  _mm256_storeu_pd(p, _mm256_permute2f128_pd(t0, t2, 0x20));
+  _mm256_storeu_pd(p + stride, _mm256_permute2f128_pd(t1, t3, 0x20));
+  _mm256_storeu_pd(p + 2 * stride, _mm256_permute2f128_pd(t0, t2, 0x31));
+  _mm256_storeu_pd(p + 3 * stride, _mm256_permute2f128_pd(t1, t3, 0x31));
+}
+#endif
+
 static inline __attribute__((always_inline)) void vld_row(const double *p, size_t stride, td_vd *v, int n)
 {
   int k = 0;
-#if TD_W == 4 && defined(__AVX__)
+#if TD_W == 8 && defined(__AVX512F__)
+  /* two 4 x 4 transposes, lanes 0-3 and 4-7 */
   for (; k + 4 <= n; k += 4) {
-    const __m256d r0 = _mm256_loadu_pd(p + k), r1 = _mm256_loadu_pd(p + stride + k),
-                  r2 = _mm256_loadu_pd(p + 2 * stride + k), r3 = _mm256_loadu_pd(p + 3 * stride + k);
-    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-    v[k] = (td_vd)_mm256_permute2f128_pd(t0, t2, 0x20);
-    v[k + 1] = (td_vd)_mm256_permute2f128_pd(t1, t3, 0x20);
-    v[k + 2] = (td_vd)_mm256_permute2f128_pd(t0, t2, 0x31);
-    v[k + 3] = (td_vd)_mm256_permute2f128_pd(t1, t3, 0x31);
+    __m256d lo[4], hi[4];
+    td_ld4x4(p + k, stride, lo);
+    td_ld4x4(p + 4 * stride + k, stride, hi);
+    for (int j = 0; j < 4; j++)
+      v[k + j] = (td_vd)_mm512_insertf64x4(_mm512_castpd256_pd512(lo[j]), hi[j], 1);
   }
+#endif
+#if TD_W == 4 && defined(__AVX__)
+  for (; k + 4 <= n; k += 4)
+    td_ld4x4(p + k, stride, (__m256d *)&v[k]);
 #endif
   for (; k < n; k++)
     v[k] = vld(p + k, stride);
@@ -120,17 +150,20 @@ static inline __attribute__((always_inline)) void vld_row(const double *p, size_
 static inline __attribute__((always_inline)) void vst_row(double *p, size_t stride, const td_vd *v, int n)
 {
   int k = 0;
-#if TD_W == 4 && defined(__AVX__)
+#if TD_W == 8 && defined(__AVX512F__)
   for (; k + 4 <= n; k += 4) {
-    const __m256d t0 = _mm256_unpacklo_pd((__m256d)v[k], (__m256d)v[k + 1]);
-    const __m256d t1 = _mm256_unpackhi_pd((__m256d)v[k], (__m256d)v[k + 1]);
-    const __m256d t2 = _mm256_unpacklo_pd((__m256d)v[k + 2], (__m256d)v[k + 3]);
-    const __m256d t3 = _mm256_unpackhi_pd((__m256d)v[k + 2], (__m256d)v[k + 3]);
-    _mm256_storeu_pd(p + k, _mm256_permute2f128_pd(t0, t2, 0x20));
-    _mm256_storeu_pd(p + stride + k, _mm256_permute2f128_pd(t1, t3, 0x20));
-    _mm256_storeu_pd(p + 2 * stride + k, _mm256_permute2f128_pd(t0, t2, 0x31));
-    _mm256_storeu_pd(p + 3 * stride + k, _mm256_permute2f128_pd(t1, t3, 0x31));
+    __m256d lo[4], hi[4];
+    for (int j = 0; j < 4; j++) {
+      lo[j] = _mm512_castpd512_pd256((__m512d)v[k + j]);
+      hi[j] = _mm512_extractf64x4_pd((__m512d)v[k + j], 1);
+    }
+    td_st4x4(p + k, stride, lo);
+    td_st4x4(p + 4 * stride + k, stride, hi);
   }
+#endif
+#if TD_W == 4 && defined(__AVX__)
+  for (; k + 4 <= n; k += 4)
+    td_st4x4(p + k, stride, (const __m256d *)&v[k]);
 #endif
   for (; k < n; k++)
     vst(p + k, stride, v[k]);
