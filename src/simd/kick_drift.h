@@ -66,12 +66,17 @@ static inline void vexp_coeffs(td_vd a2, td_vd *s, td_vd *c, td_vm *ok)
 static inline void vload_inv(const td_body_inv *restrict m, td_vd *hm, td_vd *ht, td_vd *ha, td_vd *rho,
                              td_vm *ok)
 {
-#define TD_M(l)                                                                                    \
-  (*hm)[l] = m[l].hm;                                                                              \
-  (*ht)[l] = m[l].ht;                                                                              \
-  (*ha)[l] = m[l].ha;                                                                              \
-  (*rho)[l] = m[l].rho;                                                                            \
-  (*ok)[l] = m[l].kinematic ? 0 : -1;
+  _Static_assert(offsetof(td_body_inv, hm) == 0 && offsetof(td_body_inv, ht) == 8 &&
+                     offsetof(td_body_inv, ha) == 16 && offsetof(td_body_inv, rho) == 24 &&
+                     sizeof(td_body_inv) % sizeof(double) == 0,
+                 "td_body_inv: hm, ht, ha, rho first");
+  td_vd row[4];
+  vld_row((const double *)m, sizeof(td_body_inv) / sizeof(double), row, 4);
+  *hm = row[0];
+  *ht = row[1];
+  *ha = row[2];
+  *rho = row[3];
+#define TD_M(l) (*ok)[l] = m[l].kinematic ? 0 : -1;
   TD_EACH(TD_M)
 #undef TD_M
 }
