@@ -425,12 +425,42 @@ static void test_section(void **st)
   assert_both_paths(kin, sin_, N, p.theta_b);
 }
 
+/* whether n bytes at p all hold the byte c */
+static int all_bytes(const void *p, size_t n, unsigned char c)
+{
+  const unsigned char *q = p;
+  for (size_t i = 0; i < n; i++)
+    if (q[i] != c)
+      return 0;
+  return 1;
+}
+
+/* joint j straight and at rest (every tube's first state), with torque map
+ * entries of both signs, so that the section's torques are zeros of both
+ * signs: a sum started at -0 instead of +0 shows */
+static void make_straight(tubedem_joint_kinematics *k, double sign)
+{
+  for (int i = 0; i < 3; i++)
+    k->rotvec[i] = k->rotvec_rate[i] = 0.0;
+  k->bend[0] = k->bend[1] = k->bend_rate[0] = k->bend_rate[1] = 0.0;
+  k->alpha = 0.0;
+  k->compress_dir[0] = 1.0;
+  k->compress_dir[1] = 0.0;
+  /* rows of signs (+ +), (- -), (+ -) in the two columns the section
+   * reads, all flipped for sign < 0: whatever the sign of the zero moment,
+   * some row's torque is -0 */
+  static const double tm[9] = {1.0, 1.1, 1.2, -1.3, -1.4, 1.5, 1.6, -1.7, -1.8};
+  for (int i = 0; i < 9; i++)
+    k->torque_map[i] = sign * tm[i];
+}
+
 /* section_finish (a built-in law and the kernel's springs fused) against
  * the scalar steps it stands for: outputs zeroed, the scalar section, the
  * scalar joint_finish; every variant, the laws' features, the energy in
  * closed form and by quadrature, the kernel's springs on and off, joints the
- * lanes render and joints they hand back, a non-finite input, every count,
- * and the state updated in place. */
+ * lanes render and joints they hand back, a straight joint at rest, a
+ * non-finite input in a rendered batch and in one handed back, every count,
+ * nothing written past the count, and the state updated in place. */
 static void test_section_finish(void **st)
 {
   (void)st;
@@ -439,6 +469,8 @@ static void test_section_finish(void **st)
   tubedem_joint_kinematics kin[N];
   make_kin(N, in, kin);
   make_translations(N, 4242, in);
+  make_straight(&kin[1], 1.0);
+  make_straight(&kin[2], -1.0);
   tubedem_joint_def def;
   tubedem_bending_params p;
   tubedem_buckling_state sin_[N];
@@ -446,17 +478,18 @@ static void test_section_finish(void **st)
   assert_both_paths(kin, sin_, N, p.theta_b);
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
-  static const double p_ov[3] = {0.0029, 0.0, 5e5};
+  static const double p_ov[4] = {0.0029, 0.0, 2e3, 5e5};
   for (int springs = 0; springs < 4; springs++) {
     set_springs(&def, springs);
     for (int f = 0; f < 4; f++)
-      for (int q = 0; q < 3; q++)
-        for (int bad = 0; bad < 2; bad++) {
+      for (int q = 0; q < 4; q++)
+        for (int bad = 0; bad < 3; bad++) {
           p.p_ov = p_ov[q];
           tubedem_joint_kinematics k2[N];
           memcpy(k2, kin, sizeof k2);
+          const size_t at = bad == 1 ? 3 : 10; /* a rendered batch; one handed back */
           if (bad)
-            k2[10].bend_rate[1] = INFINITY;
+            k2[at].bend_rate[1] = INFINITY;
           for (size_t n = 0; n <= N; n++) {
             tubedem_joint_output ro[N], oo[N];
             tubedem_buckling_state rs[N], os[N];
@@ -464,7 +497,7 @@ static void test_section_finish(void **st)
             memset(rs, 0xA5, sizeof rs);
             tubedem_i_section_evaluate_scalar(&p, &def, f, n, k2, sin_, rs, ro);
             int rf = v[0]->joint_finish(&def, n, k2, ro);
-            assert_int_equal(rf, !(bad && n > 10));
+            assert_int_equal(rf, !(bad && n > at));
             for (int k = 0; k < nv; k++) {
               memset(oo, 0xA5, sizeof oo); /* section_finish zeroes what it fills */
               memset(os, 0xA5, sizeof os);
@@ -474,20 +507,67 @@ static void test_section_finish(void **st)
                          v[k]->name, springs, f, p_ov[q], bad, n);
               if ((f & TD_SEC_BUCKLE) && !same_bits(os, rs, n * sizeof os[0], 0))
                 fail_msg("section_finish %s, features %d, n = %zu: states differ", v[k]->name, f, n);
-            }
-            if ((f & TD_SEC_BUCKLE) && n == N) {
-              tubedem_buckling_state a[N], b[N];
-              memcpy(a, sin_, sizeof a);
-              memcpy(b, sin_, sizeof b);
-              memset(ro, 0, sizeof ro);
-              tubedem_i_section_evaluate_scalar(&p, &def, f, n, k2, a, a, ro);
-              v[0]->joint_finish(&def, n, k2, ro);
-              v[nv - 1]->section_finish(&p, &def, f, n, k2, b, b, oo);
-              assert_memory_equal(a, b, sizeof a);
-              assert_memory_equal(ro, oo, sizeof ro);
+              if (!all_bytes(&oo[n], (N - n) * sizeof oo[0], 0xA5) ||
+                  !all_bytes(&os[n], (N - n) * sizeof os[0], 0xA5))
+                fail_msg("section_finish %s, features %d, n = %zu: wrote past the count", v[k]->name, f, n);
+              if (f & TD_SEC_BUCKLE) {
+                /* the state updated in place (state_out == state_in) */
+                tubedem_buckling_state b2[N];
+                memcpy(b2, sin_, sizeof b2);
+                int pf = v[k]->section_finish(&p, &def, f, n, k2, b2, b2, oo);
+                if (pf != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) ||
+                    !same_bits(b2, rs, n * sizeof b2[0], 0) ||
+                    !same_bits(&b2[n], &sin_[n], (N - n) * sizeof b2[0], 0))
+                  fail_msg("section_finish %s, features %d, n = %zu: in place differs", v[k]->name, f, n);
+              }
             }
           }
         }
+  }
+}
+
+/* Through the public kernel: each built-in law (the fused path) against a
+ * copy of its type table, which the kernel takes for a user's law (the law,
+ * then the kernel's springs), bit for bit on every variant. */
+static void test_builtin_law_as_user_law(void **st)
+{
+  (void)st;
+  enum { N = 23 };
+  tubedem_joint_input in[N];
+  tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  make_translations(N, 777, in);
+  /* joint 1 straight and at rest: segments of one orientation, one spin */
+  memcpy(in[1].rot_b, in[1].rot_a, sizeof in[1].rot_b);
+  memcpy(in[1].omega_b, in[1].omega_a, sizeof in[1].omega_b);
+  tubedem_joint_def def;
+  tubedem_bending_params p;
+  tubedem_buckling_state s0[N];
+  section_setup(&def, &p, N, s0);
+  set_springs(&def, 3);
+  const tubedem_joint_law_type *types[4] = {tubedem_joint_law_type_linear(), tubedem_joint_law_type_ovalisation(),
+                                            tubedem_joint_law_type_buckling(), tubedem_joint_law_type_combined()};
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  for (int t = 0; t < 4; t++) {
+    tubedem_joint_law_type copy = *types[t];
+    tubedem_joint_law *builtin = th_law_make(types[t], &p), *user = th_law_make(&copy, &p);
+    for (int k = 0; k < nv; k++) {
+      tubedem_i_simd_set(v[k]);
+      for (size_t n = 0; n <= N; n += 1) {
+        tubedem_joint_output oa[N], ob[N];
+        tubedem_buckling_state sa[N], sb[N];
+        memset(sa, 0, sizeof sa);
+        memset(sb, 0, sizeof sb);
+        tubedem_status ra = tubedem_joint_evaluate(builtin, &def, n, in, s0, sa, oa);
+        tubedem_status rb = tubedem_joint_evaluate(user, &def, n, in, s0, sb, ob);
+        if (ra != rb || !same_bits(oa, ob, n * sizeof oa[0], 0) || !same_bits(sa, sb, n * sizeof sa[0], 0))
+          fail_msg("law %s as a user's law, %s, n = %zu: differs", types[t]->name, v[k]->name, n);
+      }
+    }
+    tubedem_i_simd_set(NULL);
+    tubedem_joint_law_destroy(builtin);
+    tubedem_joint_law_destroy(user);
   }
 }
 
@@ -876,6 +956,7 @@ int main(void)
       cmocka_unit_test(test_section),
       cmocka_unit_test(test_joint_finish),
       cmocka_unit_test(test_section_finish),
+      cmocka_unit_test(test_builtin_law_as_user_law),
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),
       cmocka_unit_test(test_kick_check),
