@@ -92,9 +92,11 @@ static inline void vst(double *p, size_t stride, td_vd v)
  * p[l * stride + k]. With four lanes and AVX, each group of four fields is
  * four 32-byte loads and a 4 x 4 transpose in registers (12 instructions for
  * what vld does in 20); with eight and AVX-512F two such transposes joined;
- * the rest go field by field. Only for rows written
- * long before (the last step's states): a 32-byte load of bytes still in
- * the store buffer from 8-byte stores is not forwarded and waits for them.
+ * the rest go field by field. For rows not just written field by field
+ * (the last step's states): a 32-byte load of bytes still in the store
+ * buffer from 8-byte stores is not forwarded and waits for them. (The
+ * fused kick's moved-back tail reloads rows its first batch has just stored
+ * by rows; storing them in the groups vld_row loads measured no faster.)
  */
 #if (TD_W == 4 || TD_W == 8) && defined(__AVX__)
 /* rows p, p + stride, p + 2 stride, p + 3 stride of four doubles, transposed:
