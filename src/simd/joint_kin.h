@@ -31,19 +31,13 @@ static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_
   const double *pi = (const double *)in;
   double *pk = (double *)(void *)kin;
   td_vd A[4], B[4], oa[3], ob[3];
-  {
-    /* the whole inputs by rows, in the groups joint_input_lanes stores
-     * them: each load matches a store and is forwarded from it */
-    td_vd row[26];
-    vld_row(pi, TD_JIS, row, 26);
-    for (int i = 0; i < 4; i++) {
-      A[i] = row[TD_JI(rot_a, i)];
-      B[i] = row[TD_JI(rot_b, i)];
-    }
-    for (int i = 0; i < 3; i++) {
-      oa[i] = row[TD_JI(omega_a, i)];
-      ob[i] = row[TD_JI(omega_b, i)];
-    }
+  for (int i = 0; i < 4; i++) {
+    A[i] = vld(pi + TD_JI(rot_a, i), TD_JIS);
+    B[i] = vld(pi + TD_JI(rot_b, i), TD_JIS);
+  }
+  for (int i = 0; i < 3; i++) {
+    oa[i] = vld(pi + TD_JI(omega_a, i), TD_JIS);
+    ob[i] = vld(pi + TD_JI(omega_b, i), TD_JIS);
   }
   /* q_conj, q_mul */
   const td_vd a0 = A[0], a1 = -A[1], a2_ = -A[2], a3 = -A[3];
