@@ -286,8 +286,8 @@ TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
 
 /*
  * Parallel step. With threads > 1 (and OpenMP) the step splits its work by
- * bodies: the first half kick and drift (unless the last step did it
- * ahead: see world.c), gravity, joints and element
+ * bodies: the first half kick and drift (unless the last step already made
+ * it, which it does when nothing changed in between), gravity, joints and element
  * contacts by tube (each tube's own segments), tube-tube contact geometry and laws by
  * slices of the pair list into per-thread lists, then by segment again:
  * each segment receives its tube-tube contacts in pair order (the order of

@@ -17,8 +17,8 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
 {
   double *ps = (double *)s;
   const double *pf = (const double *)f;
-  td_vd rot[4], vel[3], om[3], fo[3], tq[3];
-  vload_kick(ps, pf, rot, vel, om, fo, tq);
+  td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
+  vload_body(ps, pf, pos, rot, vel, om, fo, tq);
   td_vd hm, ht, ha;
   unsigned kin = 0;
 #define TD_M(l)                                                                                    \
@@ -44,8 +44,7 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
   for (int i = 0; i < 3; i++) {
     vst(ps + TD_BS(vel, i), TD_SS, vel[i]);
     vst(ps + TD_BS(omega, i), TD_SS, om[i]);
-    const td_vd p = vld(ps + TD_BS(pos, i), TD_SS);
-    z += (p - p) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
+    z += (pos[i] - pos[i]) + (vel[i] - vel[i]) + (om[i] - om[i]) + (fo[i] - fo[i]) + (tq[i] - tq[i]);
   }
   for (int i = 0; i < 4; i++)
     z += rot[i] - rot[i];
@@ -88,21 +87,7 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
   double *ps = (double *)s;
   const double *pf = (const double *)f;
   td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
-  {
-    /* the states by rows (the last step's, long stored); the forces, just
-     * summed, field by field */
-    td_vd row[13];
-    vld_row(ps, TD_SS, row, 13);
-    for (int i = 0; i < 3; i++) {
-      pos[i] = row[i];
-      vel[i] = row[7 + i];
-      om[i] = row[10 + i];
-      fo[i] = vld(pf + TD_BF(force, i), TD_FS);
-      tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
-    }
-    for (int i = 0; i < 4; i++)
-      rot[i] = row[3 + i];
-  }
+  vload_body(ps, pf, pos, rot, vel, om, fo, tq);
   td_vd hm, ht, ha, rho;
   td_vm ok;
   vload_inv(m, &hm, &ht, &ha, &rho, &ok);
@@ -138,8 +123,9 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
 /* Batches of TD_W; fewer than TD_W bodies go to the next narrower variant.
  * A tail is one batch moved back to end at n: its first lanes, kicked
  * already, are not kicked again, only drifted again to the same bits (one
- * batch instead of a narrower kick and a moved-back drift: for a tube of 7
- * segments in batches of 4, 0.3 of the kick's instructions). Lanes a batch
+ * batch instead of a narrower kick and a moved-back drift: for the bending
+ * test's 7 segments in batches of 4, 13% fewer of the kick's instructions,
+ * callgrind). Lanes a batch
  * cannot render are redone by the scalar kernels, from s as the kick left
  * it. */
 static size_t kick_check_drift_batch(tubedem_body_state *s, const tubedem_body_force *f, const td_body_inv *m,

@@ -16,19 +16,25 @@ _Static_assert(sizeof(tubedem_body_force) == 6 * sizeof(double), "kick_drift: bo
 
 enum { TD_SS = sizeof(tubedem_body_state) / sizeof(double), TD_FS = sizeof(tubedem_body_force) / sizeof(double) };
 
-/* What the kick reads of TD_W consecutive bodies (ps: states, pf: forces,
- * as doubles) */
-static inline void vload_kick(const double *ps, const double *pf, td_vd *rot, td_vd *vel, td_vd *om,
-                              td_vd *fo, td_vd *tq)
+/* What the kick and the drift read of TD_W consecutive bodies (ps: states,
+ * pf: forces, as doubles): the states by rows (written a pass or a step
+ * before, vld_row), the forces, just summed, field by field. */
+static inline void vload_body(const double *ps, const double *pf, td_vd *pos, td_vd *rot, td_vd *vel,
+                              td_vd *om, td_vd *fo, td_vd *tq)
 {
+  _Static_assert(TD_BS(pos, 0) == 0 && TD_BS(rot, 0) == 3 && TD_BS(vel, 0) == 7 && TD_BS(omega, 0) == 10,
+                 "body state: pos, rot, vel, omega in this order");
+  td_vd row[13];
+  vld_row(ps, TD_SS, row, 13);
   for (int i = 0; i < 3; i++) {
-    vel[i] = vld(ps + TD_BS(vel, i), TD_SS);
-    om[i] = vld(ps + TD_BS(omega, i), TD_SS);
+    pos[i] = row[i];
+    vel[i] = row[7 + i];
+    om[i] = row[10 + i];
     fo[i] = vld(pf + TD_BF(force, i), TD_FS);
     tq[i] = vld(pf + TD_BF(torque, i), TD_FS);
   }
   for (int i = 0; i < 4; i++)
-    rot[i] = vld(ps + TD_BS(rot, i), TD_SS);
+    rot[i] = row[3 + i];
 }
 
 /* td_body_kick's arithmetic (kinematic bodies left to the caller) */
@@ -137,8 +143,6 @@ static inline __attribute__((always_inline)) unsigned vkick_drift_store(td_vd *p
   om[1] = lt[1] + spin * n1;
   om[2] = lt[2] + spin * n2;
 
-  _Static_assert(TD_BS(pos, 0) == 0 && TD_BS(rot, 0) == 3 && TD_BS(vel, 0) == 7 && TD_BS(omega, 0) == 10,
-                 "body state: pos, rot, vel, omega in this order");
   const td_vd row[13] = {pos[0], pos[1], pos[2], w, x, y, z, vel[0], vel[1], vel[2], om[0], om[1], om[2]};
   vst_row(po, TD_SS, row, 13);
   return vmask_clear(ok);
@@ -151,9 +155,7 @@ static unsigned kick_drift_lanes(const tubedem_body_state *restrict s0, const tu
 {
   const double *ps = (const double *)s0, *pf = (const double *)f0;
   td_vd pos[3], rot[4], vel[3], om[3], fo[3], tq[3];
-  for (int i = 0; i < 3; i++)
-    pos[i] = vld(ps + TD_BS(pos, i), TD_SS);
-  vload_kick(ps, pf, rot, vel, om, fo, tq);
+  vload_body(ps, pf, pos, rot, vel, om, fo, tq);
   td_vd hm, ht, ha, rho;
   td_vm ok;
   vload_inv(m, &hm, &ht, &ha, &rho, &ok);

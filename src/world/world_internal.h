@@ -1,6 +1,6 @@
 /*
- * The world's internals that tests reach (tests linked with the static
- * library; not part of the ABI).
+ * The world's internals that the library's own scenes and the tests (linked
+ * with the static library) reach; hidden symbols, not part of the ABI.
  */
 #ifndef TUBEDEM_WORLD_INTERNAL_H
 #define TUBEDEM_WORLD_INTERNAL_H
