@@ -1349,7 +1349,8 @@ static int element_geometry(const td_element *el, const tubedem_body_state *es, 
 
 /* Contacts of every element with segment k (its ends in w->ends), scattered
  * onto f[k] in element order and recorded for the element totals. */
-static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei);
+static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei,
+                                      const tubedem_contact_geometry *cyl);
 static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl);
 
 /* Index of the lowest set bit of m != 0. */
@@ -1367,15 +1368,72 @@ static inline size_t td_ctz64(uint64_t m)
 #endif
 }
 
+/*
+ * Segment-element pairs that passed the reach test, up to TD_ECHUNK at a
+ * time, in the order their contacts are recorded. A cylinder's geometry is
+ * a capsule pair's, so those of a chunk go to the batched capsule kernel in
+ * one call (simd/capsule.h: the same bits as
+ * tubedem_geometry_capsule_capsule) before the pairs are taken in order: in
+ * a bending test the three scalar calls per step had cost about 9% of it
+ * (perf). Planes and boxes keep their scalar calls.
+ */
+enum { TD_ECHUNK = 32 };
+typedef struct td_echunk {
+  uint32_t n, ncyl;
+  uint32_t k[TD_ECHUNK], ei[TD_ECHUNK];
+  int32_t slot[TD_ECHUNK];          /* index into g of a cylinder pair, else -1 */
+  double ends[12 * TD_ECHUNK];     /* cylinder axis, then segment, as capsule pairs */
+  double r[2 * TD_ECHUNK];
+  uint32_t ab[2 * TD_ECHUNK];
+  tubedem_contact_geometry g[TD_ECHUNK];
+} td_echunk;
+
+static tubedem_status echunk_flush(tubedem_world *w, td_tl *tl, td_echunk *c)
+{
+  if (c->ncyl > 0) {
+    /* fewer than four: the last pair repeated, so that one four-wide batch
+     * does them (simd.h's batches narrow to pairs below their width);
+     * the repeats' results are not read */
+    size_t m = c->ncyl;
+    for (; m < 4 && m < TD_ECHUNK; m++) {
+      c->ab[2 * m] = c->ab[2 * (m - 1)];
+      c->ab[2 * m + 1] = c->ab[2 * (m - 1) + 1];
+    }
+    tubedem_i_simd()->capsule_pairs(c->ends, c->r, c->ab, m, c->g);
+  }
+  for (uint32_t i = 0; i < c->n; i++)
+    TD_TRY(element_contact(w, tl, c->k[i], c->ei[i], c->slot[i] >= 0 ? &c->g[c->slot[i]] : NULL));
+  c->n = c->ncyl = 0;
+  return TUBEDEM_OK;
+}
+
 /* Segment k against the elements whose bits are set in mask (elements
- * base, base + 1, ...), in element order. */
-static tubedem_status element_contacts_masked(tubedem_world *w, td_tl *tl, size_t k, size_t base,
-                                              uint64_t mask)
+ * base, base + 1, ...), in element order, into the chunk. */
+static tubedem_status element_contacts_masked(tubedem_world *w, td_tl *tl, td_echunk *c, size_t k,
+                                              size_t base, uint64_t mask)
 {
   while (mask) {
     size_t j = td_ctz64(mask);
     mask &= mask - 1;
-    TD_TRY(element_contact(w, tl, k, base + j));
+    if (c->n == TD_ECHUNK)
+      TD_TRY(echunk_flush(w, tl, c));
+    const size_t ei = base + j;
+    const uint32_t i = c->n++;
+    c->k[i] = (uint32_t)k;
+    c->ei[i] = (uint32_t)ei;
+    c->slot[i] = -1;
+    const td_element *el = &w->elements[ei];
+    if (el->def.kind == TUBEDEM_ELEMENT_CYLINDER) {
+      const uint32_t q = c->ncyl++;
+      const double *ec = &w->elem_cache[TD_EC * ei];
+      memcpy(&c->ends[12 * q], ec + 4, 6 * sizeof(double));
+      memcpy(&c->ends[12 * q + 6], &w->ends[6 * k], 6 * sizeof(double));
+      c->r[2 * q] = el->def.radius;
+      c->r[2 * q + 1] = w->radius[k];
+      c->ab[2 * q] = 2 * q;
+      c->ab[2 * q + 1] = 2 * q + 1;
+      c->slot[i] = (int32_t)q;
+    }
   }
   return TUBEDEM_OK;
 }
@@ -1391,18 +1449,22 @@ static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const t
   if (!tl_grow(w, (void **)&tl->reach, &tl->cap_reach, ns, sizeof *tl->reach))
     return TUBEDEM_E_NOMEM;
   const double sreach = 0.5 * tb->info.segment_length + w->radius[tb->seg0];
+  td_echunk c;
+  c.n = c.ncyl = 0;
   for (size_t base = 0; base < w->n_elements; base += 64) {
     size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
     tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, &w->seg[1][tb->seg0], ns, sreach, tl->reach);
     for (size_t i = 0; i < ns; i++)
-      TD_TRY(element_contacts_masked(w, tl, tb->seg0 + i, base, tl->reach[i]));
+      TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, tl->reach[i]));
   }
+  TD_TRY(echunk_flush(w, tl, &c));
   return element_contacts_flush(w, tl);
 }
 
 /* The contact(s) of element ei with segment k, if they touch: their inputs
  * queued for element_contacts_flush(). */
-static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei)
+static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, size_t ei,
+                                      const tubedem_contact_geometry *cyl)
 {
   const tubedem_body_state *seg = w->seg[1];
   const double margin = 0.0;
@@ -1436,7 +1498,11 @@ static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, siz
         continue;
     }
     tubedem_contact_geometry geo;
-    if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo) || !(geo.overlap > 0))
+    if (cyl)
+      geo = *cyl; /* a cylinder's, batched (parts is 1) */
+    else if (!element_geometry(el, es, ec, q0, q1, w->radius[k], margin, &geo))
+      continue;
+    if (!(geo.overlap > 0))
       continue;
     size_t n = tl->n_ep;
     if (!tl_grow(w, (void **)&tl->ein, &tl->cap_ein, n + 1, sizeof *tl->ein) ||
