@@ -194,7 +194,7 @@ static void test_joint_kinematics(void **st)
     }
   }
   /* no relative rotation (alpha = 0), the other sign of the quaternion,
-   * a pure twist (alpha = 0, phi_z != 0), NaN */
+   * a pure twist (alpha = 0, phi_z != 0), NaN, nearly half a turn */
   static const double unit[4] = {1.0, 0.0, 0.0, 0.0};
   memcpy(in[2].rot_a, unit, sizeof unit);
   memcpy(in[2].rot_b, unit, sizeof unit);
@@ -207,6 +207,12 @@ static void test_joint_kinematics(void **st)
   }
   in[11].omega_b[1] = NAN;
   in[12].rot_b[0] = NAN;
+  {
+    /* nearly half a turn: w near 0, atan2 far from its series */
+    double dq[4];
+    rand_rot(&x, 3.1, dq);
+    qmul(in[9].rot_b, in[9].rot_a, dq);
+  }
 
   tubedem_joint_kinematics ref[NJ], out[NJ];
   memset(ref, 0xA5, sizeof ref);

@@ -130,20 +130,23 @@ static int joint_finish_batch(const tubedem_joint_def *def, size_t n, const tube
 
 /*
  * The built-in laws' section and the kernel's own springs of joints
- * 0..TD_W-1 (all rendered by the section: the caller checked) fused: what
+ * 0..TD_W-1 fused (gen as section_core's: the caller checked): what
  * section_lanes and joint_finish_lanes make of a zeroed output, with the
  * outputs held in registers from the zero to the one store of each field.
  * Returns 0 if any output is not finite.
  */
-static int section_finish_lanes(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                                const td_section_consts *sc, const tubedem_joint_kinematics *kin,
-                                const double *si, double *so, tubedem_joint_output *out)
+static inline __attribute__((always_inline)) int section_finish_any(const tubedem_bending_params *p,
+                                                                     const tubedem_joint_def *def, int features,
+                                                                     int gen, const td_section_consts *sc,
+                                                                     td_pitch *pt, const tubedem_joint_kinematics *kin,
+                                                                     const double *si, double *so,
+                                                                     tubedem_joint_output *out)
 {
   double *po = (double *)out;
   const td_vd z = vsplat(0.0);
   td_vd fa[3] = {z, z, z}, fb[3] = {z, z, z}, ta[3] = {z, z, z}, tb[3] = {z, z, z};
   td_vd m[3] = {z, z, z}, energy = z, set[5];
-  section_core(p, features, def->outer_radius, sc, kin, si, so, ta, tb, m, &energy, set);
+  section_core(p, def, features, gen, sc, pt, kin, si, so, ta, tb, m, &energy, set);
   finish_core(def, kin, fa, fb, ta, tb, &m[2], &energy);
   for (int i = 0; i < 3; i++) {
     vst(po + TD_JO(force_a, i), TD_JOS, fa[i]);
@@ -162,6 +165,21 @@ static int section_finish_lanes(const tubedem_bending_params *p, const tubedem_j
   _Static_assert(sizeof(tubedem_joint_output) == 22 * sizeof(double),
                  "section_finish_lanes: every field of tubedem_joint_output stored");
   return finish_finite(fa, fb, ta, tb, energy, set[4]);
+}
+
+static int section_finish_lanes(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                                const td_section_consts *sc, const tubedem_joint_kinematics *kin,
+                                const double *si, double *so, tubedem_joint_output *out)
+{
+  return section_finish_any(p, def, features, 0, sc, NULL, kin, si, so, out);
+}
+
+static int section_finish_lanes_gen(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                                    const td_section_consts *sc, td_pitch *pt,
+                                    const tubedem_joint_kinematics *kin, const double *si, double *so,
+                                    tubedem_joint_output *out)
+{
+  return section_finish_any(p, def, features, 1, sc, pt, kin, si, so, out);
 }
 
 /* As the scalar kernel: the outputs zeroed, the section
@@ -192,15 +210,10 @@ static int section_finish_batch(const tubedem_bending_params *p, const tubedem_j
   for (; i + TD_W <= count; i += TD_W) {
     const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;
     double *so = buckle ? (double *)state_out + i * TD_BKS : NULL;
-    if (section_renders(p, buckle, &kin[i], si)) {
+    if (section_renders(p, buckle, &kin[i], si))
       finite &= section_finish_lanes(p, def, features, &sc, &kin[i], si, so, &out[i]);
-    } else {
-      memset(&out[i], 0, TD_W * sizeof *out);
-      for (int l = 0; l < TD_W; l++)
-        td_section_one(p, def, features, &sc, &kin[i + l], buckle ? (const char *)state_in + (i + l) * ss : NULL,
-                       buckle ? (char *)state_out + (i + l) * ss : NULL, &out[i + l], &pt);
-      finite &= joint_finish_lanes(def, &kin[i], &out[i]);
-    }
+    else
+      finite &= section_finish_lanes_gen(p, def, features, &sc, &pt, &kin[i], si, so, &out[i]);
   }
   vleave();
   if (i < count)

@@ -1,8 +1,11 @@
 /*
  * td_joint_kinematics (core/joint_kin.h) for TD_W joints at once; included
- * by the variants' source files after simd/lanes.h. Not rendered (the lane
- * goes back to the scalar kernel): a relative rotation above 0.1 rad (the
- * scalar's atan2 and tan), NaN. tests/test_batch.c compares bit for bit.
+ * by the variants' source files after simd/lanes.h. Every joint is
+ * rendered: a lane bent beyond the scalar's series (0.1 rad) takes its
+ * atan2 and tan one lane at a time, the rest in the lanes. (After the
+ * buckle of a bending test the central joint is bent by up to 0.5 rad for
+ * most of the curve; handing its whole lane back cost more than both
+ * library calls.) tests/test_batch.c compares bit for bit.
  */
 #include "core/joint_kin.h"
 
@@ -24,9 +27,8 @@ static inline void vcross_kin(td_vd *r, const td_vd *a, const td_vd *b)
   r[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* Joints 0..TD_W-1 of in to kin (the caller sets the input pointers).
- * Returns the lanes the scalar kernel must redo, as bits. */
-static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_joint_kinematics *restrict kin)
+/* Joints 0..TD_W-1 of in to kin (the caller sets the input pointers). */
+static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_joint_kinematics *restrict kin)
 {
   const double *pi = (const double *)in;
   double *pk = (double *)(void *)kin;
@@ -52,12 +54,24 @@ static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_
   y = vsel(neg, -y, y);
   z = vsel(neg, -z, z);
   const td_vd s2 = x * x + y * y + z * z;
-  td_vm ok = s2 < 2.5e-3 * w * w;
   const td_vd iw = 1.0 / w, u2 = s2 * iw * iw;
   const td_vd u4 = u2 * u2, u8 = u4 * u4;
   const td_vd p01 = 1.0 - u2 * (1.0 / 3.0), p23 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
   const td_vd p45 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p67 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
-  const td_vd kq = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
+  td_vd kq = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
+  const unsigned far = vmask_clear(s2 < 2.5e-3 * w * w); /* NaN too */
+  if (far) {
+    double k_[TD_W], s2_[TD_W], w_[TD_W];
+    vget(k_, kq);
+    vget(s2_, s2);
+    vget(w_, w);
+    for (int l = 0; l < TD_W; l++)
+      if (far >> l & 1u) {
+        const double sl = sqrt(s2_[l]);
+        k_[l] = 2.0 * atan2(sl, w_[l]) / sl;
+      }
+    kq = vput(k_);
+  }
   const td_vd p[3] = {kq * x, kq * y, kq * z};
   /* q_to_mat(ra, rot_a) */
   td_vd ra[9];
@@ -69,10 +83,21 @@ static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_
   }
   /* c of J_l^-1, series branch */
   const td_vd a2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-  ok &= a2 < 1e-2;
   const td_vd x2 = a2 * a2;
-  const td_vd c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) +
-                  x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) + x2 * (1.0 / 47900160.0));
+  td_vd c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) +
+            x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) + x2 * (1.0 / 47900160.0));
+  const unsigned cfar = vmask_clear(a2 < 1e-2);
+  if (cfar) {
+    double c_[TD_W], aa[TD_W];
+    vget(c_, c);
+    vget(aa, a2);
+    for (int l = 0; l < TD_W; l++)
+      if (cfar >> l & 1u) {
+        const double a = sqrt(aa[l]);
+        c_[l] = (1.0 - 0.5 * a / tan(0.5 * a)) / aa[l];
+      }
+    c = vput(c_);
+  }
   const td_vd d = 1.0 - c * a2;
 
   td_vd wrel[3], wa[3], pxw[3];
@@ -111,7 +136,6 @@ static unsigned joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_
   const td_vd ia = vsel(b2 > 1e-300, alpha * (1.0 / b2), 1.0 / alpha);
   vst(pk + TD_JK(compress_dir, 0), TD_JKS, vsel(pos, p[1] * ia, vsplat(1.0)));
   vst(pk + TD_JK(compress_dir, 1), TD_JKS, vsel(pos, -p[0] * ia, vsplat(0.0)));
-  return vmask_clear(ok);
 }
 
 /* Batches as kick_drift_batch's. */
@@ -124,13 +148,9 @@ static void joint_kin_batch(const tubedem_joint_input *in, size_t n, tubedem_joi
   for (size_t i = 0;; i += TD_W) {
     if (i + TD_W > n)
       i = n - TD_W;
-    unsigned redo = joint_kin_lanes(&in[i], &kin[i]);
-    for (size_t l = 0; l < TD_W; l++) {
-      if (redo & (1u << l))
-        td_joint_kinematics(&in[i + l], &kin[i + l]);
-      else
-        kin[i + l].input = &in[i + l];
-    }
+    joint_kin_lanes(&in[i], &kin[i]);
+    for (size_t l = 0; l < TD_W; l++)
+      kin[i + l].input = &in[i + l];
     if (i + TD_W == n)
       break;
   }

@@ -19,6 +19,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 #if defined(__SSE2__)
 #include <immintrin.h>
 #endif
@@ -186,6 +187,17 @@ static inline td_vd vsqrt(td_vd x)
   TD_EACH(TD_SQ)
 #undef TD_SQ
   return r;
+}
+
+/* A vector's lanes to and from memory, for the rare lane that a batch
+ * hands to a scalar function (a variable lane index on the vector itself
+ * would spill it anyway). */
+static inline void vget(double *a, td_vd v) { memcpy(a, &v, sizeof v); }
+static inline td_vd vput(const double *a)
+{
+  td_vd v;
+  memcpy(&v, a, sizeof v);
+  return v;
 }
 
 /* the lanes where m is clear, as bits */

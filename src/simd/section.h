@@ -1,12 +1,11 @@
 /*
  * tubedem_i_section_evaluate_scalar (laws/section_kernel.h) for TD_W joints
  * at once; included by the variants' source files after simd/lanes.h.
- * Rendered: round sections (no flattening stored, none due: theta at most
- * theta_b) bent by under 0.2 rad, with the ovalisation energy's closed form
- * (P <= 1). The law adds onto its outputs, so a batch with any other joint
- * runs joint by joint in the scalar kernel, before anything is written;
- * and a tail shorter than TD_W goes to the next narrower variant.
- * tests/test_batch.c compares bit for bit.
+ * Rendered: every joint, when the ovalisation energy has its closed form
+ * (P <= 1; else the whole call runs in the scalar kernel). Batches of round
+ * joints bent by under 0.2 rad take the short path, the others the general
+ * one (section_core). A tail shorter than TD_W goes to the next narrower
+ * variant. tests/test_batch.c compares bit for bit.
  */
 #include "laws/section_kernel.h"
 
@@ -42,17 +41,31 @@ static inline void vsincos_small(td_vd x, td_vd *s, td_vd *c)
   *c = vsel(small, c1, c2);
 }
 
-/* The section of joints 0..TD_W-1, all of them rendered (the caller
- * checked), in registers: added onto the torques ta[3], tb[3], the moment
- * m[2] and the energy (as the scalar kernel adds onto its output), and
- * set[5] = alpha, theta, d_max, xi, delta. For section_lanes, and for the
- * law and the kernel's own springs fused (simd/joint_finish.h). */
-static inline __attribute__((always_inline)) void section_core(const tubedem_bending_params *p, int features,
-                                                               double r, const td_section_consts *sc,
+/* The section of joints 0..TD_W-1 in registers: added onto the torques
+ * ta[3], tb[3], the moment m[2] and the energy (as the scalar kernel adds
+ * onto its output), and set[5] = alpha, theta, d_max, xi, delta. For
+ * section_lanes, and for the law and the kernel's own springs fused
+ * (simd/joint_finish.h).
+ *
+ * gen 0: every joint round and bent by under 0.2 rad (section_renders).
+ * gen 1: any joint but the energy by quadrature (P > 1, which the callers
+ * send to the scalar kernel): a buckled joint's flattened section is the
+ * scalar's walk round its springs with each lane's chord and directions,
+ * and the lanes at half-angles of 0.1 rad or more and those past theta_b
+ * take the scalar's library sine and cosine and Eq. 10 one lane at a time.
+ * Each lane computes both the round and the flattened section where a
+ * batch holds both, and keeps the one the scalar would take. After the
+ * buckle (Fig. 11), a tube's central joints stay flattened and bent beyond
+ * 0.2 rad for the rest of the curve: without gen 1 their batches ran joint
+ * by joint, most of a long bending test's time. */
+static inline __attribute__((always_inline)) void section_core(const tubedem_bending_params *p,
+                                                               const tubedem_joint_def *def, int features,
+                                                               int gen, const td_section_consts *sc, td_pitch *pt,
                                                                const tubedem_joint_kinematics *kin,
                                                                const double *si, double *so, td_vd *ta,
                                                                td_vd *tb, td_vd *m, td_vd *energy, td_vd *set)
 {
+  const double r = def->outer_radius;
   const double *pk = (const double *)(const void *)kin;
   const td_vd alpha = vld(pk + TD_JK(alpha, 0), TD_JKS);
   const td_vd c0 = vld(pk + TD_JK(compress_dir, 0), TD_JKS), c1 = vld(pk + TD_JK(compress_dir, 1), TD_JKS);
@@ -60,6 +73,21 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
   const td_vd theta = 0.5 * alpha;
   td_vd st, ct;
   vsincos_small(theta, &st, &ct);
+  if (gen) {
+    /* td_sincos's library branch, lane by lane (NaN too) */
+    const unsigned big = vmask_clear((theta < 0.1) & (theta > -0.1));
+    if (big) {
+      double th[TD_W], s[TD_W], c[TD_W];
+      vget(th, theta);
+      vget(s, st);
+      vget(c, ct);
+      for (int l = 0; l < TD_W; l++)
+        if (big >> l & 1u)
+          td_sincos(th[l], &s[l], &c[l]);
+      st = vput(s);
+      ct = vput(c);
+    }
+  }
   const td_vd sa = 2.0 * st * ct, ca = 1.0 - 2.0 * st * st;
   const td_vd d_max = 2.0 * r * st;
   td_vd xi = vsplat(0.0);
@@ -68,21 +96,84 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
     xi = vsel(x >= 1.0, vsplat(1.0), x);
   }
   td_vd delta = vsplat(0.0);
+  td_vm flat = vsplat(0.0) != vsplat(0.0); /* all clear */
+  td_vd fxx = delta, fxy = delta, fyy = delta; /* A of the flattened lanes */
   if (features & TD_SEC_BUCKLE) {
-    /* no flattening due or stored: the state passes through */
+    /* gen 0: no flattening due or stored, the state passes through */
     delta = vld(si + TD_BK(delta, 0), TD_BKS);
-    const td_vd d0 = vld(si + TD_BK(dir, 0), TD_BKS), d1 = vld(si + TD_BK(dir, 1), TD_BKS);
+    td_vd d0 = vld(si + TD_BK(dir, 0), TD_BKS), d1 = vld(si + TD_BK(dir, 1), TD_BKS);
+    if (gen) {
+      const unsigned past = vmask_clear(~(theta > p->theta_b));
+      double want[TD_W] = {0};
+      if (past) {
+        double th[TD_W];
+        vget(th, theta);
+        for (int l = 0; l < TD_W; l++)
+          if (past >> l & 1u)
+            want[l] = tubedem_buckling_delta(p, def, th[l]);
+      }
+      const td_vd wv = vput(want);
+      const td_vm up = wv > delta;
+      delta = vsel(up, wv, delta);
+      d0 = vsel(up, c0, d0);
+      d1 = vsel(up, c1, d1);
+      flat = delta > 0.0;
+    }
     vst(so + TD_BK(delta, 0), TD_BKS, delta);
     vst(so + TD_BK(dir, 0), TD_BKS, d0);
     vst(so + TD_BK(dir, 1), TD_BKS, d1);
+    if (gen && vmask_clear(~flat)) {
+      /* section_build's walk round the springs, for the flattened lanes */
+      pitch_need(pt, def);
+      const double cs = pt->cs, sn = pt->sn;
+      const int n = def->n_springs;
+      const td_vd chord = r - delta, ox = 1.0 - xi, oe = 1.0 + xi;
+      double ux = 1.0, uy = 0.0;
+      td_vd sx = vsplat(0.0), sy = sx, sxx = sx, sxy = sx, syy = sx;
+      for (int i = 0; i < n; i++) {
+        const double px = r * ux, py = r * uy;
+        const td_vd yc = (px * c0 + py * c1) * ox;
+        const td_vd xe = (-px * c1 + py * c0) * oe;
+        td_vd qx = yc * c0 - xe * c1, qy = yc * c1 + xe * c0;
+        const td_vd yf = qx * d0 + qy * d1;
+        const td_vm cut = yf > chord;
+        qx = vsel(cut, qx - (yf - chord) * d0, qx);
+        qy = vsel(cut, qy - (yf - chord) * d1, qy);
+        sx = sx + qx;
+        sy = sy + qy;
+        sxx = sxx + qx * qx;
+        sxy = sxy + qx * qy;
+        syy = syy + qy * qy;
+        const double nx = ux * cs - uy * sn;
+        uy = ux * sn + uy * cs;
+        ux = nx;
+      }
+      if (p->pivot == TUBEDEM_PIVOT_CENTROID) {
+        const double dn = (double)n;
+        const td_vd mx = sx / dn, my = sy / dn;
+        sxx = sxx - dn * mx * mx;
+        sxy = sxy - dn * mx * my;
+        syy = syy - dn * my * my;
+      }
+      fxx = syy; /* z x q = (-q_y, q_x) */
+      fxy = -sxy;
+      fyy = sxx;
+    } else {
+      flat = vsplat(0.0) != vsplat(0.0);
+    }
   }
   /* section_build, symmetric section */
   const double half = sc->half;
   const td_vd ie = half * (1.0 - xi) * (1.0 - xi), ic = half * (1.0 + xi) * (1.0 + xi);
   const td_vd ex = -c1, ey = c0;
-  const td_vd axx = ie * ex * ex + ic * c0 * c0;
-  const td_vd axy = ie * ex * ey + ic * c0 * c1;
-  const td_vd ayy = ie * ey * ey + ic * c1 * c1;
+  td_vd axx = ie * ex * ex + ic * c0 * c0;
+  td_vd axy = ie * ex * ey + ic * c0 * c1;
+  td_vd ayy = ie * ey * ey + ic * c1 * c1;
+  if (gen) {
+    axx = vsel(flat, fxx, axx);
+    axy = vsel(flat, fxy, axy);
+    ayy = vsel(flat, fyy, ayy);
+  }
   const td_vd b0 = vld(pk + TD_JK(bend, 0), TD_JKS), b1 = vld(pk + TD_JK(bend, 1), TD_JKS);
   const td_vd bd0 = vld(pk + TD_JK(bend_rate, 0), TD_JKS), bd1 = vld(pk + TD_JK(bend_rate, 1), TD_JKS);
   const td_vd ab0 = axx * b0 + axy * b1, ab1 = axy * b0 + ayy * b1;
@@ -108,6 +199,8 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
   } else {
     en = 0.5 * p->kb * half * alpha * alpha;
   }
+  if (gen)
+    en = vsel(flat, 0.5 * p->kb * (b0 * ab0 + b1 * ab1), en); /* secant: springs as they sit */
   *energy = *energy + en;
   set[0] = alpha;
   set[1] = theta;
@@ -116,11 +209,13 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
   set[4] = delta;
 }
 
-/* Joints 0..TD_W-1, all of them rendered (the caller checked), added onto
- * out. */
-static void section_lanes(const tubedem_bending_params *p, int features, double r,
-                          const td_section_consts *sc, const tubedem_joint_kinematics *kin,
-                          const double *si, double *so, tubedem_joint_output *out)
+/* Joints 0..TD_W-1 added onto out; gen as section_core's. */
+static inline __attribute__((always_inline)) void section_lanes_any(const tubedem_bending_params *p,
+                                                                    const tubedem_joint_def *def, int features,
+                                                                    int gen, const td_section_consts *sc,
+                                                                    td_pitch *pt, const tubedem_joint_kinematics *kin,
+                                                                    const double *si, double *so,
+                                                                    tubedem_joint_output *out)
 {
   double *po = (double *)out;
   td_vd ta[3], tb[3], m[2], energy, set[5];
@@ -131,7 +226,7 @@ static void section_lanes(const tubedem_bending_params *p, int features, double 
   m[0] = vld(po + TD_JO(moment, 0), TD_JOS);
   m[1] = vld(po + TD_JO(moment, 1), TD_JOS);
   energy = vld(po + TD_JO(energy, 0), TD_JOS);
-  section_core(p, features, r, sc, kin, si, so, ta, tb, m, &energy, set);
+  section_core(p, def, features, gen, sc, pt, kin, si, so, ta, tb, m, &energy, set);
   for (int i = 0; i < 3; i++) {
     vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
     vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
@@ -146,8 +241,22 @@ static void section_lanes(const tubedem_bending_params *p, int features, double 
   vst(po + TD_JO(delta, 0), TD_JOS, set[4]);
 }
 
-/* Whether section_lanes renders joints 0..TD_W-1 (theta under 0.1 rad, and
- * with buckling no flattening stored or due). */
+static void section_lanes(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                          const td_section_consts *sc, const tubedem_joint_kinematics *kin, const double *si,
+                          double *so, tubedem_joint_output *out)
+{
+  section_lanes_any(p, def, features, 0, sc, NULL, kin, si, so, out);
+}
+
+static void section_lanes_gen(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                              const td_section_consts *sc, td_pitch *pt, const tubedem_joint_kinematics *kin,
+                              const double *si, double *so, tubedem_joint_output *out)
+{
+  section_lanes_any(p, def, features, 1, sc, pt, kin, si, so, out);
+}
+
+/* Whether section_core's gen 0 does joints 0..TD_W-1 (theta under 0.1 rad,
+ * and with buckling no flattening stored or due). */
 static inline int section_renders(const tubedem_bending_params *p, int buckle,
                                   const tubedem_joint_kinematics *kin, const double *si)
 {
@@ -183,13 +292,10 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
   for (; i + TD_W <= count; i += TD_W) {
     const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;
     double *so = buckle ? (double *)state_out + i * TD_BKS : NULL;
-    if (section_renders(p, buckle, &kin[i], si)) {
-      section_lanes(p, features, def->outer_radius, &sc, &kin[i], si, so, &out[i]);
-    } else {
-      for (int l = 0; l < TD_W; l++)
-        td_section_one(p, def, features, &sc, &kin[i + l], buckle ? (const char *)state_in + (i + l) * ss : NULL,
-                       buckle ? (char *)state_out + (i + l) * ss : NULL, &out[i + l], &pt);
-    }
+    if (section_renders(p, buckle, &kin[i], si))
+      section_lanes(p, def, features, &sc, &kin[i], si, so, &out[i]);
+    else
+      section_lanes_gen(p, def, features, &sc, &pt, &kin[i], si, so, &out[i]);
   }
   vleave();
   if (i < count)
