@@ -1,12 +1,15 @@
 /*
  * bend_speed: the cost of the three-point bending test.
  *
- *   bend_speed [--runs N] [--travel MM] [--paper-only]
+ *   bend_speed [--runs N] [--travel MM] [--paper-only] [--full]
  *
  * 1. The paper's settings (Cu200-12.9, seven segments, 20 springs per joint,
  *    dt = 1e-6 s, 1 mm/s): microseconds per step over --travel mm of
  *    travel (default 1 mm = 1e6 steps), and the time the paper's 30 mm
- *    (3e7 steps) would take at that rate.
+ *    (3e7 steps) would take at that rate. That rate is the loading's, before
+ *    the buckle: afterwards the central joints are flattened and bent beyond
+ *    the series' range, and a step costs more, so the estimate is low.
+ *    --full: also the whole 30 mm curve once, timed (about half a minute).
  * 2. The accelerated quasi-static mode (inertia_scale 1000, 10 mm/s, the
  *    default dt fraction): wall time of the whole 10 mm curve, and its peak
  *    force against a reference run at 10 mm/s with true inertia (which is
@@ -45,22 +48,30 @@ static int run(const tubedem_bend_def *def, double *seconds, tubedem_bend_result
 
 int main(int argc, char **argv)
 {
-  int runs = 5, paper_only = 0;
+  int runs = 5, paper_only = 0, full = 0;
   double travel_mm = 1.0;
   for (int i = 1; i < argc; i++) {
-    if (!strcmp(argv[i], "--runs") && i + 1 < argc)
-      runs = atoi(argv[++i]);
-    else if (!strcmp(argv[i], "--travel") && i + 1 < argc)
-      travel_mm = atof(argv[++i]);
+    if (!strcmp(argv[i], "--runs") && i + 1 < argc) {
+      char *end;
+      long v = strtol(argv[++i], &end, 10);
+      runs = (*end || end == argv[i] || v < 1 || v > 99) ? -1 : (int)v;
+    } else if (!strcmp(argv[i], "--travel") && i + 1 < argc) {
+      char *end;
+      travel_mm = strtod(argv[++i], &end);
+      if (*end || end == argv[i])
+        travel_mm = NAN;
+    }
     else if (!strcmp(argv[i], "--paper-only"))
       paper_only = 1;
+    else if (!strcmp(argv[i], "--full"))
+      full = 1;
     else {
-      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM] [--paper-only]\n");
+      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM] [--paper-only] [--full]\n");
       return 2;
     }
   }
   if (runs < 1 || runs > 99 || !(travel_mm > 0)) {
-    fprintf(stderr, "bend_speed: --runs 1..99, --travel > 0\n");
+    fprintf(stderr, "bend_speed: --runs takes a whole number 1..99, --travel a number of mm > 0\n");
     return 2;
   }
   char host[256] = "unknown";
@@ -91,6 +102,16 @@ int main(int argc, char **argv)
   printf("paper_settings_us_per_step,%.4f,us\n", us);
   printf("paper_settings_30mm_estimate,%.2f,s\n", us * 3e7 * 1e-6);
   printf("paper_settings_steps,%llu,steps\n", (unsigned long long)steps);
+  if (full) {
+    /* the figure itself: the whole curve, loading, buckle and all */
+    def.max_travel = 0.03;
+    double tf;
+    if (!run(&def, &tf, &res))
+      return 1;
+    printf("paper_curve_30mm_time,%.2f,s\n", tf);
+    printf("paper_curve_us_per_step,%.4f,us\n", 1e6 * tf / (double)res.steps);
+    printf("paper_curve_steps,%llu,steps\n", (unsigned long long)res.steps);
+  }
   if (paper_only)
     return 0;
 
