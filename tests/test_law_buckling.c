@@ -413,6 +413,52 @@ static void test_unloading_keeps_flattening(void **unused)
   }
 }
 
+/*
+ * A flattened and ovalised section: the kernel takes its A in closed form
+ * less the chord's cut (td_flat_moments), the reported springs are moved
+ * one by one; the moment must be kb A beta for the A of those springs, to
+ * 1e-10 of the round section's (both are sums of N terms within eps of
+ * each other; the springs' N-step rotation recurrence adds N eps). The
+ * combined law with a huge P_ov (xi of some per cent at bends below
+ * theta_b, so that the state stays as set), a deep flattening, both pivots,
+ * bends in eight planes.
+ */
+static void test_flattened_ovalised_moment(void **unused)
+{
+  (void)unused;
+  const th_table2 *set = &th_table2_sets()[0];
+  for (int pivot = 0; pivot <= 1; pivot++) {
+    tubedem_bending_params p = th_table2_params(set);
+    p.pivot = pivot;
+    p.p_ov = 2e8;
+    tubedem_joint_def def = th_table2_def(set, 20);
+    const int n = def.n_springs;
+    const double r = def.outer_radius;
+    tubedem_joint_law *law = th_law_make(tubedem_joint_law_type_combined(), &p);
+    const tubedem_buckling_state st = {0.35 * r, {0.6, -0.8}};
+    const double K = p.kb * n * r * r / 2;
+    double xi_max = 0.0;
+    for (int k = 0; k < 8; k++) {
+      const double psi = 2 * TH_PI * k / 8 + 0.1, theta = 0.9 * p.theta_b;
+      tubedem_joint_input in;
+      bent(&in, theta, psi);
+      tubedem_buckling_state s2 = st;
+      tubedem_joint_output o = th_eval1(law, &def, &in, &st, &s2);
+      assert_memory_equal(&s2, &st, sizeof st);
+      xi_max = o.xi > xi_max ? o.xi : xi_max;
+      const double beta[2] = {2 * theta * cos(psi), 2 * theta * sin(psi)};
+      double xy[40], a[3];
+      TH_ASSERT_OK(tubedem_joint_law_springs(law, &def, &st, beta, xy));
+      second_moment(n, xy, pivot == TUBEDEM_PIVOT_CENTROID, a);
+      const double alpha = 2 * theta;
+      TH_ASSERT_NEAR(o.moment[0], p.kb * (a[0] * beta[0] + a[1] * beta[1]), 1e-10 * K * alpha);
+      TH_ASSERT_NEAR(o.moment[1], p.kb * (a[1] * beta[0] + a[2] * beta[1]), 1e-10 * K * alpha);
+    }
+    assert_true(xi_max > 0.02); /* the ovalisation shows */
+    tubedem_joint_law_destroy(law);
+  }
+}
+
 /* The direction of the most compressed fibre for B turned by beta relative
  * to A, from the rotation itself: a point p of B's disk (in its plane) sits
  * at R p, at axial height (R p)_z = R_20 p_x + R_21 p_y, lowest for
@@ -503,6 +549,7 @@ int main(void)
       cmocka_unit_test(test_cap),
       cmocka_unit_test(test_memory_load_unload_reload),
       cmocka_unit_test(test_unloading_keeps_flattening),
+      cmocka_unit_test(test_flattened_ovalised_moment),
       cmocka_unit_test(test_direction_in_body_frame),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

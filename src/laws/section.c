@@ -17,7 +17,10 @@
  * Without flattening the reconfigured section is symmetric about both axes
  * and A has the closed form (N r^2 / 2) diag((1 - xi)^2, (1 + xi)^2) in the
  * (bending axis, compressed direction) frame for any N >= 3; that path is
- * exact, isotropic and cheaper than the sum.
+ * exact, isotropic and cheaper than the sum. A flattened section is that
+ * closed form less what the chord takes off the springs it cuts
+ * (td_flat_moments in section_kernel.h); only the reported spring positions
+ * are moved one by one.
  */
 #include <math.h>
 #include <string.h>

@@ -73,6 +73,56 @@ static inline void pitch_need(td_pitch *q, const tubedem_joint_def *def)
   q->ready = 1;
 }
 
+/*
+ * A of a flattened section without moving its springs one by one. Spring i
+ * at p_i on the circle goes by ovalisation to q_i = M p_i, M = (1 - xi) c c^T
+ * + (1 + xi) e e^T (c the compressed direction, e = z x c); the chord at
+ * r - delta across the flattening direction f then moves it by -e_i f, where
+ * e_i = max(q_i . f - chord, 0) = max(p_i . M f - chord, 0). The circle's
+ * sums are those of the round section, sum p_i = 0 and sum p_i p_i^T =
+ * (N r^2 / 2) I (N >= 3 evenly spaced), so with E1 = sum e_i, E2 = sum e_i^2
+ * and w = M sum e_i p_i,
+ *   sum q' q'^T = M (N r^2 / 2) M - w f^T - f w^T + E2 f f^T,
+ * less N m m^T about the centroid m = -E1 f / N; A is that turned by z x.
+ * Per spring one dot product and four sums, not the ovalisation, the cut
+ * and five sums of moving it (half the work of the longest loop of a
+ * bending test after the buckle). The walk round the circle is the
+ * springs' one (pitch_need), so the same springs are cut.
+ */
+static inline void td_flat_moments(int centroid, int n, double r, double xi, double c0, double c1, double f0,
+                                   double f1, double chord, td_pitch *pt, const tubedem_joint_def *def,
+                                   double *axx, double *axy, double *ayy)
+{
+  pitch_need(pt, def);
+  const double cs = pt->cs, sn = pt->sn;
+  const double ox = 1.0 - xi, oe = 1.0 + xi;
+  const double m00 = ox * c0 * c0 + oe * c1 * c1, m01 = (ox - oe) * c0 * c1, m11 = ox * c1 * c1 + oe * c0 * c0;
+  const double h0 = m00 * f0 + m01 * f1, h1 = m01 * f0 + m11 * f1;
+  double ux = 1.0, uy = 0.0, e1 = 0.0, e2 = 0.0, g0 = 0.0, g1 = 0.0;
+  for (int i = 0; i < n; i++) {
+    const double px = r * ux, py = r * uy;
+    const double d = px * h0 + py * h1 - chord;
+    const double e = d > 0.0 ? d : 0.0;
+    e1 += e;
+    e2 += e * e;
+    g0 += e * px;
+    g1 += e * py;
+    const double nx = ux * cs - uy * sn;
+    uy = ux * sn + uy * cs;
+    ux = nx;
+  }
+  const double w0 = m00 * g0 + m01 * g1, w1 = m01 * g0 + m11 * g1;
+  const double k = centroid ? e2 - e1 * e1 / n : e2;
+  /* the round part (as section_build's symmetric section), then the cut's */
+  const double half = 0.5 * n * r * r;
+  const double ie = half * ox * ox, ic = half * oe * oe;
+  const double ex = -c1, ey = c0;
+  const double rf0 = -f1, rf1 = f0, rw0 = -w1, rw1 = w0; /* z x f, z x w */
+  *axx = (ie * ex * ex + ic * c0 * c0) - 2.0 * rw0 * rf0 + k * rf0 * rf0;
+  *axy = (ie * ex * ey + ic * c0 * c1) - (rw0 * rf1 + rf0 * rw1) + k * rf0 * rf1;
+  *ayy = (ie * ey * ey + ic * c1 * c1) - 2.0 * rw1 * rf1 + k * rf1 * rf1;
+}
+
 static inline void section_build(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                           const double cdir[2], double alpha, double delta, const double fdir[2],
                           double xi, td_pitch *pt, sec *s, double *xy)
@@ -93,6 +143,11 @@ static inline void section_build(const tubedem_bending_params *p, const tubedem_
     s->axx = ie * ex * ex + ic * cdir[0] * cdir[0];
     s->axy = ie * ex * ey + ic * cdir[0] * cdir[1];
     s->ayy = ie * ey * ey + ic * cdir[1] * cdir[1];
+    return;
+  }
+  if (!xy) {
+    td_flat_moments(p->pivot == TUBEDEM_PIVOT_CENTROID, n, r, xi, cdir[0], cdir[1], fdir[0], fdir[1],
+                    r - delta, pt, def, &s->axx, &s->axy, &s->ayy);
     return;
   }
   /* Walk the circle by rotation so that one sincos serves all N springs. */

@@ -123,41 +123,36 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
     vst(so + TD_BK(dir, 0), TD_BKS, d0);
     vst(so + TD_BK(dir, 1), TD_BKS, d1);
     if (gen && vmask_clear(~flat)) {
-      /* section_build's walk round the springs, for the flattened lanes */
+      /* td_flat_moments (laws/section_kernel.h), lane by lane */
       pitch_need(pt, def);
       const double cs = pt->cs, sn = pt->sn;
       const int n = def->n_springs;
       const td_vd chord = r - delta, ox = 1.0 - xi, oe = 1.0 + xi;
+      const td_vd m00 = ox * c0 * c0 + oe * c1 * c1, m01 = (ox - oe) * c0 * c1, m11 = ox * c1 * c1 + oe * c0 * c0;
+      const td_vd h0 = m00 * d0 + m01 * d1, h1 = m01 * d0 + m11 * d1;
       double ux = 1.0, uy = 0.0;
-      td_vd sx = vsplat(0.0), sy = sx, sxx = sx, sxy = sx, syy = sx;
+      td_vd e1 = vsplat(0.0), e2 = e1, g0 = e1, g1 = e1;
       for (int i = 0; i < n; i++) {
         const double px = r * ux, py = r * uy;
-        const td_vd yc = (px * c0 + py * c1) * ox;
-        const td_vd xe = (-px * c1 + py * c0) * oe;
-        td_vd qx = yc * c0 - xe * c1, qy = yc * c1 + xe * c0;
-        const td_vd yf = qx * d0 + qy * d1;
-        const td_vm cut = yf > chord;
-        qx = vsel(cut, qx - (yf - chord) * d0, qx);
-        qy = vsel(cut, qy - (yf - chord) * d1, qy);
-        sx = sx + qx;
-        sy = sy + qy;
-        sxx = sxx + qx * qx;
-        sxy = sxy + qx * qy;
-        syy = syy + qy * qy;
+        const td_vd d = px * h0 + py * h1 - chord;
+        const td_vd e = vsel(d > 0.0, d, vsplat(0.0));
+        e1 = e1 + e;
+        e2 = e2 + e * e;
+        g0 = g0 + e * px;
+        g1 = g1 + e * py;
         const double nx = ux * cs - uy * sn;
         uy = ux * sn + uy * cs;
         ux = nx;
       }
-      if (p->pivot == TUBEDEM_PIVOT_CENTROID) {
-        const double dn = (double)n;
-        const td_vd mx = sx / dn, my = sy / dn;
-        sxx = sxx - dn * mx * mx;
-        sxy = sxy - dn * mx * my;
-        syy = syy - dn * my * my;
-      }
-      fxx = syy; /* z x q = (-q_y, q_x) */
-      fxy = -sxy;
-      fyy = sxx;
+      const td_vd w0 = m00 * g0 + m01 * g1, w1 = m01 * g0 + m11 * g1;
+      const td_vd k = p->pivot == TUBEDEM_PIVOT_CENTROID ? e2 - e1 * e1 / (double)n : e2;
+      const double half = 0.5 * n * r * r;
+      const td_vd ie = half * ox * ox, ic = half * oe * oe;
+      const td_vd ex = -c1, ey = c0;
+      const td_vd rf0 = -d1, rf1 = d0, rw0 = -w1, rw1 = w0;
+      fxx = (ie * ex * ex + ic * c0 * c0) - 2.0 * rw0 * rf0 + k * rf0 * rf0;
+      fxy = (ie * ex * ey + ic * c0 * c1) - (rw0 * rf1 + rf0 * rw1) + k * rf0 * rf1;
+      fyy = (ie * ey * ey + ic * c1 * c1) - 2.0 * rw1 * rf1 + k * rf1 * rf1;
     } else {
       flat = vsplat(0.0) != vsplat(0.0);
     }
