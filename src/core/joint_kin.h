@@ -11,6 +11,20 @@
 #include "core/mathx.h"
 #include "tubedem/joint_law.h"
 
+/* c(a) = (1 - (a/2) cot(a/2)) / a^2 = sum_k |B_2k| a^(2k-2) / (2k)! (the
+ * Bernoulli numbers; each term about (a / 2 pi)^2 of the last) for
+ * x = a^2 < 0.36: ten terms by Estrin's scheme. */
+static inline double td_jl_inv_c_mid(double x)
+{
+  const double x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;
+  const double p0 = 1.0 / 12.0 + x * (1.0 / 720.0), p1 = 1.0 / 30240.0 + x * (1.0 / 1209600.0);
+  const double p2 = 1.0 / 47900160.0 + x * 5.2841901386874932e-10; /* 691 / 1307674368000 */
+  const double p3 = 1.0 / 74724249600.0 + x * 3.3896802963225827e-13; /* 3617 / 10670622842880000 */
+  const double p4 = 8.5860620562778452e-15 + x * 2.1748686985580619e-16; /* 43867 / 5109094217170944000,
+                                                                            174611 / 802857662698291200000 */
+  return ((p0 + x2 * p1) + x4 * (p2 + x2 * p3)) + x8 * p4;
+}
+
 static inline void td_joint_kinematics(const tubedem_joint_input *restrict in,
                                        tubedem_joint_kinematics *restrict kin)
 {
@@ -34,6 +48,10 @@ static inline void td_joint_kinematics(const tubedem_joint_input *restrict in,
     const double x2 = a2 * a2;
     c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) + x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) +
                                                 x2 * (1.0 / 47900160.0));
+  } else if (a2 < 0.36) {
+    /* to a = 0.6 (a joint after a buckle): the series to a^18, the first
+     * omitted term below 3e-18 relative */
+    c = td_jl_inv_c_mid(a2);
   } else {
     double a = sqrt(a2);
     c = (1.0 - 0.5 * a / tan(0.5 * a)) / a2;

@@ -105,6 +105,18 @@ static inline void q_rotate(double *r, const double *q, const double *v)
 }
 
 /* Rotation vector of a unit quaternion, taking the short way (|phi| <= pi). */
+/* atan(u) / u for u^2 = u2 < 0.09: its alternating series to u^30 by
+ * Estrin's scheme (depth 4). */
+static inline double td_atan_ratio_mid(double u2)
+{
+  const double u4 = u2 * u2, u8 = u4 * u4, u16 = u8 * u8;
+  const double p0 = 1.0 - u2 * (1.0 / 3.0), p1 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
+  const double p2 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p3 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
+  const double p4 = 1.0 / 17.0 - u2 * (1.0 / 19.0), p5 = 1.0 / 21.0 - u2 * (1.0 / 23.0);
+  const double p6 = 1.0 / 25.0 - u2 * (1.0 / 27.0), p7 = 1.0 / 29.0 - u2 * (1.0 / 31.0);
+  return ((p0 + u4 * p1) + u8 * (p2 + u4 * p3)) + u16 * ((p4 + u4 * p5) + u8 * (p6 + u4 * p7));
+}
+
 static inline void q_log(double *phi, const double *q)
 {
   double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -125,6 +137,11 @@ static inline void q_log(double *phi, const double *q)
     double p01 = 1.0 - u2 * (1.0 / 3.0), p23 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
     double p45 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p67 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
     k = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
+  } else if (s2 < 0.09 * w * w) {
+    /* to 0.58 rad (a joint after the buckle of a bending test, for most of
+     * its curve): the same series to u^30, the first omitted term below
+     * 6e-19 */
+    k = 2.0 * (1.0 / w) * td_atan_ratio_mid(s2 * (1.0 / w) * (1.0 / w));
   } else {
     double s = sqrt(s2);
     k = 2.0 * atan2(s, w) / s;
@@ -135,6 +152,14 @@ static inline void q_log(double *phi, const double *q)
 /* sin and cos of x. Below |x| = 0.1 (bending angles, one step's rotation)
  * Taylor series whose first omitted terms are below 1e-22 relative: exact
  * to round-off and several times cheaper than the library's. */
+/* sin and cos of |x| < 0.5 by their Taylor series, nested (Horner). */
+static inline void td_sincos_mid(double x, double *s, double *c)
+{
+  const double x2 = x * x;
+  *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0) * (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0) * (1.0 - x2 * (1.0 / 210.0))))))));
+  *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0) * (1.0 - x2 * (1.0 / 240.0))))))));
+}
+
 static inline void td_sincos(double x, double *s, double *c)
 {
   if (fabs(x) < 0.01) {
@@ -147,6 +172,10 @@ static inline void td_sincos(double x, double *s, double *c)
     double x2 = x * x;
     *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0) * (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
     *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0)))))));
+  } else if (fabs(x) < 0.5) {
+    /* joints bent by up to 1 rad (after a buckle): to x^15 and x^16, the
+     * first omitted terms below 5e-20 relative */
+    td_sincos_mid(x, s, c);
   } else {
     *s = sin(x);
     *c = cos(x);

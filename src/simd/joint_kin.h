@@ -1,11 +1,11 @@
 /*
  * td_joint_kinematics (core/joint_kin.h) for TD_W joints at once; included
  * by the variants' source files after simd/lanes.h. Every joint is
- * rendered: a lane bent beyond the scalar's series (0.1 rad) takes its
- * atan2 and tan one lane at a time, the rest in the lanes. (After the
- * buckle of a bending test the central joint is bent by up to 0.5 rad for
- * most of the curve; handing its whole lane back cost more than both
- * library calls.) tests/test_batch.c compares bit for bit.
+ * rendered: the scalar's longer series (to about 0.6 rad) in the lanes when
+ * a lane needs them, and a lane bent beyond them takes its atan2 and tan
+ * one lane at a time. (After the buckle of a bending test the central
+ * joint is bent by up to 0.5 rad for most of the curve.)
+ * tests/test_batch.c compares bit for bit.
  */
 #include "core/joint_kin.h"
 
@@ -25,6 +25,28 @@ static inline void vcross_kin(td_vd *r, const td_vd *a, const td_vd *b)
   r[0] = a[1] * b[2] - a[2] * b[1];
   r[1] = a[2] * b[0] - a[0] * b[2];
   r[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* td_atan_ratio_mid (core/mathx.h) lane by lane */
+static inline td_vd vatan_ratio_mid(td_vd u2)
+{
+  const td_vd u4 = u2 * u2, u8 = u4 * u4, u16 = u8 * u8;
+  const td_vd p0 = 1.0 - u2 * (1.0 / 3.0), p1 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
+  const td_vd p2 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p3 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
+  const td_vd p4 = 1.0 / 17.0 - u2 * (1.0 / 19.0), p5 = 1.0 / 21.0 - u2 * (1.0 / 23.0);
+  const td_vd p6 = 1.0 / 25.0 - u2 * (1.0 / 27.0), p7 = 1.0 / 29.0 - u2 * (1.0 / 31.0);
+  return ((p0 + u4 * p1) + u8 * (p2 + u4 * p3)) + u16 * ((p4 + u4 * p5) + u8 * (p6 + u4 * p7));
+}
+
+/* td_jl_inv_c_mid (core/joint_kin.h) lane by lane */
+static inline td_vd vjl_inv_c_mid(td_vd x)
+{
+  const td_vd x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;
+  const td_vd p0 = 1.0 / 12.0 + x * (1.0 / 720.0), p1 = 1.0 / 30240.0 + x * (1.0 / 1209600.0);
+  const td_vd p2 = 1.0 / 47900160.0 + x * 5.2841901386874932e-10;
+  const td_vd p3 = 1.0 / 74724249600.0 + x * 3.3896802963225827e-13;
+  const td_vd p4 = 8.5860620562778452e-15 + x * 2.1748686985580619e-16;
+  return ((p0 + x2 * p1) + x4 * (p2 + x2 * p3)) + x8 * p4;
 }
 
 /* Joints 0..TD_W-1 of in to kin (the caller sets the input pointers). */
@@ -59,18 +81,24 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
   const td_vd p01 = 1.0 - u2 * (1.0 / 3.0), p23 = 1.0 / 5.0 - u2 * (1.0 / 7.0);
   const td_vd p45 = 1.0 / 9.0 - u2 * (1.0 / 11.0), p67 = 1.0 / 13.0 - u2 * (1.0 / 15.0);
   td_vd kq = 2.0 * iw * ((p01 + u4 * p23) + u8 * (p45 + u4 * p67));
-  const unsigned far = vmask_clear(s2 < 2.5e-3 * w * w); /* NaN too */
-  if (far) {
-    double k_[TD_W], s2_[TD_W], w_[TD_W];
-    vget(k_, kq);
-    vget(s2_, s2);
-    vget(w_, w);
-    for (int l = 0; l < TD_W; l++)
-      if (far >> l & 1u) {
-        const double sl = sqrt(s2_[l]);
-        k_[l] = 2.0 * atan2(sl, w_[l]) / sl;
-      }
-    kq = vput(k_);
+  const td_vm series = s2 < 2.5e-3 * w * w;
+  if (vmask_clear(series)) {
+    /* q_log's longer series, then its atan2 lane by lane (NaN too) */
+    const td_vm mid = s2 < 0.09 * w * w;
+    kq = vsel(series, kq, 2.0 * iw * vatan_ratio_mid(u2));
+    const unsigned far = vmask_clear(mid);
+    if (far) {
+      double k_[TD_W], s2_[TD_W], w_[TD_W];
+      vget(k_, kq);
+      vget(s2_, s2);
+      vget(w_, w);
+      for (int l = 0; l < TD_W; l++)
+        if (far >> l & 1u) {
+          const double sl = sqrt(s2_[l]);
+          k_[l] = 2.0 * atan2(sl, w_[l]) / sl;
+        }
+      kq = vput(k_);
+    }
   }
   const td_vd p[3] = {kq * x, kq * y, kq * z};
   /* q_to_mat(ra, rot_a) */
@@ -86,17 +114,22 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
   const td_vd x2 = a2 * a2;
   td_vd c = (1.0 / 12.0 + a2 * (1.0 / 720.0)) +
             x2 * ((1.0 / 30240.0 + a2 * (1.0 / 1209600.0)) + x2 * (1.0 / 47900160.0));
-  const unsigned cfar = vmask_clear(a2 < 1e-2);
-  if (cfar) {
-    double c_[TD_W], aa[TD_W];
-    vget(c_, c);
-    vget(aa, a2);
-    for (int l = 0; l < TD_W; l++)
-      if (cfar >> l & 1u) {
-        const double a = sqrt(aa[l]);
-        c_[l] = (1.0 - 0.5 * a / tan(0.5 * a)) / aa[l];
-      }
-    c = vput(c_);
+  const td_vm cnear = a2 < 1e-2;
+  if (vmask_clear(cnear)) {
+    /* the longer series, then tan lane by lane (NaN too) */
+    c = vsel(cnear, c, vjl_inv_c_mid(a2));
+    const unsigned cfar = vmask_clear(a2 < 0.36);
+    if (cfar) {
+      double c_[TD_W], aa[TD_W];
+      vget(c_, c);
+      vget(aa, a2);
+      for (int l = 0; l < TD_W; l++)
+        if (cfar >> l & 1u) {
+          const double a = sqrt(aa[l]);
+          c_[l] = (1.0 - 0.5 * a / tan(0.5 * a)) / aa[l];
+        }
+      c = vput(c_);
+    }
   }
   const td_vd d = 1.0 - c * a2;
 

@@ -41,6 +41,14 @@ static inline void vsincos_small(td_vd x, td_vd *s, td_vd *c)
   *c = vsel(small, c1, c2);
 }
 
+/* td_sincos_mid (core/mathx.h) lane by lane */
+static inline void vsincos_mid(td_vd x, td_vd *s, td_vd *c)
+{
+  const td_vd x2 = x * x;
+  *s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0) * (1.0 - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0) * (1.0 - x2 * (1.0 / 210.0))))))));
+  *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0) * (1.0 - x2 * (1.0 / 240.0))))))));
+}
+
 /* The section of joints 0..TD_W-1 in registers: added onto the torques
  * ta[3], tb[3], the moment m[2] and the energy (as the scalar kernel adds
  * onto its output), and set[5] = alpha, theta, d_max, xi, delta. For
@@ -50,9 +58,10 @@ static inline void vsincos_small(td_vd x, td_vd *s, td_vd *c)
  * gen 0: every joint round and bent by under 0.2 rad (section_renders).
  * gen 1: any joint but the energy by quadrature (P > 1, which the callers
  * send to the scalar kernel): a buckled joint's flattened section is the
- * scalar's walk round its springs with each lane's chord and directions,
- * and the lanes at half-angles of 0.1 rad or more and those past theta_b
- * take the scalar's library sine and cosine and Eq. 10 one lane at a time.
+ * scalar's closed form less the chord's cut with each lane's chord and
+ * directions; half-angles of 0.1 to 0.5 rad take the scalar's longer
+ * series in the lanes, those beyond its library sine and cosine, and the
+ * lanes past theta_b Eq. 10, one lane at a time.
  * Each lane computes both the round and the flattened section where a
  * batch holds both, and keeps the one the scalar would take. After the
  * buckle (Fig. 11), a tube's central joints stay flattened and bent beyond
@@ -74,18 +83,26 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
   td_vd st, ct;
   vsincos_small(theta, &st, &ct);
   if (gen) {
-    /* td_sincos's library branch, lane by lane (NaN too) */
-    const unsigned big = vmask_clear((theta < 0.1) & (theta > -0.1));
-    if (big) {
-      double th[TD_W], s[TD_W], c[TD_W];
-      vget(th, theta);
-      vget(s, st);
-      vget(c, ct);
-      for (int l = 0; l < TD_W; l++)
-        if (big >> l & 1u)
-          td_sincos(th[l], &s[l], &c[l]);
-      st = vput(s);
-      ct = vput(c);
+    /* td_sincos's longer series, then its library branch lane by lane
+     * (NaN too) */
+    const td_vm small = (theta < 0.1) & (theta > -0.1);
+    if (vmask_clear(small)) {
+      td_vd sm, cm;
+      vsincos_mid(theta, &sm, &cm);
+      st = vsel(small, st, sm);
+      ct = vsel(small, ct, cm);
+      const unsigned far = vmask_clear((theta < 0.5) & (theta > -0.5));
+      if (far) {
+        double th[TD_W], s[TD_W], c[TD_W];
+        vget(th, theta);
+        vget(s, st);
+        vget(c, ct);
+        for (int l = 0; l < TD_W; l++)
+          if (far >> l & 1u)
+            td_sincos(th[l], &s[l], &c[l]);
+        st = vput(s);
+        ct = vput(c);
+      }
     }
   }
   const td_vd sa = 2.0 * st * ct, ca = 1.0 - 2.0 * st * st;
