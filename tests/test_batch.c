@@ -486,8 +486,11 @@ static void test_section_finish(void **st)
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
   static const double p_ov[4] = {0.0029, 0.0, 2e3, 5e5};
-  for (int springs = 0; springs < 4; springs++) {
-    set_springs(&def, springs);
+  for (int springs = 0; springs < 5; springs++) {
+    /* 4: 18 springs, not a multiple of 4 (the flattened section's
+     * joint-by-joint path), with the kernel's springs on */
+    def.n_springs = springs < 4 ? 20 : 18;
+    set_springs(&def, springs < 4 ? springs : 3);
     for (int f = 0; f < 4; f++)
       for (int q = 0; q < 4; q++)
         for (int bad = 0; bad < 3; bad++) {

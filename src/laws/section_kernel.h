@@ -85,9 +85,10 @@ static inline void pitch_need(td_pitch *q, const tubedem_joint_def *def)
  *   sum q' q'^T = M (N r^2 / 2) M - w f^T - f w^T + E2 f f^T,
  * less N m m^T about the centroid m = -E1 f / N; A is that turned by z x.
  * Per spring one dot product and four sums, not the ovalisation, the cut
- * and five sums of moving it (half the work of the longest loop of a
- * bending test after the buckle). The walk round the circle is the
- * springs' one (pitch_need), so the same springs are cut.
+ * and five sums of moving it. With N a multiple of 4 (the buckling laws'
+ * rule) the springs are walked a quarter turn and turned by 90 degrees
+ * (exact: swaps and signs), four per step: a quarter of the walk's chain
+ * of dependent multiplications, which had bounded the loop.
  */
 static inline void td_flat_moments(int centroid, int n, double r, double xi, double c0, double c1, double f0,
                                    double f1, double chord, td_pitch *pt, const tubedem_joint_def *def,
@@ -99,17 +100,35 @@ static inline void td_flat_moments(int centroid, int n, double r, double xi, dou
   const double m00 = ox * c0 * c0 + oe * c1 * c1, m01 = (ox - oe) * c0 * c1, m11 = ox * c1 * c1 + oe * c0 * c0;
   const double h0 = m00 * f0 + m01 * f1, h1 = m01 * f0 + m11 * f1;
   double ux = 1.0, uy = 0.0, e1 = 0.0, e2 = 0.0, g0 = 0.0, g1 = 0.0;
-  for (int i = 0; i < n; i++) {
-    const double px = r * ux, py = r * uy;
-    const double d = px * h0 + py * h1 - chord;
-    const double e = d > 0.0 ? d : 0.0;
-    e1 += e;
-    e2 += e * e;
-    g0 += e * px;
-    g1 += e * py;
-    const double nx = ux * cs - uy * sn;
-    uy = ux * sn + uy * cs;
-    ux = nx;
+  if (n % 4 == 0) {
+    for (int i = 0; i < n / 4; i++) {
+      /* springs at (px, py) and turned by 90, 180 and 270 degrees */
+      const double px = r * ux, py = r * uy;
+      const double a = px * h0 + py * h1, b = px * h1 - py * h0;
+      const double da = a - chord, db = b - chord, dc = -a - chord, dd = -b - chord;
+      const double ea = da > 0.0 ? da : 0.0, eb = db > 0.0 ? db : 0.0;
+      const double ec = dc > 0.0 ? dc : 0.0, ed = dd > 0.0 ? dd : 0.0;
+      e1 += (ea + ec) + (eb + ed);
+      e2 += (ea * ea + ec * ec) + (eb * eb + ed * ed);
+      g0 += px * (ea - ec) + py * (ed - eb);
+      g1 += py * (ea - ec) + px * (eb - ed);
+      const double nx = ux * cs - uy * sn;
+      uy = ux * sn + uy * cs;
+      ux = nx;
+    }
+  } else {
+    for (int i = 0; i < n; i++) {
+      const double px = r * ux, py = r * uy;
+      const double d = px * h0 + py * h1 - chord;
+      const double e = d > 0.0 ? d : 0.0;
+      e1 += e;
+      e2 += e * e;
+      g0 += e * px;
+      g1 += e * py;
+      const double nx = ux * cs - uy * sn;
+      uy = ux * sn + uy * cs;
+      ux = nx;
+    }
   }
   const double w0 = m00 * g0 + m01 * g1, w1 = m01 * g0 + m11 * g1;
   const double k = centroid ? e2 - e1 * e1 / n : e2;

@@ -141,35 +141,56 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
     vst(so + TD_BK(dir, 1), TD_BKS, d1);
     if (gen && vmask_clear(~flat)) {
       /* td_flat_moments (laws/section_kernel.h), lane by lane */
-      pitch_need(pt, def);
-      const double cs = pt->cs, sn = pt->sn;
       const int n = def->n_springs;
-      const td_vd chord = r - delta, ox = 1.0 - xi, oe = 1.0 + xi;
-      const td_vd m00 = ox * c0 * c0 + oe * c1 * c1, m01 = (ox - oe) * c0 * c1, m11 = ox * c1 * c1 + oe * c0 * c0;
-      const td_vd h0 = m00 * d0 + m01 * d1, h1 = m01 * d0 + m11 * d1;
-      double ux = 1.0, uy = 0.0;
-      td_vd e1 = vsplat(0.0), e2 = e1, g0 = e1, g1 = e1;
-      for (int i = 0; i < n; i++) {
-        const double px = r * ux, py = r * uy;
-        const td_vd d = px * h0 + py * h1 - chord;
-        const td_vd e = vsel(d > 0.0, d, vsplat(0.0));
-        e1 = e1 + e;
-        e2 = e2 + e * e;
-        g0 = g0 + e * px;
-        g1 = g1 + e * py;
-        const double nx = ux * cs - uy * sn;
-        uy = ux * sn + uy * cs;
-        ux = nx;
+      if (n % 4 == 0) {
+        pitch_need(pt, def);
+        const double cs = pt->cs, sn = pt->sn;
+        const td_vd chord = r - delta, ox = 1.0 - xi, oe = 1.0 + xi;
+        const td_vd m00 = ox * c0 * c0 + oe * c1 * c1, m01 = (ox - oe) * c0 * c1, m11 = ox * c1 * c1 + oe * c0 * c0;
+        const td_vd h0 = m00 * d0 + m01 * d1, h1 = m01 * d0 + m11 * d1;
+        const td_vd z = vsplat(0.0);
+        double ux = 1.0, uy = 0.0;
+        td_vd e1 = z, e2 = z, g0 = z, g1 = z;
+        for (int i = 0; i < n / 4; i++) {
+          const double px = r * ux, py = r * uy;
+          const td_vd a = px * h0 + py * h1, b = px * h1 - py * h0;
+          const td_vd da = a - chord, db = b - chord, dc = -a - chord, dd = -b - chord;
+          const td_vd ea = vsel(da > 0.0, da, z), eb = vsel(db > 0.0, db, z);
+          const td_vd ec = vsel(dc > 0.0, dc, z), ed = vsel(dd > 0.0, dd, z);
+          e1 = e1 + ((ea + ec) + (eb + ed));
+          e2 = e2 + ((ea * ea + ec * ec) + (eb * eb + ed * ed));
+          g0 = g0 + (px * (ea - ec) + py * (ed - eb));
+          g1 = g1 + (py * (ea - ec) + px * (eb - ed));
+          const double nx = ux * cs - uy * sn;
+          uy = ux * sn + uy * cs;
+          ux = nx;
+        }
+        const td_vd w0 = m00 * g0 + m01 * g1, w1 = m01 * g0 + m11 * g1;
+        const td_vd k = p->pivot == TUBEDEM_PIVOT_CENTROID ? e2 - e1 * e1 / (double)n : e2;
+        const double half = 0.5 * n * r * r;
+        const td_vd ie = half * ox * ox, ic = half * oe * oe;
+        const td_vd ex = -c1, ey = c0;
+        const td_vd rf0 = -d1, rf1 = d0, rw0 = -w1, rw1 = w0;
+        fxx = (ie * ex * ex + ic * c0 * c0) - 2.0 * rw0 * rf0 + k * rf0 * rf0;
+        fxy = (ie * ex * ey + ic * c0 * c1) - (rw0 * rf1 + rf0 * rw1) + k * rf0 * rf1;
+        fyy = (ie * ey * ey + ic * c1 * c1) - 2.0 * rw1 * rf1 + k * rf1 * rf1;
+      } else {
+        /* a spring count the buckling laws refuse, from a host's own def:
+         * joint by joint */
+        double x_[TD_W], c0_[TD_W], c1_[TD_W], d0_[TD_W], d1_[TD_W], dl[TD_W], ax[TD_W], ay[TD_W], az[TD_W];
+        vget(x_, xi);
+        vget(c0_, c0);
+        vget(c1_, c1);
+        vget(d0_, d0);
+        vget(d1_, d1);
+        vget(dl, delta);
+        for (int l = 0; l < TD_W; l++)
+          td_flat_moments(p->pivot == TUBEDEM_PIVOT_CENTROID, n, r, x_[l], c0_[l], c1_[l], d0_[l], d1_[l],
+                          r - dl[l], pt, def, &ax[l], &ay[l], &az[l]);
+        fxx = vput(ax);
+        fxy = vput(ay);
+        fyy = vput(az);
       }
-      const td_vd w0 = m00 * g0 + m01 * g1, w1 = m01 * g0 + m11 * g1;
-      const td_vd k = p->pivot == TUBEDEM_PIVOT_CENTROID ? e2 - e1 * e1 / (double)n : e2;
-      const double half = 0.5 * n * r * r;
-      const td_vd ie = half * ox * ox, ic = half * oe * oe;
-      const td_vd ex = -c1, ey = c0;
-      const td_vd rf0 = -d1, rf1 = d0, rw0 = -w1, rw1 = w0;
-      fxx = (ie * ex * ex + ic * c0 * c0) - 2.0 * rw0 * rf0 + k * rf0 * rf0;
-      fxy = (ie * ex * ey + ic * c0 * c1) - (rw0 * rf1 + rf0 * rw1) + k * rf0 * rf1;
-      fyy = (ie * ey * ey + ic * c1 * c1) - 2.0 * rw1 * rf1 + k * rf1 * rf1;
     } else {
       flat = vsplat(0.0) != vsplat(0.0);
     }
