@@ -16,6 +16,7 @@
 #include "mini_pile.h"
 #include "test_helpers.h"
 #include "laws/section.h"
+#include "laws/section_kernel.h"
 #include "tubedem/bend.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
@@ -486,6 +487,10 @@ static void test_section_finish(void **st)
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
   static const double p_ov[4] = {0.0029, 0.0, 2e3, 5e5};
+  /* Eq. 11's constants handed in (as a law hands its own) on every other
+   * variant, taken by the kernel on the rest: the same bits */
+  double pcs2[2];
+  td_buckling_phase2_cs(&p, pcs2);
   for (int springs = 0; springs < 5; springs++) {
     /* 4: 18 springs, not a multiple of 4 (the flattened section's
      * joint-by-joint path), with the kernel's springs on */
@@ -511,7 +516,8 @@ static void test_section_finish(void **st)
             for (int k = 0; k < nv; k++) {
               memset(oo, 0xA5, sizeof oo); /* section_finish zeroes what it fills */
               memset(os, 0xA5, sizeof os);
-              int of = v[k]->section_finish(&p, &def, f, n, k2, sin_, os, oo);
+              const double *cs2 = (k % 2) ? NULL : pcs2;
+              int of = v[k]->section_finish(&p, cs2, &def, f, n, k2, sin_, os, oo);
               if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0))
                 fail_msg("section_finish %s, springs %d, features %d, p_ov %g, bad %d, n = %zu: outputs differ",
                          v[k]->name, springs, f, p_ov[q], bad, n);
@@ -524,7 +530,7 @@ static void test_section_finish(void **st)
                 /* the state updated in place (state_out == state_in) */
                 tubedem_buckling_state b2[N];
                 memcpy(b2, sin_, sizeof b2);
-                int pf = v[k]->section_finish(&p, &def, f, n, k2, b2, b2, oo);
+                int pf = v[k]->section_finish(&p, cs2, &def, f, n, k2, b2, b2, oo);
                 if (pf != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) ||
                     !same_bits(b2, rs, n * sizeof b2[0], 0) ||
                     !same_bits(&b2[n], &sin_[n], (N - n) * sizeof b2[0], 0))

@@ -18,6 +18,7 @@
 #include "core/joint_kin.h"
 #include "core/mathx.h"
 #include "laws/section.h"
+#include "laws/section_kernel.h"
 #include "simd/simd.h"
 #include "tubedem/joint_law.h"
 
@@ -29,6 +30,10 @@ struct tubedem_joint_law {
   const tubedem_joint_law_type *type;
   tubedem_allocator alloc;
   void *params; /* params_size bytes, 64-byte aligned */
+  /* a built-in law with buckling: Eq. 11's constants of its parameters
+   * (td_buckling_phase2_cs), taken once here rather than at every step */
+  int has_cs2;
+  double cs2[2];
 };
 
 tubedem_status tubedem_joint_def_init(tubedem_joint_def *def, size_t struct_size)
@@ -126,7 +131,8 @@ static int evaluate_with(const tubedem_joint_law *law, const tubedem_joint_def *
    * (simd/joint_finish.h), so the outputs are stored once */
   const int features = section_features(law->type);
   if (features >= 0)
-    return simd->section_finish(law->params, def, features, n, kin, state_in, state_out, out);
+    return simd->section_finish(law->params, law->has_cs2 ? law->cs2 : NULL, def, features, n, kin, state_in,
+                                state_out, out);
   for (size_t i = 0; i < n; i++)
     zero_output(&out[i]);
   law->type->evaluate(law->params, def, n, kin, state_in, state_out, out);
@@ -210,6 +216,12 @@ tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, cons
       return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law parameters: out of memory");
     }
     memcpy(law->params, params, type->params_size);
+  }
+  law->has_cs2 = 0;
+  const int features = section_features(type);
+  if (features >= 0 && (features & TD_SEC_BUCKLE)) {
+    td_buckling_phase2_cs(law->params, law->cs2);
+    law->has_cs2 = 1;
   }
   *out = law;
   tubedem_error_clear(err);

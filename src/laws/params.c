@@ -6,6 +6,7 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "laws/section.h"
+#include "laws/section_kernel.h"
 
 #define TD_DEG (TD_PI / 180.0)
 
@@ -82,28 +83,9 @@ double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joi
 {
   if (!p || !def || isnan(theta))
     return NAN; /* a NaN angle would otherwise read as "below theta_b" */
-  double r = def->outer_radius;
-  double cap = 2.0 * r - 2.0 * def->wall;
-  double d;
-  if (!(theta > p->theta_b)) {
-    d = 0.0;
-  } else if (theta <= p->theta_b2) {
-    /* Eq. 10, its argument held at pi once reached (delta = 2 r > D - 2t):
-     * the flattening never shrinks with bending, and the slope is 0 there,
-     * so the curve stays C1 (docs/model.md) */
-    double x = p->b * (theta - p->theta_b);
-    d = r * (1.0 - cos(x < TD_PI ? x : TD_PI));
-  } else {
-    double x = p->b * (p->theta_b2 - p->theta_b);
-    if (x > TD_PI)
-      x = TD_PI; /* as above: then a2 = 0 and the second phase stays at 2 r */
-    double d_b2 = r * (1.0 - cos(x));
-    double slope = r * p->b * sin(x);                                     /* d delta / d theta */
-    double a2 = (p->theta_b2 + p->b2) * (p->theta_b2 + p->b2) / p->b2 * slope; /* Eq. 13 */
-    double c2 = d_b2 - a2 * p->theta_b2 / (p->theta_b2 + p->b2);          /* Eq. 14 */
-    d = a2 * theta / (theta + p->b2) + c2;                                /* Eq. 11 */
-  }
-  return d < cap ? d : cap;
+  double cs[2];
+  td_buckling_phase2_cs(p, cs);
+  return td_buckling_delta_cs(p, def, theta, cs);
 }
 
 const tubedem_joint_law_type *tubedem_joint_law_type_find(const char *name)

@@ -35,9 +35,17 @@ void tubedem_i_section_evaluate_scalar(const tubedem_bending_params *p, const tu
                                        int features, size_t count, const tubedem_joint_kinematics *kin,
                                        const void *state_in, void *state_out, tubedem_joint_output *out)
 {
+  tubedem_i_section_evaluate_cs(p, NULL, def, features, count, kin, state_in, state_out, out);
+}
+
+void tubedem_i_section_evaluate_cs(const tubedem_bending_params *p, const double *cs2,
+                                   const tubedem_joint_def *def, int features, size_t count,
+                                   const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
+                                   tubedem_joint_output *out)
+{
   td_section_consts c;
   td_section_prepare(p, def, &c);
-  td_pitch pt = {0, 0.0, 0.0};
+  td_pitch pt = td_pitch_start(cs2);
   const size_t ss = (features & TD_SEC_BUCKLE) ? sizeof(tubedem_buckling_state) : 0;
   for (size_t i = 0; i < count; i++)
     td_section_one(p, def, features, &c, &kin[i], ss ? (const char *)state_in + i * ss : NULL,
@@ -70,12 +78,12 @@ void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_jo
   const tubedem_buckling_state *si = (features & TD_SEC_BUCKLE) ? state : &none;
   double xi, d_max, sa, ca;
   /* positions as the joint would see them with the state given, not updated */
-  section_state(p, def, features & ~TD_SEC_BUCKLE, xi_coefficient(p->p_ov, def), &k, si, &so, &xi,
+  section_state(p, def, features & ~TD_SEC_BUCKLE, xi_coefficient(p->p_ov, def), NULL, &k, si, &so, &xi,
                 &d_max, &sa, &ca);
   if (features & TD_SEC_BUCKLE)
     so = *si;
   sec s;
-  td_pitch pt = {0, 0.0, 0.0};
+  td_pitch pt = td_pitch_start(NULL);
   section_build(p, def, features, k.compress_dir, k.alpha, so.delta, so.dir, xi, &pt, &s, xy);
 }
 

@@ -20,6 +20,12 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
 void tubedem_i_section_evaluate_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def,
                                        int features, size_t count, const tubedem_joint_kinematics *kin,
                                        const void *state_in, void *state_out, tubedem_joint_output *out);
+/* The same with Eq. 11's constants cs2 given (td_buckling_phase2_cs in
+ * laws/section_kernel.h), or NULL. */
+void tubedem_i_section_evaluate_cs(const tubedem_bending_params *p, const double *cs2,
+                                   const tubedem_joint_def *def, int features, size_t count,
+                                   const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
+                                   tubedem_joint_output *out);
 
 void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                         const void *state, const double beta[2], double *xy);

@@ -54,14 +54,77 @@ static inline double oval_energy_integral(double P, double alpha, double sa, dou
   return 0.5 * alpha * alpha - 2.0 * P * j1 + P * P * j2;
 }
 
-/* Build A (and, if xy is given, the spring positions) for a bending state. */
-/* cos and sin of the springs' angular pitch 2 pi / N, taken when a batch
- * of joints first needs them (a flattened joint): one call per batch, not
- * per flattened joint, and none for a batch of round sections. */
+/* Constants of one call taken when a joint first needs them: cos and sin
+ * of the springs' angular pitch 2 pi / N (a flattened joint), and of Eq.
+ * 11's second-phase argument (a joint past theta_b2): one library call per
+ * call, not per joint, and none for a call of round sections. A law made
+ * by tubedem_joint_law_create keeps the second pair (core/joint.c) and
+ * hands it in with ready2 set: after a buckle a bending test's central
+ * joint is past theta_b2 at every step. */
 typedef struct td_pitch {
   int ready;
   double cs, sn;
+  int ready2;
+  double cs2[2];
 } td_pitch;
+
+/* cos and sin of Eq. 11's x = b (theta_b2 - theta_b), held at pi (see
+ * td_buckling_delta_cs), into cs[0], cs[1]. */
+static inline void td_buckling_phase2_cs(const tubedem_bending_params *p, double cs[2])
+{
+  double x = p->b * (p->theta_b2 - p->theta_b);
+  if (x > TD_PI)
+    x = TD_PI; /* then a2 = 0 and the second phase stays at 2 r */
+  cs[0] = cos(x);
+  cs[1] = sin(x);
+}
+
+/* tubedem_buckling_delta for theta not NaN, with td_buckling_phase2_cs's
+ * values in cs. */
+static inline double td_buckling_delta_cs(const tubedem_bending_params *p, const tubedem_joint_def *def,
+                                          double theta, const double cs[2])
+{
+  double r = def->outer_radius;
+  double cap = 2.0 * r - 2.0 * def->wall;
+  double d;
+  if (!(theta > p->theta_b)) {
+    d = 0.0;
+  } else if (theta <= p->theta_b2) {
+    /* Eq. 10, its argument held at pi once reached (delta = 2 r > D - 2t):
+     * the flattening never shrinks with bending, and the slope is 0 there,
+     * so the curve stays C1 (docs/model.md) */
+    double x = p->b * (theta - p->theta_b);
+    d = r * (1.0 - cos(x < TD_PI ? x : TD_PI));
+  } else {
+    double d_b2 = r * (1.0 - cs[0]);
+    double slope = r * p->b * cs[1];                                      /* d delta / d theta */
+    double a2 = (p->theta_b2 + p->b2) * (p->theta_b2 + p->b2) / p->b2 * slope; /* Eq. 13 */
+    double c2 = d_b2 - a2 * p->theta_b2 / (p->theta_b2 + p->b2);          /* Eq. 14 */
+    d = a2 * theta / (theta + p->b2) + c2;                                /* Eq. 11 */
+  }
+  return d < cap ? d : cap;
+}
+
+/* A call's lazy constants, with Eq. 11's given when cs2 is not NULL. */
+static inline td_pitch td_pitch_start(const double *cs2)
+{
+  td_pitch q = {0, 0.0, 0.0, 0, {0.0, 0.0}};
+  if (cs2) {
+    q.ready2 = 1;
+    q.cs2[0] = cs2[0];
+    q.cs2[1] = cs2[1];
+  }
+  return q;
+}
+
+static inline const double *buckle_need(td_pitch *q, const tubedem_bending_params *p)
+{
+  if (!q->ready2) {
+    td_buckling_phase2_cs(p, q->cs2);
+    q->ready2 = 1;
+  }
+  return q->cs2;
+}
 
 static inline void pitch_need(td_pitch *q, const tubedem_joint_def *def)
 {
@@ -229,7 +292,7 @@ static inline double xi_coefficient(double p_ov, const tubedem_joint_def *def)
 /* xi and the flattening for this evaluation; updates the plastic memory.
  * *sa, *ca: sin and cos of alpha, by the double angle from theta's. */
 static inline void section_state(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                          double xi_coef, const tubedem_joint_kinematics *k,
+                          double xi_coef, td_pitch *pt, const tubedem_joint_kinematics *k,
                           const tubedem_buckling_state *st_in, tubedem_buckling_state *st_out,
                           double *xi, double *d_max, double *sa, double *ca)
 {
@@ -249,7 +312,7 @@ static inline void section_state(const tubedem_bending_params *p, const tubedem_
     tubedem_buckling_state s = *st_in; /* st_out may be st_in */
     /* Eq. 10 gives 0 up to theta_b (and a NaN theta keeps the state either
      * way): most joints, most of the time, skip the call. */
-    double want = theta > p->theta_b ? tubedem_buckling_delta(p, def, theta) : 0.0;
+    double want = theta > p->theta_b ? td_buckling_delta_cs(p, def, theta, buckle_need(pt, p)) : 0.0;
     if (want > s.delta) {
       s.delta = want;
       s.dir[0] = k->compress_dir[0];
@@ -295,7 +358,7 @@ static inline void td_section_one(const tubedem_bending_params *p, const tubedem
   tubedem_buckling_state *so =
       (features & TD_SEC_BUCKLE) ? (tubedem_buckling_state *)state_out : &none_out;
   double xi, d_max, sa, ca;
-  section_state(p, def, features, xi_coef, k, si, so, &xi, &d_max, &sa, &ca);
+  section_state(p, def, features, xi_coef, pt, k, si, so, &xi, &d_max, &sa, &ca);
 
   sec s;
   section_build(p, def, features, k->compress_dir, k->alpha, so->delta, so->dir, xi, pt, &s, NULL);

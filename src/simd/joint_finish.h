@@ -188,23 +188,23 @@ static int section_finish_lanes_gen(const tubedem_bending_params *p, const tubed
  * section joint by joint and then joint_finish_lanes; a tail shorter than
  * TD_W goes to the next narrower variant (the state may be updated in
  * place, so no batch is moved back over joints done). */
-static int section_finish_batch(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                                size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
-                                void *state_out, tubedem_joint_output *out)
+static int section_finish_batch(const tubedem_bending_params *p, const double *cs2, const tubedem_joint_def *def,
+                                int features, size_t count, const tubedem_joint_kinematics *kin,
+                                const void *state_in, void *state_out, tubedem_joint_output *out)
 {
   if (count < TD_W)
-    return TD_NARROWER.section_finish(p, def, features, count, kin, state_in, state_out, out);
+    return TD_NARROWER.section_finish(p, cs2, def, features, count, kin, state_in, state_out, out);
   td_section_consts sc;
   td_section_prepare(p, def, &sc);
   if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
     /* the energy by quadrature: not rendered */
     memset(out, 0, count * sizeof *out);
-    tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+    tubedem_i_section_evaluate_cs(p, cs2, def, features, count, kin, state_in, state_out, out);
     return joint_finish_batch(def, count, kin, out);
   }
   const int buckle = (features & TD_SEC_BUCKLE) != 0;
   const size_t ss = buckle ? sizeof(tubedem_buckling_state) : 0;
-  td_pitch pt = {0, 0.0, 0.0};
+  td_pitch pt = td_pitch_start(cs2);
   int finite = 1;
   size_t i = 0;
   for (; i + TD_W <= count; i += TD_W) {
@@ -217,7 +217,7 @@ static int section_finish_batch(const tubedem_bending_params *p, const tubedem_j
   }
   vleave();
   if (i < count)
-    finite &= TD_NARROWER.section_finish(p, def, features, count - i, &kin[i],
+    finite &= TD_NARROWER.section_finish(p, pt.ready2 ? pt.cs2 : NULL, def, features, count - i, &kin[i],
                                          buckle ? (const char *)state_in + i * ss : NULL,
                                          buckle ? (char *)state_out + i * ss : NULL, &out[i]);
   return finite;

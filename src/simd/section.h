@@ -127,7 +127,7 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
         vget(th, theta);
         for (int l = 0; l < TD_W; l++)
           if (past >> l & 1u)
-            want[l] = tubedem_buckling_delta(p, def, th[l]);
+            want[l] = td_buckling_delta_cs(p, def, th[l], buckle_need(pt, p));
       }
       const td_vd wv = vput(want);
       const td_vm up = wv > delta;
@@ -320,7 +320,7 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
   }
   const int buckle = (features & TD_SEC_BUCKLE) != 0;
   const size_t ss = buckle ? sizeof(tubedem_buckling_state) : 0;
-  td_pitch pt = {0, 0.0, 0.0};
+  td_pitch pt = td_pitch_start(NULL);
   size_t i = 0;
   for (; i + TD_W <= count; i += TD_W) {
     const double *si = buckle ? (const double *)state_in + i * TD_BKS : NULL;

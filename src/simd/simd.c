@@ -96,13 +96,13 @@ static size_t kick_check_drift_scalar(tubedem_body_state *s, const tubedem_body_
   return bad;
 }
 
-static int section_finish_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                                 size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
-                                 void *state_out, tubedem_joint_output *out)
+static int section_finish_scalar(const tubedem_bending_params *p, const double *cs2, const tubedem_joint_def *def,
+                                 int features, size_t count, const tubedem_joint_kinematics *kin,
+                                 const void *state_in, void *state_out, tubedem_joint_output *out)
 {
   if (count > 0)
     memset(out, 0, count * sizeof *out);
-  tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+  tubedem_i_section_evaluate_cs(p, cs2, def, features, count, kin, state_in, state_out, out);
   return joint_finish_scalar(def, count, kin, out);
 }
 

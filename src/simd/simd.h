@@ -91,9 +91,10 @@ typedef struct td_simd_ops {
   /* A built-in law and the kernel's own springs: out zeroed, then section,
    * then joint_finish (what evaluate_with in core/joint.c does for any
    * law), fused where the section renders a batch; returns as
-   * joint_finish. */
-  int (*section_finish)(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
-                        size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+   * joint_finish. cs2: td_buckling_phase2_cs of p (laws/section_kernel.h),
+   * or NULL to have it taken when needed. */
+  int (*section_finish)(const tubedem_bending_params *p, const double *cs2, const tubedem_joint_def *def,
+                        int features, size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                         void *state_out, tubedem_joint_output *out);
 } td_simd_ops;
 
