@@ -179,7 +179,12 @@ static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tub
     TD_TRY(make_contact(d->contact_stiffness, d->friction_support, d->gamma_t, &sc->support, err));
     support = sc->support;
   }
-  if (!plunger) {
+  if (!plunger && !d->support_contact && d->friction_plunger == d->friction_support) {
+    /* the same law and parameters: one model, so that the world evaluates
+     * a tube's three element contacts in one call (one run of a model),
+     * not three */
+    plunger = support;
+  } else if (!plunger) {
     TD_TRY(make_contact(d->contact_stiffness, d->friction_plunger, d->gamma_t, &sc->plunger, err));
     plunger = sc->plunger;
   }
