@@ -1,7 +1,7 @@
 /*
  * bend_speed: the cost of the three-point bending test.
  *
- *   bend_speed [--runs N] [--travel MM] [--paper-only] [--full]
+ *   bend_speed [--runs N] [--travel MM] [--rate MM_S] [--paper-only] [--full]
  *
  * 1. The paper's settings (Cu200-12.9, seven segments, 20 springs per joint,
  *    dt = 1e-6 s, 1 mm/s): microseconds per step over --travel mm of
@@ -10,6 +10,9 @@
  *    the buckle: afterwards the central joints are flattened and bent beyond
  *    the series' range, and a step costs more, so the estimate is low.
  *    --full: also the whole 30 mm curve once, timed (about half a minute).
+ *    --rate: the plunger's speed for both, mm/s (default 1, the paper's;
+ *    10 goes through the same regimes ten times faster, for A/B rounds
+ *    short enough to sit within one of a VM's speed spells).
  * 2. The accelerated quasi-static mode (inertia_scale 1000, 10 mm/s, the
  *    default dt fraction): wall time of the whole 10 mm curve, and its peak
  *    force against a reference run at 10 mm/s with true inertia (which is
@@ -49,7 +52,7 @@ static int run(const tubedem_bend_def *def, double *seconds, tubedem_bend_result
 int main(int argc, char **argv)
 {
   int runs = 5, paper_only = 0, full = 0;
-  double travel_mm = 1.0;
+  double travel_mm = 1.0, rate_mm_s = 1.0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--runs") && i + 1 < argc) {
       char *end;
@@ -60,18 +63,24 @@ int main(int argc, char **argv)
       travel_mm = strtod(argv[++i], &end);
       if (*end || end == argv[i])
         travel_mm = NAN;
+    } else if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
+      char *end;
+      rate_mm_s = strtod(argv[++i], &end);
+      if (*end || end == argv[i])
+        rate_mm_s = NAN;
     }
     else if (!strcmp(argv[i], "--paper-only"))
       paper_only = 1;
     else if (!strcmp(argv[i], "--full"))
       full = 1;
     else {
-      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM] [--paper-only] [--full]\n");
+      fprintf(stderr, "usage: bend_speed [--runs N] [--travel MM] [--rate MM_S] [--paper-only] [--full]\n");
       return 2;
     }
   }
-  if (runs < 1 || runs > 99 || !(travel_mm > 0)) {
-    fprintf(stderr, "bend_speed: --runs takes a whole number 1..99, --travel a number of mm > 0\n");
+  if (runs < 1 || runs > 99 || !(travel_mm > 0) || !(rate_mm_s > 0 && rate_mm_s <= 1000)) {
+    fprintf(stderr, "bend_speed: --runs takes a whole number 1..99, --travel a number of mm > 0, "
+                    "--rate a number of mm/s in (0, 1000]\n");
     return 2;
   }
   char host[256] = "unknown";
@@ -88,7 +97,7 @@ int main(int argc, char **argv)
   tubedem_bend_def_init(&def, sizeof def);
   tubedem_bend_def_table2(&def, 0);
   def.dt = 1e-6;
-  def.rate = 1e-3;
+  def.rate = 1e-3 * rate_mm_s;
   def.max_travel = 1e-3 * travel_mm;
   def.sample_travel = 1e-5;
   uint64_t steps = 0;
@@ -100,7 +109,8 @@ int main(int argc, char **argv)
   double tp = median(t, runs);
   double us = 1e6 * tp / (double)steps;
   printf("paper_settings_us_per_step,%.4f,us\n", us);
-  printf("paper_settings_30mm_estimate,%.2f,s\n", us * 3e7 * 1e-6);
+  /* 30 mm at the rate and dt above: 3e7 steps at the paper's */
+  printf("paper_settings_30mm_estimate,%.2f,s\n", us * 1e-6 * (0.03 / def.rate / def.dt));
   printf("paper_settings_steps,%llu,steps\n", (unsigned long long)steps);
   if (full) {
     /* the figure itself: the whole curve, loading, buckle and all */
