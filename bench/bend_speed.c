@@ -108,6 +108,7 @@ int main(int argc, char **argv)
   }
   double tp = median(t, runs);
   double us = 1e6 * tp / (double)steps;
+  printf("plunger_rate,%g,mm/s\n", rate_mm_s); /* 1: the paper's */
   printf("paper_settings_us_per_step,%.4f,us\n", us);
   /* 30 mm at the rate and dt above: 3e7 steps at the paper's */
   printf("paper_settings_30mm_estimate,%.2f,s\n", us * 1e-6 * (0.03 / def.rate / def.dt));

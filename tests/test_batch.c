@@ -304,8 +304,9 @@ static void test_capsule_pairs(void **st)
 
 /* kinematics of n joints: 0-7 bent by under 0.04 rad (round, below the
  * test's theta_b, so that every variant's lanes render a whole batch), the
- * rest by up to 0.1 rad, a few by 0.3 (the longer series) and joint 21 by
- * 1.3 (the library's sine and cosine) */
+ * rest by up to 0.1 rad, a few by 0.3 (the longer series) and joint 13 by
+ * 3 (the library's sine and cosine, where the series would be off by far
+ * more than rounding; inside a batch of 4 and of 8, not only in a tail) */
 static void make_kin(size_t n, tubedem_joint_input *in, tubedem_joint_kinematics *kin)
 {
   uint64_t x = 555;
@@ -314,7 +315,7 @@ static void make_kin(size_t n, tubedem_joint_input *in, tubedem_joint_kinematics
     double qa[4], dq[4];
     rand_rot(&x, 3.0 * rnd(&x), qa);
     double ang = i < 8 ? 0.02 * (1.0 + rnd(&x)) * (i % 3 == 0 ? 1e-3 : 1.0)
-                 : (i % 9 == 8) ? 0.3 : i == 21 ? 1.3 : 0.1 * (0.5 + 0.5 * rnd(&x));
+                 : (i % 9 == 8) ? 0.3 : i == 13 ? 3.0 : 0.1 * (0.5 + 0.5 * rnd(&x));
     rand_rot(&x, ang, dq);
     memcpy(in[i].rot_a, qa, sizeof qa);
     qmul(in[i].rot_b, qa, dq);

@@ -5,7 +5,9 @@
  * each series' whole range: sin and cos of |x| < 0.5, atan(u) / u for
  * u^2 < 0.09 and the J_l^-1 coefficient c(a) = (1 - (a/2) cot(a/2)) / a^2
  * for a^2 < 0.36, each within 2 eps relative (the evaluation's own rounding,
- * about an ulp; a missing or wrong term shows as far more); and q_log
+ * about an ulp). A missing or wrong leading term shows as far more; the
+ * last one or two terms of each series are below 0.4 eps even at the top of
+ * its range (kept as margin), so this test cannot see them. And q_log
  * recovers rotations of 0.05 to 1.05 rad, across both of its branch
  * boundaries, to 4 eps.
  */

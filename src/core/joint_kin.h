@@ -50,7 +50,7 @@ static inline void td_joint_kinematics(const tubedem_joint_input *restrict in,
                                                 x2 * (1.0 / 47900160.0));
   } else if (a2 < 0.36) {
     /* to a = 0.6 (a joint after a buckle): the series to a^18, the first
-     * omitted term below 3e-18 relative */
+     * omitted term below 3e-21 relative */
     c = td_jl_inv_c_mid(a2);
   } else {
     double a = sqrt(a2);

@@ -104,7 +104,6 @@ static inline void q_rotate(double *r, const double *q, const double *v)
   m3_mul_v(r, m, v);
 }
 
-/* Rotation vector of a unit quaternion, taking the short way (|phi| <= pi). */
 /* atan(u) / u for u^2 = u2 < 0.09: its alternating series to u^30 by
  * Estrin's scheme (depth 4). */
 static inline double td_atan_ratio_mid(double u2)
@@ -117,6 +116,7 @@ static inline double td_atan_ratio_mid(double u2)
   return ((p0 + u4 * p1) + u8 * (p2 + u4 * p3)) + u16 * ((p4 + u4 * p5) + u8 * (p6 + u4 * p7));
 }
 
+/* Rotation vector of a unit quaternion, taking the short way (|phi| <= pi). */
 static inline void q_log(double *phi, const double *q)
 {
   double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -149,9 +149,6 @@ static inline void q_log(double *phi, const double *q)
   phi[0] = k * x; phi[1] = k * y; phi[2] = k * z;
 }
 
-/* sin and cos of x. Below |x| = 0.1 (bending angles, one step's rotation)
- * Taylor series whose first omitted terms are below 1e-22 relative: exact
- * to round-off and several times cheaper than the library's. */
 /* sin and cos of |x| < 0.5 by their Taylor series, nested (Horner). */
 static inline void td_sincos_mid(double x, double *s, double *c)
 {
@@ -160,6 +157,10 @@ static inline void td_sincos_mid(double x, double *s, double *c)
   *c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0) * (1.0 - x2 * (1.0 / 132.0) * (1.0 - x2 * (1.0 / 182.0) * (1.0 - x2 * (1.0 / 240.0))))))));
 }
 
+/* sin and cos of x. Below |x| = 0.1 (bending angles, one step's rotation)
+ * Taylor series whose first omitted terms are below 1e-22 relative: exact
+ * to round-off and several times cheaper than the library's; below 0.5
+ * longer ones (td_sincos_mid); beyond, the library's. */
 static inline void td_sincos(double x, double *s, double *c)
 {
   if (fabs(x) < 0.01) {

@@ -83,8 +83,12 @@ double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joi
 {
   if (!p || !def || isnan(theta))
     return NAN; /* a NaN angle would otherwise read as "below theta_b" */
-  double cs[2];
-  td_buckling_phase2_cs(p, cs);
+  /* Eq. 11's constants only where it applies: a user's law calling this
+   * per joint pays no library call below theta_b and one (Eq. 10's cos)
+   * up to theta_b2, as before they were kept per law */
+  double cs[2] = {0.0, 0.0};
+  if (theta > p->theta_b2)
+    td_buckling_phase2_cs(p, cs);
   return td_buckling_delta_cs(p, def, theta, cs);
 }
 

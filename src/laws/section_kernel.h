@@ -227,7 +227,8 @@ static inline void section_build(const tubedem_bending_params *p, const tubedem_
     s->ayy = ie * ey * ey + ic * cdir[1] * cdir[1];
     return;
   }
-  if (!xy) {
+  if (!xy && n >= 3) {
+    /* (its circle sums hold for N >= 3; one or two springs are walked) */
     td_flat_moments(p->pivot == TUBEDEM_PIVOT_CENTROID, n, r, xi, cdir[0], cdir[1], fdir[0], fdir[1],
                     r - delta, pt, def, &s->axx, &s->axy, &s->ayy);
     return;

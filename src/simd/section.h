@@ -176,17 +176,22 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
         fyy = (ie * ey * ey + ic * c1 * c1) - 2.0 * rw1 * rf1 + k * rf1 * rf1;
       } else {
         /* a spring count the buckling laws refuse, from a host's own def:
-         * joint by joint */
-        double x_[TD_W], c0_[TD_W], c1_[TD_W], d0_[TD_W], d1_[TD_W], dl[TD_W], ax[TD_W], ay[TD_W], az[TD_W];
+         * joint by joint, as the scalar kernel builds it */
+        double x_[TD_W], c_[2][TD_W], d_[2][TD_W], dl[TD_W], ax[TD_W], ay[TD_W], az[TD_W];
         vget(x_, xi);
-        vget(c0_, c0);
-        vget(c1_, c1);
-        vget(d0_, d0);
-        vget(d1_, d1);
+        vget(c_[0], c0);
+        vget(c_[1], c1);
+        vget(d_[0], d0);
+        vget(d_[1], d1);
         vget(dl, delta);
-        for (int l = 0; l < TD_W; l++)
-          td_flat_moments(p->pivot == TUBEDEM_PIVOT_CENTROID, n, r, x_[l], c0_[l], c1_[l], d0_[l], d1_[l],
-                          r - dl[l], pt, def, &ax[l], &ay[l], &az[l]);
+        for (int l = 0; l < TD_W; l++) {
+          const double cl[2] = {c_[0][l], c_[1][l]}, fl[2] = {d_[0][l], d_[1][l]};
+          sec sl;
+          section_build(p, def, features, cl, 0.0, dl[l], fl, x_[l], pt, &sl, NULL);
+          ax[l] = sl.axx;
+          ay[l] = sl.axy;
+          az[l] = sl.ayy;
+        }
         fxx = vput(ax);
         fxy = vput(ay);
         fyy = vput(az);
