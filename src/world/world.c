@@ -199,6 +199,26 @@ struct tubedem_world {
   size_t n_buckets;
   double *ref;  /* 6 per segment: centre and axis at the last build */
   double *ends; /* 6 per segment: capsule ends of the trial state */
+
+  /* Element reach masks kept per tube (reach_cache_prepare): each tube's
+   * masks, taken with its reach grown by rc_skin, hold while none of its
+   * segment centres has moved rc_skin / 2 from rc_ref and no element
+   * rc_skin / 4 from rc_eref (nor turned at all); rc_gen[t] == rc_generation marks tube t's
+   * as taken since the elements' references and every change of the world
+   * (add or remove a tube or element, set a pose or segments, load a
+   * state). rc_mask: block b of 64 elements, segment i at b * n_seg + i. */
+  int rc_on;
+  uint64_t rc_generation;
+  double rc_skin;
+  size_t rc_nseg, rc_ne, rc_ntubes;
+  uint64_t *rc_mask;
+  size_t cap_rc_mask;
+  double *rc_ref; /* 3 per segment */
+  size_t cap_rc_ref;
+  uint64_t *rc_gen; /* per tube */
+  size_t cap_rc_gen;
+  double *rc_eref; /* 7 per element: position, orientation */
+  size_t cap_rc_eref;
 };
 
 /* ------------------------------------------------------------------------ */
@@ -324,6 +344,8 @@ tubedem_status tubedem_world_create(const tubedem_world_def *def, tubedem_world 
   w->crit_dt = NAN;
   w->warned_dt = NAN;
   w->ahead_on = 1;
+  w->rc_on = 1;
+  w->rc_generation = 1; /* rc_gen entries start at 0: none taken */
   w->nthreads = resolve_threads(def->threads);
   *out = w;
   tubedem_error_clear(err);
@@ -366,6 +388,10 @@ void tubedem_world_destroy(tubedem_world *w)
   tubedem_i_free(a, w->ref, w->cap_seg * 6 * sizeof(double));
   tubedem_i_free(a, w->ends, w->cap_seg * 6 * sizeof(double));
   tubedem_i_free(a, w->elem_cache, w->cap_elem_cache * sizeof(double));
+  tubedem_i_free(a, w->rc_mask, w->cap_rc_mask * sizeof(uint64_t));
+  tubedem_i_free(a, w->rc_ref, w->cap_rc_ref * sizeof(double));
+  tubedem_i_free(a, w->rc_gen, w->cap_rc_gen * sizeof(uint64_t));
+  tubedem_i_free(a, w->rc_eref, w->cap_rc_eref * sizeof(double));
   tl_free(w);
   tubedem_allocator copy = w->alloc;
   tubedem_i_free(&copy, w, sizeof *w);
@@ -557,6 +583,7 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
   w->crit_dt = NAN;
   w->minv_h = NAN;
   w->dirty = 1;
+  w->rc_generation++;
   w->pairs_valid = 0;
   if (id) {
     id->index = (uint32_t)slot;
@@ -610,6 +637,7 @@ tubedem_status tubedem_world_remove_tube(tubedem_world *w, tubedem_tube_id id)
   w->n_contacts[0] = 0;
   w->crit_dt = NAN;
   w->dirty = 1;
+  w->rc_generation++;
   w->pairs_valid = 0;
   return TUBEDEM_OK;
 }
@@ -664,6 +692,7 @@ tubedem_status tubedem_tube_set_segments(tubedem_world *w, tubedem_tube_id id,
     q_normalize(w->seg[0][t->seg0 + i].rot);
   }
   w->dirty = 1;
+  w->rc_generation++;
   w->pairs_valid = 0;
   return TUBEDEM_OK;
 }
@@ -822,6 +851,7 @@ tubedem_status tubedem_world_add_element(tubedem_world *w, const tubedem_element
     w->n_elements++;
   w->crit_dt = NAN;
   w->dirty = 1;
+  w->rc_generation++;
   if (id) {
     id->index = (uint32_t)slot;
     id->generation = gen;
@@ -840,6 +870,7 @@ tubedem_status tubedem_world_remove_element(tubedem_world *w, tubedem_element_id
   w->n_contacts[0] = 0;
   w->crit_dt = NAN;
   w->dirty = 1;
+  w->rc_generation++;
   return TUBEDEM_OK;
 }
 
@@ -894,6 +925,7 @@ tubedem_status tubedem_element_set_pose(tubedem_world *w, tubedem_element_id id,
     q_normalize(e->state[0].rot);
   }
   w->dirty = 1;
+  w->rc_generation++;
   return TUBEDEM_OK;
 }
 
@@ -1446,16 +1478,50 @@ static tubedem_status element_contacts_masked(tubedem_world *w, td_tl *tl, td_ec
 static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const td_tube *tb)
 {
   const size_t ns = tb->nseg;
-  if (!tl_grow(w, (void **)&tl->reach, &tl->cap_reach, ns, sizeof *tl->reach))
-    return TUBEDEM_E_NOMEM;
+  const tubedem_body_state *seg = &w->seg[1][tb->seg0];
   const double sreach = 0.5 * tb->info.segment_length + w->radius[tb->seg0];
   td_echunk c;
   c.n = c.ncyl = 0;
-  for (size_t base = 0; base < w->n_elements; base += 64) {
-    size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
-    tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, &w->seg[1][tb->seg0], ns, sreach, tl->reach);
-    for (size_t i = 0; i < ns; i++)
-      TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, tl->reach[i]));
+  if (w->rc_on) {
+    /* the masks kept (reach_cache_prepare), valid while no segment centre
+     * has moved rc_skin / 2: every segment-element pair they leave out was
+     * more than rc_skin beyond reach when taken, and since then the
+     * segment has moved less than half of that and the element less than
+     * the other half (its references hold it within rc_skin / 4 of one
+     * point), so the same contacts are found */
+    const size_t ti = (size_t)(tb - w->tubes);
+    double *ref = &w->rc_ref[3 * tb->seg0];
+    int keep = w->rc_gen[ti] == w->rc_generation;
+    const double lim = 0.25 * w->rc_skin * w->rc_skin;
+    for (size_t i = 0; i < ns && keep; i++) {
+      double d[3];
+      v3_sub(d, seg[i].pos, &ref[3 * i]);
+      keep = v3_dot(d, d) < lim; /* NaN: taken afresh */
+    }
+    if (!keep) {
+      for (size_t base = 0; base < w->n_elements; base += 64) {
+        size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
+        tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, seg, ns, sreach + w->rc_skin,
+                                        &w->rc_mask[(base / 64) * w->n_seg + tb->seg0]);
+      }
+      for (size_t i = 0; i < ns; i++)
+        v3_copy(&ref[3 * i], seg[i].pos);
+      w->rc_gen[ti] = w->rc_generation;
+    }
+    for (size_t base = 0; base < w->n_elements; base += 64) {
+      const uint64_t *mask = &w->rc_mask[(base / 64) * w->n_seg + tb->seg0];
+      for (size_t i = 0; i < ns; i++)
+        TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, mask[i]));
+    }
+  } else {
+    if (!tl_grow(w, (void **)&tl->reach, &tl->cap_reach, ns, sizeof *tl->reach))
+      return TUBEDEM_E_NOMEM;
+    for (size_t base = 0; base < w->n_elements; base += 64) {
+      size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
+      tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, seg, ns, sreach, tl->reach);
+      for (size_t i = 0; i < ns; i++)
+        TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, tl->reach[i]));
+    }
   }
   TD_TRY(echunk_flush(w, tl, &c));
   return element_contacts_flush(w, tl);
@@ -1851,6 +1917,81 @@ static void finish_part(tubedem_world *w, int t, int nt)
  * elements' force[1]. `moved` is the largest displacement measure of the
  * trial state since the pair list was built (INFINITY: unknown).
  */
+/* A grown array zeroed whole (its old contents are dropped: the callers
+ * take everything afresh after growing). */
+static int grow_zeroed(const tubedem_allocator *a, void **p, size_t *cap, size_t need, size_t sz, int *grew)
+{
+  if (need <= *cap)
+    return 1;
+  tubedem_i_free(a, *p, *cap * sz);
+  *p = NULL;
+  *cap = 0;
+  if (!grow(a, p, cap, need, sz))
+    return 0;
+  memset(*p, 0, *cap * sz);
+  *grew = 1;
+  return 1;
+}
+
+/*
+ * The element reach masks' references, once per force evaluation (one
+ * thread, after elem_cache). Any element moved by rc_skin / 4 or more since
+ * its reference, or turned by any amount, or a change in the numbers of
+ * segments, tubes or elements, starts a new generation: every tube takes
+ * its masks afresh (tube_element_contacts). The skin is a quarter of the
+ * smallest segment radius: a tube then keeps its masks while its segments
+ * and the elements together have moved less than that (in a bending test
+ * a few hundred thousand steps).
+ */
+static tubedem_status reach_cache_prepare(tubedem_world *w)
+{
+  if (!w->rc_on || w->n_elements == 0)
+    return TUBEDEM_OK;
+  int fresh = w->rc_nseg != w->n_seg || w->rc_ne != w->n_elements || w->rc_ntubes != w->n_tubes;
+  if (fresh) {
+    const size_t nblk = (w->n_elements + 63) / 64;
+    int grew = 0;
+    if (!grow_zeroed(&w->alloc, (void **)&w->rc_mask, &w->cap_rc_mask, nblk * w->n_seg, sizeof(uint64_t), &grew) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_ref, &w->cap_rc_ref, 3 * w->n_seg, sizeof(double), &grew) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_gen, &w->cap_rc_gen, w->n_tubes, sizeof(uint64_t), &grew) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_eref, &w->cap_rc_eref, 7 * w->n_elements, sizeof(double), &grew)) {
+      w->rc_nseg = w->rc_ne = w->rc_ntubes = 0; /* tried again next time */
+      return TUBEDEM_E_NOMEM;
+    }
+  } else {
+    /* a quarter of the skin: two evaluations of one generation then see
+     * an element less than half the skin apart, and a tube's segments move
+     * less than the other half (tube_element_contacts) */
+    const double lim = 0.0625 * w->rc_skin * w->rc_skin;
+    for (size_t ei = 0; ei < w->n_elements && !fresh; ei++) {
+      const tubedem_body_state *es = &w->elements[ei].state[1];
+      const double *r = &w->rc_eref[7 * ei];
+      double d[3];
+      v3_sub(d, es->pos, r);
+      /* NaN counts as moved; a turn of any size as well */
+      uint64_t qa[4], qb[4];
+      memcpy(qa, es->rot, sizeof qa);
+      memcpy(qb, r + 3, sizeof qb);
+      fresh = !(v3_dot(d, d) < lim) || ((qa[0] ^ qb[0]) | (qa[1] ^ qb[1]) | (qa[2] ^ qb[2]) | (qa[3] ^ qb[3])) != 0;
+    }
+  }
+  if (fresh) {
+    double rmin = INFINITY;
+    for (size_t i = 0; i < w->n_seg; i++)
+      rmin = w->radius[i] < rmin ? w->radius[i] : rmin;
+    w->rc_skin = 0.25 * rmin;
+    for (size_t ei = 0; ei < w->n_elements; ei++) {
+      v3_copy(&w->rc_eref[7 * ei], w->elements[ei].state[1].pos);
+      memcpy(&w->rc_eref[7 * ei + 3], w->elements[ei].state[1].rot, 4 * sizeof(double));
+    }
+    w->rc_nseg = w->n_seg;
+    w->rc_ne = w->n_elements;
+    w->rc_ntubes = w->n_tubes;
+    w->rc_generation++;
+  }
+  return TUBEDEM_OK;
+}
+
 static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, int drift)
 {
   if (!tl_reserve(w))
@@ -1887,6 +2028,7 @@ static tubedem_status compute_forces(tubedem_world *w, double moved, int kick, i
                      : el->def.kind == TUBEDEM_ELEMENT_CYLINDER ? TD_ER_CYLINDER
                                                                 : TD_ER_SPHERE_ONLY;
   }
+  TD_TRY(reach_cache_prepare(w));
   int tube_contacts = w->def.tube_contact != NULL && w->n_seg >= 2;
   w->fuse_drift = drift;
   w->tube_contacts_now = tube_contacts;
@@ -2387,6 +2529,12 @@ void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on)
   w->ahead_valid = 0;
 }
 
+void tubedem_i_world_set_reach_cache(tubedem_world *w, int on)
+{
+  w->rc_on = on != 0;
+  w->rc_generation++;
+}
+
 uint64_t tubedem_i_world_steps_ahead(const tubedem_world *w) { return w->n_ahead; }
 
 double tubedem_world_top(const tubedem_world *w)
@@ -2454,6 +2602,7 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
   bytes += w->cap_pairs * sizeof(td_pair) + (w->cap_buckets + 1) * sizeof(uint32_t) +
            w->cap_items * sizeof(td_item);
   bytes += w->cap_elem_cache * sizeof(double);
+  bytes += (w->cap_rc_mask + w->cap_rc_gen) * sizeof(uint64_t) + (w->cap_rc_ref + w->cap_rc_eref) * sizeof(double);
   for (int t = 0; t < w->cap_tl; t++) {
     const td_tl *tl = &w->tl[t];
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
@@ -2794,6 +2943,7 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
   w->ahead_valid = 0;
   w->warned_dt = warned;
   w->pairs_valid = 0;
+  w->rc_generation++;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
 }

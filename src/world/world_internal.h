@@ -12,6 +12,9 @@
 /* Whether steps drift the next step ahead (world.c, step_once; default 1).
  * Off, every step drifts at its start: tests compare the two bit for bit. */
 void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on);
+/* Keep each tube's element reach masks between steps (on, the default) or
+ * take them afresh at every force evaluation (off: for tests). */
+void tubedem_i_world_set_reach_cache(tubedem_world *w, int on);
 
 /* The committed outputs of tube id's joints, in place (valid until the
  * world next steps or changes), and their number in *n; NULL (and *n = 0)
