@@ -245,11 +245,162 @@ static void test_approach(void **st)
   }
 }
 
+/* Three more ways a kept mask could go stale, each in a world of one tube:
+ * a wall and the tube coming head on (both sides of the segments' bound
+ * used at once), a rod turned onto the tube about its fixed centre (only
+ * the elements' rotation check sees it), and a rod removed and added again
+ * at the same pose (only the new element's generation does). */
+static void run_pair(tubedem_element_def *ed, double vx, int steps, const char *what, int readd)
+{
+  mini_pile a, b;
+  tubedem_element_id ea, eb;
+  lone_tube(&a, 0.0, vx, ed, 1, &ea);
+  lone_tube(&b, 0.0, vx, ed, 0, &eb);
+  int touched = 0;
+  if (readd) {
+    TH_ASSERT_OK(tubedem_world_step(a.world, 50));
+    TH_ASSERT_OK(tubedem_world_step(b.world, 50));
+    TH_ASSERT_OK(tubedem_world_remove_element(a.world, ea));
+    TH_ASSERT_OK(tubedem_world_remove_element(b.world, eb));
+    TH_ASSERT_OK(tubedem_world_step(a.world, 50));
+    TH_ASSERT_OK(tubedem_world_step(b.world, 50));
+    ed->contact = a.contact;
+    TH_ASSERT_OK(tubedem_world_add_element(a.world, ed, &ea));
+    ed->contact = b.contact;
+    TH_ASSERT_OK(tubedem_world_add_element(b.world, ed, &eb));
+  }
+  for (int k = 0; k < steps; k++) {
+    TH_ASSERT_OK(tubedem_world_step(a.world, 100));
+    TH_ASSERT_OK(tubedem_world_step(b.world, 100));
+    double f[3], t[3];
+    TH_ASSERT_OK(tubedem_element_get_force(b.world, eb, f, t));
+    touched += f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0;
+  }
+  if (touched == 0)
+    fail_msg("%s: no touch (dt %g)", what, tubedem_world_dt(b.world));
+  pair p = {a, b};
+  assert_same(&p, what);
+  mini_pile_free(&a);
+  mini_pile_free(&b);
+}
+
+static void test_stale_ways(void **st)
+{
+  (void)st;
+  const double h = 0.70710678118654752440;
+  tubedem_element_def ed;
+  /* head on: a wall coming at 2 m/s, the tube at 2 m/s */
+  TH_ASSERT_OK(tubedem_element_def_init(&ed, sizeof ed));
+  ed.rotation[0] = h, ed.rotation[2] = -h;
+  ed.position[0] = 0.16 + 0.004 + 0.02;
+  for (int v = 1; v <= 8; v++) {
+    ed.velocity[0] = -0.1 * v;
+    run_pair(&ed, 2.0, 350, "head on", 0);
+  }
+  /* a turning rod: centre fixed, its end swept down onto the tube */
+  TH_ASSERT_OK(tubedem_element_def_init(&ed, sizeof ed));
+  ed.kind = TUBEDEM_ELEMENT_CYLINDER;
+  ed.radius = 0.01;
+  ed.half_length = 0.05;
+  ed.rotation[0] = h, ed.rotation[1] = -h; /* axis along y */
+  ed.position[0] = 0.08, ed.position[1] = 0.05, ed.position[2] = 0.03;
+  ed.omega[0] = 60.0;
+  run_pair(&ed, 0.0, 200, "a turning rod", 0);
+  /* a rod resting on the tube, removed, then added again at the same pose */
+  TH_ASSERT_OK(tubedem_element_def_init(&ed, sizeof ed));
+  ed.kind = TUBEDEM_ELEMENT_CYLINDER;
+  ed.radius = 0.01;
+  ed.half_length = 0.05;
+  ed.rotation[0] = h, ed.rotation[1] = -h;
+  ed.position[0] = 0.08, ed.position[2] = 0.004 + 0.01 - 1e-5;
+  run_pair(&ed, 0.0, 5, "re-added at the same pose", 1);
+}
+
+
+/* A tube added to both worlds of p, and dt set for it. */
+static void add_tube_both(pair *p, double len, double D, double y, tubedem_tube_id *ia, tubedem_tube_id *ib)
+{
+  for (int w = 0; w < 2; w++) {
+    mini_pile *m = w ? &p->b : &p->a;
+    tubedem_tube_def td;
+    TH_ASSERT_OK(tubedem_tube_def_init(&td, sizeof td));
+    td.outer_diameter = D;
+    td.wall = 0.1 * D;
+    td.length = len;
+    td.youngs_modulus = 1e9;
+    td.poisson = 0.3;
+    td.density = 1000;
+    td.law = m->law;
+    td.flags = TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO;
+    td.damping_ratio = 0.1;
+    td.axis[0] = 1;
+    td.origin[0] = 0.005, td.origin[1] = y, td.origin[2] = 0.04;
+    td.velocity[2] = -0.5;
+    TH_ASSERT_OK(tubedem_world_add_tube(m->world, &td, w ? ib : ia));
+    double crit;
+    TH_ASSERT_OK(tubedem_world_critical_dt(m->world, &crit));
+    TH_ASSERT_OK(tubedem_world_set_dt(m->world, 0.8 * crit));
+  }
+}
+
+/* The world's shape changed between steps: a tube removed from the middle
+ * (the later segments move down the arrays), a longer thinner one added,
+ * more than 64 elements (a second mask block), a tube swapped for another
+ * with the counts unchanged, and two threads. */
+static void test_structure(void **st)
+{
+  (void)st;
+  pair p;
+  mini_pile_make(&p.a, 1, 0.0);
+  mini_pile_make(&p.b, 1, 0.0);
+  tubedem_i_world_set_reach_cache(p.b.world, 0);
+  step_both(&p, 200);
+  /* a middle tube removed: later segments move down */
+  both_ok(&p, tubedem_world_remove_tube(p.a.world, p.a.tubes[5]), tubedem_world_remove_tube(p.b.world, p.b.tubes[5]));
+  step_both(&p, 200);
+  assert_same(&p, "a tube removed");
+  /* a longer, thinner tube into its slot */
+  tubedem_tube_id ta, tb;
+  add_tube_both(&p, 0.3, 0.005, 0.07, &ta, &tb);
+  step_both(&p, 300);
+  assert_same(&p, "a longer tube added");
+  /* more than 64 elements: boxes far off, one on the pile */
+  for (int k = 0; k < 70; k++) {
+    tubedem_element_def ed;
+    TH_ASSERT_OK(tubedem_element_def_init(&ed, sizeof ed));
+    ed.kind = TUBEDEM_ELEMENT_BOX;
+    ed.half_extents[0] = ed.half_extents[1] = ed.half_extents[2] = 0.01;
+    if (k == 69) {
+      ed.position[0] = 0.08, ed.position[1] = 0.07, ed.position[2] = 0.045;
+      ed.velocity[2] = -0.5;
+    } else {
+      ed.position[0] = 1.0 + k, ed.position[2] = 1.0;
+    }
+    ed.contact = p.a.contact;
+    TH_ASSERT_OK(tubedem_world_add_element(p.a.world, &ed, NULL));
+    ed.contact = p.b.contact;
+    TH_ASSERT_OK(tubedem_world_add_element(p.b.world, &ed, NULL));
+  }
+  step_both(&p, 600);
+  assert_same(&p, "70 boxes");
+  /* remove a tube and add a thinner one of the same length between steps:
+   * the counts unchanged */
+  both_ok(&p, tubedem_world_remove_tube(p.a.world, p.a.tubes[0]), tubedem_world_remove_tube(p.b.world, p.b.tubes[0]));
+  add_tube_both(&p, 0.16, 0.003, 0.02, &ta, &tb);
+  both_ok(&p, tubedem_world_set_threads(p.a.world, 2), tubedem_world_set_threads(p.b.world, 2));
+  step_both(&p, 600);
+  assert_same(&p, "a tube swapped");
+  mini_pile_free(&p.a);
+  mini_pile_free(&p.b);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_bits_through_changes),
       cmocka_unit_test(test_approach),
+      cmocka_unit_test(test_stale_ways),
+      cmocka_unit_test(test_structure),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -203,10 +203,14 @@ struct tubedem_world {
   /* Element reach masks kept per tube (reach_cache_prepare): each tube's
    * masks, taken with its reach grown by rc_skin, hold while none of its
    * segment centres has moved rc_skin / 2 from rc_ref and no element
-   * rc_skin / 4 from rc_eref (nor turned at all); rc_gen[t] == rc_generation marks tube t's
-   * as taken since the elements' references and every change of the world
-   * (add or remove a tube or element, set a pose or segments, load a
-   * state). rc_mask: block b of 64 elements, segment i at b * n_seg + i. */
+   * rc_skin / 4 from rc_eref (nor turned at all), each with some room for
+   * rounding; rc_gen[t] == rc_generation marks tube t's as taken since the
+   * elements' references and every change of the world. Of the changes,
+   * adding or removing an element needs the new generation (an element
+   * added where one was removed has not moved); the others (tubes, poses,
+   * segments, a loaded state) move something or change a count, which the
+   * checks see anyway. rc_mask: block b of 64 elements, segment i at
+   * b * n_seg + i. */
   int rc_on;
   uint64_t rc_generation;
   double rc_skin;
@@ -1492,7 +1496,7 @@ static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const t
     const size_t ti = (size_t)(tb - w->tubes);
     double *ref = &w->rc_ref[3 * tb->seg0];
     int keep = w->rc_gen[ti] == w->rc_generation;
-    const double lim = 0.25 * w->rc_skin * w->rc_skin;
+    const double lim = 0.2 * w->rc_skin * w->rc_skin; /* 0.25, as above */
     for (size_t i = 0; i < ns && keep; i++) {
       double d[3];
       v3_sub(d, seg[i].pos, &ref[3 * i]);
@@ -1919,7 +1923,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
  */
 /* A grown array zeroed whole (its old contents are dropped: the callers
  * take everything afresh after growing). */
-static int grow_zeroed(const tubedem_allocator *a, void **p, size_t *cap, size_t need, size_t sz, int *grew)
+static int grow_zeroed(const tubedem_allocator *a, void **p, size_t *cap, size_t need, size_t sz)
 {
   if (need <= *cap)
     return 1;
@@ -1929,7 +1933,6 @@ static int grow_zeroed(const tubedem_allocator *a, void **p, size_t *cap, size_t
   if (!grow(a, p, cap, need, sz))
     return 0;
   memset(*p, 0, *cap * sz);
-  *grew = 1;
   return 1;
 }
 
@@ -1950,11 +1953,10 @@ static tubedem_status reach_cache_prepare(tubedem_world *w)
   int fresh = w->rc_nseg != w->n_seg || w->rc_ne != w->n_elements || w->rc_ntubes != w->n_tubes;
   if (fresh) {
     const size_t nblk = (w->n_elements + 63) / 64;
-    int grew = 0;
-    if (!grow_zeroed(&w->alloc, (void **)&w->rc_mask, &w->cap_rc_mask, nblk * w->n_seg, sizeof(uint64_t), &grew) ||
-        !grow_zeroed(&w->alloc, (void **)&w->rc_ref, &w->cap_rc_ref, 3 * w->n_seg, sizeof(double), &grew) ||
-        !grow_zeroed(&w->alloc, (void **)&w->rc_gen, &w->cap_rc_gen, w->n_tubes, sizeof(uint64_t), &grew) ||
-        !grow_zeroed(&w->alloc, (void **)&w->rc_eref, &w->cap_rc_eref, 7 * w->n_elements, sizeof(double), &grew)) {
+    if (!grow_zeroed(&w->alloc, (void **)&w->rc_mask, &w->cap_rc_mask, nblk * w->n_seg, sizeof(uint64_t)) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_ref, &w->cap_rc_ref, 3 * w->n_seg, sizeof(double)) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_gen, &w->cap_rc_gen, w->n_tubes, sizeof(uint64_t)) ||
+        !grow_zeroed(&w->alloc, (void **)&w->rc_eref, &w->cap_rc_eref, 7 * w->n_elements, sizeof(double))) {
       w->rc_nseg = w->rc_ne = w->rc_ntubes = 0; /* tried again next time */
       return TUBEDEM_E_NOMEM;
     }
@@ -1962,7 +1964,7 @@ static tubedem_status reach_cache_prepare(tubedem_world *w)
     /* a quarter of the skin: two evaluations of one generation then see
      * an element less than half the skin apart, and a tube's segments move
      * less than the other half (tube_element_contacts) */
-    const double lim = 0.0625 * w->rc_skin * w->rc_skin;
+    const double lim = 0.05 * w->rc_skin * w->rc_skin; /* 0.0625 less room for rounding */
     for (size_t ei = 0; ei < w->n_elements && !fresh; ei++) {
       const tubedem_body_state *es = &w->elements[ei].state[1];
       const double *r = &w->rc_eref[7 * ei];
