@@ -44,6 +44,14 @@ static void assert_same(pair *p, const char *after)
   free(y);
 }
 
+/* Two copies of the small pile, the second taking its masks afresh. */
+static void pair_make(pair *p)
+{
+  mini_pile_make(&p->a, 1, 0.0);
+  mini_pile_make(&p->b, 1, 0.0);
+  tubedem_i_world_set_reach_cache(p->b.world, 0);
+}
+
 /* the vertical force on element e of world w */
 static double element_fz(tubedem_world *w, tubedem_element_id e)
 {
@@ -56,9 +64,7 @@ static void test_same_bits_through_changes(void **st)
 {
   (void)st;
   pair p;
-  mini_pile_make(&p.a, 1, 0.0);
-  mini_pile_make(&p.b, 1, 0.0);
-  tubedem_i_world_set_reach_cache(p.b.world, 0);
+  pair_make(&p);
 
   step_both(&p, 300);
   assert_same(&p, "300 steps");
@@ -351,9 +357,7 @@ static void test_structure(void **st)
 {
   (void)st;
   pair p;
-  mini_pile_make(&p.a, 1, 0.0);
-  mini_pile_make(&p.b, 1, 0.0);
-  tubedem_i_world_set_reach_cache(p.b.world, 0);
+  pair_make(&p);
   step_both(&p, 200);
   /* a middle tube removed: later segments move down */
   both_ok(&p, tubedem_world_remove_tube(p.a.world, p.a.tubes[5]), tubedem_world_remove_tube(p.b.world, p.b.tubes[5]));
