@@ -54,21 +54,13 @@ int main(int argc, char **argv)
   int runs = 5, paper_only = 0, full = 0;
   double travel_mm = 1.0, rate_mm_s = 1.0;
   for (int i = 1; i < argc; i++) {
-    if (!strcmp(argv[i], "--runs") && i + 1 < argc) {
-      char *end;
-      long v = strtol(argv[++i], &end, 10);
-      runs = (*end || end == argv[i] || v < 1 || v > 99) ? -1 : (int)v;
-    } else if (!strcmp(argv[i], "--travel") && i + 1 < argc) {
-      char *end;
-      travel_mm = strtod(argv[++i], &end);
-      if (*end || end == argv[i])
-        travel_mm = NAN;
-    } else if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
-      char *end;
-      rate_mm_s = strtod(argv[++i], &end);
-      if (*end || end == argv[i])
-        rate_mm_s = NAN;
-    }
+    long v;
+    if (!strcmp(argv[i], "--runs") && i + 1 < argc)
+      runs = bench_whole(argv[++i], 1, 99, &v) ? (int)v : -1;
+    else if (!strcmp(argv[i], "--travel") && i + 1 < argc)
+      travel_mm = bench_real(argv[++i], &travel_mm) ? travel_mm : NAN;
+    else if (!strcmp(argv[i], "--rate") && i + 1 < argc)
+      rate_mm_s = bench_real(argv[++i], &rate_mm_s) ? rate_mm_s : NAN;
     else if (!strcmp(argv[i], "--paper-only"))
       paper_only = 1;
     else if (!strcmp(argv[i], "--full"))

@@ -163,48 +163,62 @@ int main(int argc, char **argv)
   int cold = 0;
   const char *threads_list = "1,2", *state_file = NULL;
   for (int i = 1; i < argc; i++) {
-    if (!strcmp(argv[i], "--n") && i + 1 < argc)
-      n_tubes = atoi(argv[++i]);
-    else if (!strcmp(argv[i], "--threads") && i + 1 < argc)
-      threads_list = argv[++i];
-    else if (!strcmp(argv[i], "--runs") && i + 1 < argc)
-      runs = atoi(argv[++i]);
-    else if (!strcmp(argv[i], "--steps") && i + 1 < argc)
-      steps = atol(argv[++i]);
-    else if (!strcmp(argv[i], "--seed") && i + 1 < argc)
-      seed = strtoull(argv[++i], NULL, 10);
-    else if (!strcmp(argv[i], "--settle-max") && i + 1 < argc)
-      settle_max = atof(argv[++i]);
-    else if (!strcmp(argv[i], "--deposit") && i + 1 < argc)
-      deposit = atof(argv[++i]);
-    else if (!strcmp(argv[i], "--state") && i + 1 < argc)
-      state_file = argv[++i];
-    else if (!strcmp(argv[i], "--cold") && i + 1 < argc) {
-      char *end = NULL;
-      long k = strtol(argv[++i], &end, 10);
-      if (end == argv[i] || *end != '\0' || k < 2 || k > 64) {
-        fprintf(stderr, "bulk_speed: --cold '%s': expected a whole number of worlds from 2 to 64\n",
-                argv[i]);
-        return 2;
-      }
-      cold = (int)k;
-    }
+    const char *o = argv[i], *a = i + 1 < argc ? argv[i + 1] : NULL;
+    long v;
+    int ok = a != NULL;
+    if (ok && !strcmp(o, "--n"))
+      ok = bench_whole(a, 1, 1000000, &v) && (n_tubes = (int)v, 1);
+    else if (ok && !strcmp(o, "--threads"))
+      threads_list = a;
+    else if (ok && !strcmp(o, "--runs"))
+      ok = bench_whole(a, 1, 99, &v) && (runs = (int)v, 1);
+    else if (ok && !strcmp(o, "--steps"))
+      ok = bench_whole(a, 1, 100000000, &steps);
+    else if (ok && !strcmp(o, "--seed"))
+      ok = bench_whole(a, 0, 2147483647, &v) && (seed = (unsigned long long)v, 1);
+    else if (ok && !strcmp(o, "--settle-max"))
+      ok = bench_real(a, &settle_max) && settle_max > 0;
+    else if (ok && !strcmp(o, "--deposit"))
+      ok = bench_real(a, &deposit) && deposit >= 0;
+    else if (ok && !strcmp(o, "--state"))
+      state_file = a;
+    else if (ok && !strcmp(o, "--cold"))
+      ok = bench_whole(a, 2, 64, &v) && (cold = (int)v, 1);
     else {
       fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
                       "[--settle-max T] [--deposit T] [--state FILE] [--cold K]\n");
       return 2;
     }
+    if (!ok) {
+      fprintf(stderr, "bulk_speed: %s '%s': expected %s\n", o, a,
+              !strcmp(o, "--cold")         ? "a whole number of worlds from 2 to 64"
+              : !strcmp(o, "--runs")       ? "a whole number from 1 to 99"
+              : !strcmp(o, "--settle-max") ? "simulated seconds > 0"
+              : !strcmp(o, "--deposit")    ? "simulated seconds >= 0"
+              : !strcmp(o, "--seed")       ? "a whole number from 0 to 2147483647"
+              : !strcmp(o, "--n")          ? "a whole number of tubes from 1 to 1000000"
+                                           : "a whole number of steps from 1 to 100000000");
+      return 2;
+    }
+    i++;
   }
   int tl[16], ntl = 0;
   for (const char *p = threads_list; *p && ntl < 16;) {
-    tl[ntl++] = atoi(p);
-    p = strchr(p, ',');
-    if (!p)
+    long t;
+    char *end;
+    t = strtol(p, &end, 10);
+    if (end == p || (*end != ',' && *end != '\0') || t < 1 || t > 256) {
+      fprintf(stderr, "bulk_speed: --threads '%s': expected thread counts from 1 to 256, comma-separated\n",
+              threads_list);
+      return 2;
+    }
+    tl[ntl++] = (int)t;
+    if (!*end)
       break;
-    p++;
+    p = end + 1;
   }
-  if (n_tubes < 1 || runs < 1 || runs > 99 || steps < 1 || ntl < 1 || !(settle_max > 0)) {
-    fprintf(stderr, "bulk_speed: bad arguments\n");
+  if (ntl < 1) {
+    fprintf(stderr, "bulk_speed: --threads '%s': expected at least one thread count\n", threads_list);
     return 2;
   }
   char host[256] = "unknown", cpu[256];

@@ -989,8 +989,6 @@ typedef struct td_tl {
   size_t cap_jin;
   tubedem_joint_kinematics *kin; /* and their kinematics */
   size_t cap_kin;
-  uint64_t *reach; /* element reach masks of that tube's segments */
-  size_t cap_reach;
   /* that tube's element contacts, found but not yet evaluated */
   tubedem_contact_input *ein;
   tubedem_contact_output *eout;
@@ -1431,7 +1429,7 @@ static tubedem_status echunk_flush(tubedem_world *w, td_tl *tl, td_echunk *c)
      * does them (simd.h's batches narrow to pairs below their width);
      * the repeats' results are not read */
     size_t m = c->ncyl;
-    for (; m < 4 && m < TD_ECHUNK; m++) {
+    for (; m < 4; m++) {
       c->ab[2 * m] = c->ab[2 * (m - 1)];
       c->ab[2 * m + 1] = c->ab[2 * (m - 1) + 1];
     }
@@ -1486,46 +1484,35 @@ static tubedem_status tube_element_contacts(tubedem_world *w, td_tl *tl, const t
   const double sreach = 0.5 * tb->info.segment_length + w->radius[tb->seg0];
   td_echunk c;
   c.n = c.ncyl = 0;
-  if (w->rc_on) {
-    /* the masks kept (reach_cache_prepare), valid while no segment centre
-     * has moved rc_skin / 2: every segment-element pair they leave out was
-     * more than rc_skin beyond reach when taken, and since then the
-     * segment has moved less than half of that and the element less than
-     * the other half (its references hold it within rc_skin / 4 of one
-     * point), so the same contacts are found */
-    const size_t ti = (size_t)(tb - w->tubes);
-    double *ref = &w->rc_ref[3 * tb->seg0];
-    int keep = w->rc_gen[ti] == w->rc_generation;
-    const double lim = 0.2 * w->rc_skin * w->rc_skin; /* 0.25, as above */
-    for (size_t i = 0; i < ns && keep; i++) {
-      double d[3];
-      v3_sub(d, seg[i].pos, &ref[3 * i]);
-      keep = v3_dot(d, d) < lim; /* NaN: taken afresh */
-    }
-    if (!keep) {
-      for (size_t base = 0; base < w->n_elements; base += 64) {
-        size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
-        tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, seg, ns, sreach + w->rc_skin,
-                                        &w->rc_mask[(base / 64) * w->n_seg + tb->seg0]);
-      }
-      for (size_t i = 0; i < ns; i++)
-        v3_copy(&ref[3 * i], seg[i].pos);
-      w->rc_gen[ti] = w->rc_generation;
-    }
-    for (size_t base = 0; base < w->n_elements; base += 64) {
-      const uint64_t *mask = &w->rc_mask[(base / 64) * w->n_seg + tb->seg0];
-      for (size_t i = 0; i < ns; i++)
-        TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, mask[i]));
-    }
-  } else {
-    if (!tl_grow(w, (void **)&tl->reach, &tl->cap_reach, ns, sizeof *tl->reach))
-      return TUBEDEM_E_NOMEM;
+  /* the masks kept (reach_cache_prepare), valid while no segment centre
+   * has moved rc_skin / 2: every segment-element pair they leave out was
+   * more than rc_skin beyond reach when taken, and since then the
+   * segment has moved less than half of that and the element less than
+   * the other half (its references hold it within rc_skin / 4 of one
+   * point), so the same contacts are found */
+  const size_t ti = (size_t)(tb - w->tubes);
+  double *ref = &w->rc_ref[3 * tb->seg0];
+  int keep = w->rc_gen[ti] == w->rc_generation;
+  const double lim = 0.2 * w->rc_skin * w->rc_skin; /* 0.25, less room for rounding */
+  for (size_t i = 0; i < ns && keep; i++) {
+    double d[3];
+    v3_sub(d, seg[i].pos, &ref[3 * i]);
+    keep = v3_dot(d, d) < lim; /* NaN: taken afresh */
+  }
+  if (!keep) {
     for (size_t base = 0; base < w->n_elements; base += 64) {
       size_t m = w->n_elements - base < 64 ? w->n_elements - base : 64;
-      tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, seg, ns, sreach, tl->reach);
-      for (size_t i = 0; i < ns; i++)
-        TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, tl->reach[i]));
+      tubedem_i_simd()->element_reach(&w->elem_cache[TD_EC * base], m, seg, ns, sreach + w->rc_skin,
+                                      &w->rc_mask[(base / 64) * w->n_seg + tb->seg0]);
     }
+    for (size_t i = 0; i < ns; i++)
+      v3_copy(&ref[3 * i], seg[i].pos);
+    w->rc_gen[ti] = w->rc_generation;
+  }
+  for (size_t base = 0; base < w->n_elements; base += 64) {
+    const uint64_t *mask = &w->rc_mask[(base / 64) * w->n_seg + tb->seg0];
+    for (size_t i = 0; i < ns; i++)
+      TD_TRY(element_contacts_masked(w, tl, &c, tb->seg0 + i, base, mask[i]));
   }
   TD_TRY(echunk_flush(w, tl, &c));
   return element_contacts_flush(w, tl);
@@ -1948,7 +1935,7 @@ static int grow_zeroed(const tubedem_allocator *a, void **p, size_t *cap, size_t
  */
 static tubedem_status reach_cache_prepare(tubedem_world *w)
 {
-  if (!w->rc_on || w->n_elements == 0)
+  if (w->n_elements == 0)
     return TUBEDEM_OK;
   int fresh = w->rc_nseg != w->n_seg || w->rc_ne != w->n_elements || w->rc_ntubes != w->n_tubes;
   if (fresh) {
@@ -1990,6 +1977,8 @@ static tubedem_status reach_cache_prepare(tubedem_world *w)
     w->rc_ne = w->n_elements;
     w->rc_ntubes = w->n_tubes;
     w->rc_generation++;
+  } else if (!w->rc_on) {
+    w->rc_generation++; /* tests: every tube takes its masks afresh */
   }
   return TUBEDEM_OK;
 }
@@ -2502,7 +2491,6 @@ static void tl_free(tubedem_world *w)
     tubedem_i_free(&w->alloc, tl->cand, tl->cap_cand * sizeof *tl->cand);
     tubedem_i_free(&w->alloc, tl->jin, tl->cap_jin * sizeof *tl->jin);
     tubedem_i_free(&w->alloc, tl->kin, tl->cap_kin * sizeof *tl->kin);
-    tubedem_i_free(&w->alloc, tl->reach, tl->cap_reach * sizeof *tl->reach);
     tubedem_i_free(&w->alloc, tl->ein, tl->cap_ein * sizeof *tl->ein);
     tubedem_i_free(&w->alloc, tl->eout, tl->cap_eout * sizeof *tl->eout);
     tubedem_i_free(&w->alloc, tl->epend, tl->cap_epend * sizeof *tl->epend);
@@ -2610,7 +2598,6 @@ tubedem_status tubedem_world_get_stats(const tubedem_world *w, tubedem_world_sta
     bytes += sizeof *tl + tl->cap_hits * sizeof *tl->hits + tl->cap_pc * sizeof *tl->pc +
              tl->cap_pairs * sizeof *tl->pairs + tl->cap_cand * sizeof *tl->cand +
              tl->cap_jin * sizeof *tl->jin + tl->cap_kin * sizeof *tl->kin +
-             tl->cap_reach * sizeof *tl->reach +
              tl->cap_ein * sizeof *tl->ein + tl->cap_eout * sizeof *tl->eout +
              tl->cap_epend * sizeof *tl->epend;
   }
