@@ -155,10 +155,15 @@ set(TUBEDEM_SIMD_VECTOR OFF)
 set(TUBEDEM_BATCH_X86 OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
   set(TUBEDEM_SIMD_VECTOR ON)
+  set(_tubedem_avx512
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t5.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t6.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t7.c")
   set_property(SOURCE
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/w2.c"
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+      ${_tubedem_avx512}
     APPEND PROPERTY COMPILE_OPTIONS
       "$<$<OR:$<CONFIG:Release>,$<CONFIG:RelWithDebInfo>>:-O3>")
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
@@ -167,7 +172,7 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
     set(TUBEDEM_BATCH_X86 ON)
     set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
       APPEND PROPERTY COMPILE_OPTIONS "-mavx2")
-    set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
+    set_property(SOURCE ${_tubedem_avx512}
       APPEND PROPERTY COMPILE_OPTIONS "-mavx512f")
   endif()
 endif()

@@ -50,6 +50,8 @@ static void make(tubedem_body_state *s, tubedem_body_force *f, td_body_inv *m, d
   f[3].force[1] = 1.0;
   td_body_prepare(&kin, h, &m[4]);
   s[4].omega[0] = s[4].omega[1] = s[4].omega[2] = 0.0;
+  s[4].vel[1] = -0.0; /* and the last row of a call of five (avx512's tail) */
+  f[4].force[1] = 1.0;
   for (int c = 0; c < 3; c++)
     s[7].omega[c] = 5e4; /* 0.09 rad per step: sin and cos */
   s[11].rot[0] *= 1.001;   /* far from unit: the exact normalisation */
@@ -225,17 +227,21 @@ static void test_joint_kinematics(void **st)
   int nv = variants(v);
   unsigned char fill[sizeof out[0]];
   memset(fill, 0xA5, sizeof fill);
+  /* starts up to 10: the half turn (joint 9) then lies in every row of a
+   * short call, its last among them (avx512's tails repeat the last row) */
   for (int k = 0; k < nv; k++)
-    for (size_t n = 0; n <= NJ; n++) {
-      memset(out, 0xA5, sizeof out);
-      v[k]->joint_kinematics(in, n, out);
-      for (size_t i = 0; i < n; i++)
-        if (!same_bits(&out[i], &ref[i], sizeof out[i], offsetof(tubedem_joint_kinematics, rotvec)))
-          fail_msg("joint_kinematics %s, n = %zu: joint %zu differs from the scalar kernel", v[k]->name, n, i);
-      for (size_t i = n; i < NJ; i++)
-        if (memcmp(&out[i], fill, sizeof fill) != 0)
-          fail_msg("joint_kinematics %s, n = %zu: joint %zu written", v[k]->name, n, i);
-    }
+    for (size_t o = 0; o <= 10; o++)
+      for (size_t n = 0; n + o <= NJ; n++) {
+        memset(out, 0xA5, sizeof out);
+        v[k]->joint_kinematics(&in[o], n, out);
+        for (size_t i = 0; i < n; i++)
+          if (!same_bits(&out[i], &ref[o + i], sizeof out[i], offsetof(tubedem_joint_kinematics, rotvec)))
+            fail_msg("joint_kinematics %s, from %zu, n = %zu: joint %zu differs from the scalar kernel",
+                     v[k]->name, o, n, o + i);
+        for (size_t i = n; i < NJ; i++)
+          if (memcmp(&out[i], fill, sizeof fill) != 0)
+            fail_msg("joint_kinematics %s, from %zu, n = %zu: joint %zu written", v[k]->name, o, n, i);
+      }
 }
 
 static void test_capsule_pairs(void **st)
@@ -543,6 +549,51 @@ static void test_section_finish(void **st)
   }
 }
 
+/* Calls of 1 to 8 joints from every start, so that each kind of joint of
+ * the sample (bent far, past theta_b, flattened, straight, and one
+ * flattened but hardly bent, whose stored state alone sends its batch to
+ * the general path) lies in every row of a short call: avx512 takes 5 to 7
+ * in one batch whose last lanes repeat the last row. Out of place and in
+ * place, against the scalar kernel. */
+static void test_section_finish_short_calls(void **st)
+{
+  (void)st;
+  enum { N = 23 };
+  tubedem_joint_input in[N];
+  tubedem_joint_kinematics kin[N];
+  make_kin(N, in, kin);
+  make_translations(N, 4242, in);
+  make_straight(&kin[1], 1.0);
+  tubedem_joint_def def;
+  tubedem_bending_params p;
+  tubedem_buckling_state sin_[N];
+  section_setup(&def, &p, N, sin_);
+  sin_[3].delta = 1e-4;
+  assert_true(0.5 * kin[3].alpha < p.theta_b);
+  set_springs(&def, 3);
+  const td_simd_ops *v[TD_ISA_COUNT];
+  int nv = variants(v);
+  for (int f = 2; f < 4; f++)
+    for (size_t n = 1; n <= 8; n++)
+      for (size_t o = 0; o + n <= N; o++) {
+        tubedem_joint_output ro[8], oo[8];
+        tubedem_buckling_state rs[8], os[8];
+        memset(ro, 0, sizeof ro);
+        tubedem_i_section_evaluate_scalar(&p, &def, f, n, &kin[o], &sin_[o], rs, ro);
+        const int rf = v[0]->joint_finish(&def, n, &kin[o], ro);
+        for (int k = 1; k < nv; k++) {
+          memset(oo, 0xA5, sizeof oo);
+          int of = v[k]->section_finish(&p, NULL, &def, f, n, &kin[o], &sin_[o], os, oo);
+          if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) || !same_bits(os, rs, n * sizeof os[0], 0))
+            fail_msg("section_finish %s, features %d, from %zu, n = %zu: differs", v[k]->name, f, o, n);
+          memcpy(os, &sin_[o], n * sizeof os[0]);
+          of = v[k]->section_finish(&p, NULL, &def, f, n, &kin[o], os, os, oo);
+          if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) || !same_bits(os, rs, n * sizeof os[0], 0))
+            fail_msg("section_finish %s, features %d, from %zu, n = %zu: in place differs", v[k]->name, f, o, n);
+        }
+      }
+}
+
 /* Through the public kernel: each built-in law (the fused path) against a
  * copy of its type table, which the kernel takes for a user's law (the law,
  * then the kernel's springs), bit for bit on every variant. */
@@ -758,6 +809,19 @@ static void test_kick_check(void **st)
       }
     }
   }
+  /* short calls with the NaN body 13 in each of their rows */
+  for (size_t o = 7; o <= 13; o++)
+    for (size_t n = 1; n <= 8 && n + o <= NB; n++) {
+      memcpy(ref, s0, sizeof ref);
+      size_t rb = v[0]->kick_check(&ref[o], &f0[o], &m[o], n);
+      assert_int_equal(rb, 13 - o < n ? 13 - o : n);
+      for (int k = 1; k < nv; k++) {
+        memcpy(out, s0, sizeof out);
+        size_t b = v[k]->kick_check(&out[o], &f0[o], &m[o], n);
+        if (b != rb || !same_bits(out, ref, sizeof out, 0))
+          fail_msg("kick_check %s, from %zu, n = %zu: differs (first bad %zu, scalar %zu)", v[k]->name, o, n, b, rb);
+      }
+    }
   /* kinematic bodies were left alone */
   memcpy(ref, s0, sizeof ref);
   v[nv - 1]->kick_check(ref, f0, m, NB);
@@ -780,7 +844,9 @@ static void test_kick_check_drift(void **st)
   int nv = variants(v);
   unsigned char fill[sizeof out[0]];
   memset(fill, 0xA5, sizeof fill);
-  for (size_t o = 0; o < 3; o++)
+  /* starts up to 14: the NaN body 13 then lies in every row of a short
+   * call (avx512's tails of 5 to 7 take the first bad from their lanes) */
+  for (size_t o = 0; o < 15; o++)
     for (size_t n = 0; n + o <= NB; n++) {
       memcpy(ref, s0, sizeof ref);
       size_t rb = v[0]->kick_check(&ref[o], &f0[o], &m[o], n);
@@ -973,6 +1039,7 @@ int main(void)
       cmocka_unit_test(test_section),
       cmocka_unit_test(test_joint_finish),
       cmocka_unit_test(test_section_finish),
+    cmocka_unit_test(test_section_finish_short_calls),
       cmocka_unit_test(test_builtin_law_as_user_law),
       cmocka_unit_test(test_contact_linear),
       cmocka_unit_test(test_element_reach),

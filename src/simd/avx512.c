@@ -4,9 +4,11 @@
 #error "avx512.c needs -mavx512f (CMakeLists.txt)"
 #endif
 #define TD_W 8
-#include "simd/lanes.h"
 #include "simd/simd.h"
 #define TD_NARROWER tubedem_i_simd_avx2
+/* 5 to 7 items: one batch of eight rows (avx512_tail.h); fewer: AVX2's */
+#define TD_TAIL_OR_NARROWER(n) ((n) >= 5 ? tubedem_i_simd_avx512_tail[(n) - 5] : &TD_NARROWER)
+#include "simd/lanes.h"
 
 #include "simd/capsule.h"
 #include "simd/contact.h"
@@ -18,6 +20,9 @@
 #include "simd/segment.h"
 #include "simd/joint_finish.h"
 #include "simd/joint_input.h"
+
+const td_simd_ops *const tubedem_i_simd_avx512_tail[3] = {&tubedem_i_simd_avx512_t5, &tubedem_i_simd_avx512_t6,
+                                                          &tubedem_i_simd_avx512_t7};
 
 const td_simd_ops tubedem_i_simd_avx512 = {"avx512", kick_drift_batch, joint_kin_batch, capsule_pairs_batch,
                                          section_batch, joint_finish_batch,

@@ -86,7 +86,7 @@ static void capsule_pairs_batch(const double *ends, const double *rad, const uin
     double ra[TD_W], rb[TD_W];
 #define TD_PAIR(l)                                                                                 \
   {                                                                                                \
-    uint32_t a = ab[2 * (i + (l))], b = ab[2 * (i + (l)) + 1];                                     \
+    uint32_t a = ab[2 * (i + TD_ROW(l))], b = ab[2 * (i + TD_ROW(l)) + 1];                         \
     ea[l] = &ends[6 * (size_t)a];                                                                  \
     eb[l] = &ends[6 * (size_t)b];                                                                  \
     ra[l] = rad[a];                                                                                \
@@ -97,7 +97,7 @@ static void capsule_pairs_batch(const double *ends, const double *rad, const uin
     unsigned redo = capsule_lanes(ea, eb, ra, rb, &g[i]);
     for (int l = 0; redo; l++, redo >>= 1)
       if (redo & 1u)
-        tubedem_geometry_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[i + l]);
+        tubedem_geometry_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[i + TD_ROW(l)]);
     if (i + TD_W == n)
       break;
   }

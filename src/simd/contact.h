@@ -69,7 +69,7 @@ static void contact_linear_lanes(const tubedem_contact_params *p, const tubedem_
   vst(po + TD_CO(dent, 0), TD_COS, vsel(apart, zero, dent));
   vst(po + TD_CO(energy, 0), TD_COS, vsel(apart, zero, energy));
   const td_vm sl = moving & slide & ~apart;
-#define TD_SL(l) out[l].sliding = sl[l] != 0;
+#define TD_SL(l) out[TD_ROW(l)].sliding = sl[l] != 0;
   TD_EACH(TD_SL)
 #undef TD_SL
 }

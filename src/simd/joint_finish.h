@@ -20,7 +20,7 @@ static inline __attribute__((always_inline)) void finish_core(const tubedem_join
   const double *pk = (const double *)(const void *)kin;
   if (def->k_trans > 0 || def->c_trans > 0) {
     const double *pi[TD_W];
-#define TD_IN(l) pi[l] = (const double *)kin[l].input;
+#define TD_IN(l) pi[l] = (const double *)kin[TD_ROW(l)].input;
     TD_EACH(TD_IN)
 #undef TD_IN
     td_vd pa[3], pb[3], u[3], ra[3], rb[3], va[3], vb[3], w[3], f[3], t[3];
@@ -193,7 +193,8 @@ static int section_finish_batch(const tubedem_bending_params *p, const double *c
                                 const void *state_in, void *state_out, tubedem_joint_output *out)
 {
   if (count < TD_W)
-    return TD_NARROWER.section_finish(p, cs2, def, features, count, kin, state_in, state_out, out);
+    return TD_TAIL_OR_NARROWER(count)->section_finish(p, cs2, def, features, count, kin, state_in, state_out,
+                                                      out);
   td_section_consts sc;
   td_section_prepare(p, def, &sc);
   if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
@@ -217,7 +218,7 @@ static int section_finish_batch(const tubedem_bending_params *p, const double *c
   }
   vleave();
   if (i < count)
-    finite &= TD_NARROWER.section_finish(p, pt.ready2 ? pt.cs2 : NULL, def, features, count - i, &kin[i],
+    finite &= TD_TAIL_OR_NARROWER(count - i)->section_finish(p, pt.ready2 ? pt.cs2 : NULL, def, features, count - i, &kin[i],
                                          buckle ? (const char *)state_in + i * ss : NULL,
                                          buckle ? (char *)state_out + i * ss : NULL, &out[i]);
   return finite;

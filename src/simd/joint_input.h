@@ -52,7 +52,7 @@ static void joint_inputs_batch(const tubedem_body_state *seg, size_t n, double S
 {
   const size_t nj = n > 0 ? n - 1 : 0;
   if (nj < TD_W) {
-    TD_NARROWER.joint_inputs(seg, n, S, in);
+    TD_TAIL_OR_NARROWER(nj)->joint_inputs(seg, n, S, in);
     return;
   }
   for (size_t j = 0;; j += TD_W) {

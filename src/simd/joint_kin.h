@@ -93,10 +93,11 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
       vget(s2_, s2);
       vget(w_, w);
       for (int l = 0; l < TD_W; l++)
-        if (far >> l & 1u) {
+        if ((far & td_first_lanes()) >> l & 1u) {
           const double sl = sqrt(s2_[l]);
           k_[l] = 2.0 * atan2(sl, w_[l]) / sl;
         }
+      vrepeat(k_);
       kq = vput(k_);
     }
   }
@@ -124,10 +125,11 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
       vget(c_, c);
       vget(aa, a2);
       for (int l = 0; l < TD_W; l++)
-        if (cfar >> l & 1u) {
+        if ((cfar & td_first_lanes()) >> l & 1u) {
           const double a = sqrt(aa[l]);
           c_[l] = (1.0 - 0.5 * a / tan(0.5 * a)) / aa[l];
         }
+      vrepeat(c_);
       c = vput(c_);
     }
   }
@@ -175,7 +177,7 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
 static void joint_kin_batch(const tubedem_joint_input *in, size_t n, tubedem_joint_kinematics *kin)
 {
   if (n < TD_W) {
-    TD_NARROWER.joint_kinematics(in, n, kin);
+    TD_TAIL_OR_NARROWER(n)->joint_kinematics(in, n, kin);
     return;
   }
   for (size_t i = 0;; i += TD_W) {

@@ -22,10 +22,10 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
   td_vd hm, ht, ha;
   unsigned kin = 0;
 #define TD_M(l)                                                                                    \
-  hm[l] = m[l].hm;                                                                                 \
-  ht[l] = m[l].ht;                                                                                 \
-  ha[l] = m[l].ha;                                                                                 \
-  kin |= (unsigned)(m[l].kinematic != 0) << (l);
+  hm[l] = m[TD_ROW(l)].hm;                                                                         \
+  ht[l] = m[TD_ROW(l)].ht;                                                                         \
+  ha[l] = m[TD_ROW(l)].ha;                                                                         \
+  kin |= (unsigned)(m[TD_ROW(l)].kinematic != 0) << (l);
   TD_EACH(TD_M)
 #undef TD_M
   vkick(vel, om, rot, fo, tq, hm, ht, ha);
@@ -63,7 +63,7 @@ static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *
   }
   vleave();
   if (i < n) {
-    size_t t = TD_NARROWER.kick_check(&s[i], &f[i], &m[i], n - i);
+    size_t t = TD_TAIL_OR_NARROWER(n - i)->kick_check(&s[i], &f[i], &m[i], n - i);
     if (bad == n && t < n - i)
       bad = i + t;
   }
@@ -132,7 +132,7 @@ static size_t kick_check_drift_batch(tubedem_body_state *s, const tubedem_body_f
                                      double dt, tubedem_body_state *s_next, size_t n)
 {
   if (n < TD_W)
-    return TD_NARROWER.kick_check_drift(s, f, m, dt, s_next, n);
+    return TD_TAIL_OR_NARROWER(n)->kick_check_drift(s, f, m, dt, s_next, n);
   size_t bad = n;
   for (size_t i = 0; i < n; i += TD_W) {
     /* the tail: moved back, its first lanes done */
@@ -143,7 +143,7 @@ static size_t kick_check_drift_batch(tubedem_body_state *s, const tubedem_body_f
       bad = j + (size_t)__builtin_ctz(b);
     for (int l = 0; redo; l++, redo >>= 1)
       if (redo & 1u)
-        kick_drift_one(&s[j + l], &f[j + l], &m[j + l], dt, &s_next[j + l]);
+        kick_drift_one(&s[j + TD_ROW(l)], &f[j + TD_ROW(l)], &m[j + TD_ROW(l)], dt, &s_next[j + TD_ROW(l)]);
   }
   vleave();
   return bad;

@@ -82,7 +82,7 @@ static inline void vload_inv(const td_body_inv *restrict m, td_vd *hm, td_vd *ht
   *ht = row[1];
   *ha = row[2];
   *rho = row[3];
-#define TD_M(l) (*ok)[l] = m[l].kinematic ? 0 : -1;
+#define TD_M(l) (*ok)[l] = m[TD_ROW(l)].kinematic ? 0 : -1;
   TD_EACH(TD_M)
 #undef TD_M
 }
@@ -179,7 +179,7 @@ static void kick_drift_batch(const tubedem_body_state *s0, const tubedem_body_fo
                              const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
 {
   if (n < TD_W) {
-    TD_NARROWER.kick_drift(s0, f0, m, dt, s1, n);
+    TD_TAIL_OR_NARROWER(n)->kick_drift(s0, f0, m, dt, s1, n);
     return;
   }
   for (size_t i = 0;; i += TD_W) {
@@ -188,7 +188,7 @@ static void kick_drift_batch(const tubedem_body_state *s0, const tubedem_body_fo
     unsigned redo = kick_drift_lanes(&s0[i], &f0[i], &m[i], dt, &s1[i]);
     for (int l = 0; redo; l++, redo >>= 1)
       if (redo & 1u)
-        kick_drift_one(&s0[i + l], &f0[i + l], &m[i + l], dt, &s1[i + l]);
+        kick_drift_one(&s0[i + TD_ROW(l)], &f0[i + TD_ROW(l)], &m[i + TD_ROW(l)], dt, &s1[i + TD_ROW(l)]);
     if (i + TD_W == n)
       break;
   }

@@ -42,6 +42,34 @@
 #error "TD_W must be 2, 4 or 8"
 #endif
 
+/*
+ * TD_TAIL_N: how many rows eight lanes cover. The wide variant (avx512.c)
+ * keeps it 8, so lane l is row l. Its tails of 5 to 7 items
+ * (avx512_tail.h) are built with TD_TAIL_N = n: lanes n..7 repeat the last
+ * row, by the same operations on the same inputs, so to the same bits, and
+ * store it again with the same value. One batch of eight then does what
+ * had been a batch of four and a moved-back one (or one of two for the
+ * rest), reading and writing rows 0..n-1 only. A lane a kernel hands to
+ * the C library (a joint bent far) is handed once per row (td_first_lanes,
+ * vrepeat). TD_ROW(l) is lane l's row; a kernel indexes its items by it
+ * wherever it takes a lane's item by hand. (Lanes 4..7 as rows n-4..n-1,
+ * two overlapping groups of four, measured no faster.)
+ */
+#ifndef TD_TAIL_N
+#define TD_TAIL_N TD_W
+#endif
+#if TD_TAIL_N > TD_W || (TD_TAIL_N < TD_W && (TD_W != 8 || TD_TAIL_N < 5))
+#error "TD_TAIL_N: 5 to 8 with eight lanes, else the lanes"
+#endif
+#define TD_ROW(l) ((size_t)((l) < TD_TAIL_N ? (l) : TD_TAIL_N - 1))
+
+/* The table a batch function hands a call of n < TD_W items to: the next
+ * narrower variant's (TD_NARROWER, set by the including file), unless the
+ * file sets TD_TAIL_OR_NARROWER itself (avx512.c: its tails). */
+#ifndef TD_TAIL_OR_NARROWER
+#define TD_TAIL_OR_NARROWER(n) (&TD_NARROWER)
+#endif
+
 typedef double td_vd __attribute__((vector_size(8 * TD_W)));
 typedef __typeof__((td_vd){0} < (td_vd){0}) td_vm; /* what a comparison gives */
 
@@ -61,8 +89,14 @@ static inline td_vd vld(const double *p, size_t stride)
 #elif TD_W == 4
   return (td_vd){p[0], p[stride], p[2 * stride], p[3 * stride]};
 #elif TD_W == 8
-  return (td_vd){p[0],          p[stride],     p[2 * stride], p[3 * stride],
-                 p[4 * stride], p[5 * stride], p[6 * stride], p[7 * stride]};
+  return (td_vd){p[0],
+                 p[stride],
+                 p[2 * stride],
+                 p[3 * stride],
+                 p[TD_ROW(4) * stride],
+                 p[TD_ROW(5) * stride],
+                 p[TD_ROW(6) * stride],
+                 p[TD_ROW(7) * stride]};
 #else
 #error "TD_W must be 2, 4 or 8"
 #endif
@@ -83,7 +117,7 @@ static inline td_vd vldp(const double *const *p, size_t off)
 
 static inline void vst(double *p, size_t stride, td_vd v)
 {
-#define TD_ST(l) p[(l) * stride] = v[l];
+#define TD_ST(l) p[TD_ROW(l) * stride] = v[l];
   TD_EACH(TD_ST)
 #undef TD_ST
 }
@@ -100,12 +134,13 @@ static inline void vst(double *p, size_t stride, td_vd v)
  * by rows; storing them in the groups vld_row loads measured no faster.)
  */
 #if (TD_W == 4 || TD_W == 8) && defined(__AVX__)
-/* rows p, p + stride, p + 2 stride, p + 3 stride of four doubles, transposed:
- * c[j] holds field j of the four */
-static inline __attribute__((always_inline)) void td_ld4x4(const double *p, size_t stride, __m256d *c)
+/* the rows of lanes l0..l0 + 3 (TD_ROW: p, p + stride, p + 2 stride and
+ * p + 3 stride for l0 = 0), four doubles each, transposed: c[j] holds field
+ * j of the four */
+static inline __attribute__((always_inline)) void td_ld4x4r(const double *p, size_t stride, int l0, __m256d *c)
 {
-  const __m256d r0 = _mm256_loadu_pd(p), r1 = _mm256_loadu_pd(p + stride), r2 = _mm256_loadu_pd(p + 2 * stride),
-                r3 = _mm256_loadu_pd(p + 3 * stride);
+  const __m256d r0 = _mm256_loadu_pd(p + TD_ROW(l0) * stride), r1 = _mm256_loadu_pd(p + TD_ROW(l0 + 1) * stride),
+                r2 = _mm256_loadu_pd(p + TD_ROW(l0 + 2) * stride), r3 = _mm256_loadu_pd(p + TD_ROW(l0 + 3) * stride);
   const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
   const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
   c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
@@ -115,14 +150,14 @@ static inline __attribute__((always_inline)) void td_ld4x4(const double *p, size
 }
 
 /* the inverse: field j of four structs in c[j], stored as four rows */
-static inline __attribute__((always_inline)) void td_st4x4(double *p, size_t stride, const __m256d *c)
+static inline __attribute__((always_inline)) void td_st4x4r(double *p, size_t stride, int l0, const __m256d *c)
 {
   const __m256d t0 = _mm256_unpacklo_pd(c[0], c[1]), t1 = _mm256_unpackhi_pd(c[0], c[1]);
   const __m256d t2 = _mm256_unpacklo_pd(c[2], c[3]), t3 = _mm256_unpackhi_pd(c[2], c[3]);
-  _mm256_storeu_pd(p, _mm256_permute2f128_pd(t0, t2, 0x20));
-  _mm256_storeu_pd(p + stride, _mm256_permute2f128_pd(t1, t3, 0x20));
-  _mm256_storeu_pd(p + 2 * stride, _mm256_permute2f128_pd(t0, t2, 0x31));
-  _mm256_storeu_pd(p + 3 * stride, _mm256_permute2f128_pd(t1, t3, 0x31));
+  _mm256_storeu_pd(p + TD_ROW(l0) * stride, _mm256_permute2f128_pd(t0, t2, 0x20));
+  _mm256_storeu_pd(p + TD_ROW(l0 + 1) * stride, _mm256_permute2f128_pd(t1, t3, 0x20));
+  _mm256_storeu_pd(p + TD_ROW(l0 + 2) * stride, _mm256_permute2f128_pd(t0, t2, 0x31));
+  _mm256_storeu_pd(p + TD_ROW(l0 + 3) * stride, _mm256_permute2f128_pd(t1, t3, 0x31));
 }
 #endif
 
@@ -133,15 +168,15 @@ static inline __attribute__((always_inline)) void vld_row(const double *p, size_
   /* two 4 x 4 transposes, lanes 0-3 and 4-7 */
   for (; k + 4 <= n; k += 4) {
     __m256d lo[4], hi[4];
-    td_ld4x4(p + k, stride, lo);
-    td_ld4x4(p + 4 * stride + k, stride, hi);
+    td_ld4x4r(p + k, stride, 0, lo);
+    td_ld4x4r(p + k, stride, 4, hi);
     for (int j = 0; j < 4; j++)
       v[k + j] = (td_vd)_mm512_insertf64x4(_mm512_castpd256_pd512(lo[j]), hi[j], 1);
   }
 #endif
 #if TD_W == 4 && defined(__AVX__)
   for (; k + 4 <= n; k += 4)
-    td_ld4x4(p + k, stride, (__m256d *)&v[k]);
+    td_ld4x4r(p + k, stride, 0, (__m256d *)&v[k]);
 #endif
   for (; k < n; k++)
     v[k] = vld(p + k, stride);
@@ -160,13 +195,13 @@ static inline __attribute__((always_inline)) void vst_row(double *p, size_t stri
       lo[j] = _mm512_castpd512_pd256((__m512d)v[k + j]);
       hi[j] = _mm512_extractf64x4_pd((__m512d)v[k + j], 1);
     }
-    td_st4x4(p + k, stride, lo);
-    td_st4x4(p + 4 * stride + k, stride, hi);
+    td_st4x4r(p + k, stride, 0, lo);
+    td_st4x4r(p + k, stride, 4, hi);
   }
 #endif
 #if TD_W == 4 && defined(__AVX__)
   for (; k + 4 <= n; k += 4)
-    td_st4x4(p + k, stride, (const __m256d *)&v[k]);
+    td_st4x4r(p + k, stride, 0, (const __m256d *)&v[k]);
 #endif
   for (; k < n; k++)
     vst(p + k, stride, v[k]);
@@ -198,6 +233,32 @@ static inline td_vd vput(const double *a)
   td_vd v;
   memcpy(&v, a, sizeof v);
   return v;
+}
+
+/* The lowest lane with lane l's row (l itself unless l repeats a row), and
+ * the lanes that repeat none, as bits: constants once inlined. A lane
+ * handed to the C library is handed once per row; vrepeat() gives the
+ * repeats their first lane's value, the same bits. */
+static inline int td_first_lane(int l)
+{
+  for (int m = 0; m < l; m++)
+    if (TD_ROW(m) == TD_ROW(l))
+      return m;
+  return l;
+}
+
+static inline unsigned td_first_lanes(void)
+{
+  unsigned r = 0;
+  for (int l = 0; l < TD_W; l++)
+    r |= (unsigned)(td_first_lane(l) == l) << l;
+  return r;
+}
+
+static inline void vrepeat(double *a)
+{
+  for (int l = 0; l < TD_W; l++)
+    a[l] = a[td_first_lane(l)];
 }
 
 /* the lanes where m is clear, as bits */

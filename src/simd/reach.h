@@ -39,7 +39,7 @@ static void element_reach_lanes(const double *ec, size_t ne, const tubedem_body_
     }
     acc |= (td_vi)in & ((td_vi){0} + (long long)((uint64_t)1 << e));
   }
-#define TD_MK(l) mask[l] = (uint64_t)acc[l];
+#define TD_MK(l) mask[TD_ROW(l)] = (uint64_t)acc[l];
   TD_EACH(TD_MK)
 #undef TD_MK
 }

@@ -98,8 +98,10 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
         vget(s, st);
         vget(c, ct);
         for (int l = 0; l < TD_W; l++)
-          if (far >> l & 1u)
+          if ((far & td_first_lanes()) >> l & 1u)
             td_sincos(th[l], &s[l], &c[l]);
+        vrepeat(s);
+        vrepeat(c);
         st = vput(s);
         ct = vput(c);
       }
@@ -126,8 +128,9 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
         double th[TD_W];
         vget(th, theta);
         for (int l = 0; l < TD_W; l++)
-          if (past >> l & 1u)
+          if ((past & td_first_lanes()) >> l & 1u)
             want[l] = td_buckling_delta_cs(p, def, th[l], buckle_need(pt, p));
+        vrepeat(want);
       }
       const td_vd wv = vput(want);
       const td_vm up = wv > delta;
@@ -185,6 +188,8 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
         vget(d_[1], d1);
         vget(dl, delta);
         for (int l = 0; l < TD_W; l++) {
+          if (!((td_first_lanes() >> l) & 1u))
+            continue;
           const double cl[2] = {c_[0][l], c_[1][l]}, fl[2] = {d_[0][l], d_[1][l]};
           sec sl;
           section_build(p, def, features, cl, 0.0, dl[l], fl, x_[l], pt, &sl, NULL);
@@ -192,6 +197,9 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
           ay[l] = sl.axy;
           az[l] = sl.ayy;
         }
+        vrepeat(ax);
+        vrepeat(ay);
+        vrepeat(az);
         fxx = vput(ax);
         fxy = vput(ay);
         fyy = vput(az);
@@ -300,10 +308,10 @@ static inline int section_renders(const tubedem_bending_params *p, int buckle,
 {
   int all = 1;
   for (int l = 0; l < TD_W; l++) {
-    const double th = 0.5 * kin[l].alpha;
+    const double th = 0.5 * kin[TD_ROW(l)].alpha;
     all &= fabs(th) < 0.1; /* false for NaN */
     if (buckle)
-      all &= si[l * TD_BKS] == 0.0 && !(th > p->theta_b);
+      all &= si[TD_ROW(l) * TD_BKS] == 0.0 && !(th > p->theta_b);
   }
   return all;
 }

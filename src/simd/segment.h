@@ -30,7 +30,7 @@ static void segment_setup_batch(const tubedem_body_state *seg, size_t n, double 
                                 const double *g, tubedem_body_force *f, double *ends)
 {
   if (n < TD_W) {
-    TD_NARROWER.segment_setup(seg, n, half, gmass, g, f, ends);
+    TD_TAIL_OR_NARROWER(n)->segment_setup(seg, n, half, gmass, g, f, ends);
     return;
   }
   for (size_t i = 0;; i += TD_W) {

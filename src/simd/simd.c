@@ -128,7 +128,7 @@ const td_simd_ops *tubedem_i_simd_variant(int level)
     return __builtin_cpu_supports("avx2") ? &tubedem_i_simd_avx2 : NULL;
   case TD_ISA_AVX512:
     __builtin_cpu_init();
-    /* it hands batches under 8 to the AVX2 variant */
+    /* it hands calls of 5 to 7 items to its tails (avx512_t5.c ..), under 5 to AVX2 */
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") ? &tubedem_i_simd_avx512
                                                                               : NULL;
 #endif
