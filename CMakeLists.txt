@@ -163,6 +163,7 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
   set_property(SOURCE
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/w2.c"
       "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2_t3.c"
       ${_tubedem_avx512}
     APPEND PROPERTY COMPILE_OPTIONS
       "$<$<OR:$<CONFIG:Release>,$<CONFIG:RelWithDebInfo>>:-O3>")
@@ -171,6 +172,7 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
     # build compiles them to nothing)
     set(TUBEDEM_BATCH_X86 ON)
     set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
+      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2_t3.c"
       APPEND PROPERTY COMPILE_OPTIONS "-mavx2")
     set_property(SOURCE ${_tubedem_avx512}
       APPEND PROPERTY COMPILE_OPTIONS "-mavx512f")

@@ -89,6 +89,16 @@ static int same_bits(const void *a, const void *b, size_t nbytes, size_t skip)
   return 1;
 }
 
+/* whether n bytes at p all hold the byte c */
+static int all_bytes(const void *p, size_t n, unsigned char c)
+{
+  const unsigned char *q = p;
+  for (size_t i = 0; i < n; i++)
+    if (q[i] != c)
+      return 0;
+  return 1;
+}
+
 /* contact outputs: seven doubles and the sliding flag */
 static int same_contacts(const tubedem_contact_output *a, const tubedem_contact_output *b, size_t n)
 {
@@ -298,14 +308,20 @@ static void test_capsule_pairs(void **st)
   assert_true(clamped > 5);
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
+  /* from every start up to 8: the special pairs 0 to 3 then lie in every
+   * row of a short call (the tails repeat the last row) */
   for (int k = 0; k < nv; k++)
-    for (size_t n = 0; n <= NP; n++) {
-      memset(out, 0xA5, sizeof out);
-      v[k]->capsule_pairs(ends, rad, ab, n, out);
-      for (size_t i = 0; i < n; i++)
-        if (!same_bits(&out[i], &ref[i], sizeof out[i], 0))
-          fail_msg("capsule_pairs %s, n = %zu: pair %zu differs from the scalar function", v[k]->name, n, i);
-    }
+    for (size_t o = 0; o <= 8; o++)
+      for (size_t n = 0; n + o <= NP; n++) {
+        memset(out, 0xA5, sizeof out);
+        v[k]->capsule_pairs(ends, rad, &ab[2 * o], n, out);
+        for (size_t i = 0; i < n; i++)
+          if (!same_bits(&out[i], &ref[o + i], sizeof out[i], 0))
+            fail_msg("capsule_pairs %s, from %zu, n = %zu: pair %zu differs from the scalar function", v[k]->name,
+                     o, n, o + i);
+        if (!all_bytes(&out[n], (NP - n) * sizeof out[0], 0xA5))
+          fail_msg("capsule_pairs %s, from %zu, n = %zu: wrote past the count", v[k]->name, o, n);
+      }
 }
 
 /* kinematics of n joints: 0-7 bent by under 0.04 rad (round, below the
@@ -438,16 +454,6 @@ static void test_section(void **st)
       }
     }
   assert_both_paths(kin, sin_, N, p.theta_b);
-}
-
-/* whether n bytes at p all hold the byte c */
-static int all_bytes(const void *p, size_t n, unsigned char c)
-{
-  const unsigned char *q = p;
-  for (size_t i = 0; i < n; i++)
-    if (q[i] != c)
-      return 0;
-  return 1;
 }
 
 /* joint j straight and at rest (every tube's first state), with torque map
@@ -725,13 +731,20 @@ static void test_contact_linear(void **st)
     v[0]->contact_linear(&p, N, in, ref);
     for (int i = 0; i < N; i++)
       sliding += ref[i].sliding;
+    /* from every start up to 8, so that each case above lies in every row
+     * of a short call (the tails repeat the last row); nothing written
+     * past the count */
     for (int k = 1; k < nv; k++)
-      for (size_t n = 0; n <= N; n++) {
-        memset(out, 0, sizeof out);
-        v[k]->contact_linear(&p, n, in, out);
-        if (!same_contacts(out, ref, n))
-          fail_msg("contact_linear %s, denting %d, n = %zu: outputs differ", v[k]->name, dent, n);
-      }
+      for (size_t o = 0; o <= 8; o++)
+        for (size_t n = 0; n + o <= N; n++) {
+          memset(out, 0xA5, sizeof out);
+          v[k]->contact_linear(&p, n, &in[o], out);
+          if (!same_contacts(out, &ref[o], n))
+            fail_msg("contact_linear %s, denting %d, from %zu, n = %zu: outputs differ", v[k]->name, dent, o, n);
+          if (!all_bytes(&out[n], (N - n) * sizeof out[0], 0xA5))
+            fail_msg("contact_linear %s, denting %d, from %zu, n = %zu: wrote past the count", v[k]->name, dent, o,
+                     n);
+        }
   }
   assert_true(sliding > 0);
 }

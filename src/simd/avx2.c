@@ -4,9 +4,11 @@
 #error "avx2.c needs -mavx2 (CMakeLists.txt)"
 #endif
 #define TD_W 4
-#include "simd/lanes.h"
 #include "simd/simd.h"
 #define TD_NARROWER tubedem_i_simd_w2
+/* 3 items: one batch of four (avx2_t3.c, simd/tail.h); fewer: SSE2's */
+#define TD_TAIL_OR_NARROWER(n) ((n) == 3 ? &tubedem_i_simd_avx2_t3 : &TD_NARROWER)
+#include "simd/lanes.h"
 
 #include "simd/capsule.h"
 #include "simd/contact.h"

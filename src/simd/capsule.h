@@ -76,7 +76,7 @@ static void capsule_pairs_batch(const double *ends, const double *rad, const uin
                                 tubedem_contact_geometry *g)
 {
   if (n < TD_W) {
-    TD_NARROWER.capsule_pairs(ends, rad, ab, n, g);
+    TD_TAIL_OR_NARROWER(n)->capsule_pairs(ends, rad, ab, n, g);
     return;
   }
   for (size_t i = 0;; i += TD_W) {

@@ -78,7 +78,7 @@ static void contact_linear_batch(const tubedem_contact_params *p, size_t n, cons
                                  tubedem_contact_output *out)
 {
   if (n < TD_W) {
-    TD_NARROWER.contact_linear(p, n, in, out);
+    TD_TAIL_OR_NARROWER(n)->contact_linear(p, n, in, out);
     return;
   }
   for (size_t i = 0;; i += TD_W) {

@@ -43,13 +43,13 @@
 #endif
 
 /*
- * TD_TAIL_N: how many rows eight lanes cover. The wide variant (avx512.c)
- * keeps it 8, so lane l is row l. Its tails of 5 to 7 items
- * (avx512_tail.h) are built with TD_TAIL_N = n: lanes n..7 repeat the last
- * row, by the same operations on the same inputs, so to the same bits, and
- * store it again with the same value. One batch of eight then does what
- * had been a batch of four and a moved-back one (or one of two for the
- * rest), reading and writing rows 0..n-1 only. A lane a kernel hands to
+ * TD_TAIL_N: how many rows the lanes cover. A variant (avx2.c, avx512.c)
+ * keeps it TD_W, so lane l is row l. Its tails (simd/tail.h: 3 items of
+ * four lanes, 5 to 7 of eight) are built with TD_TAIL_N = n: lanes n.. repeat
+ * the last row, by the same operations on the same inputs, so to the same
+ * bits, and store it again with the same value. One batch of eight then
+ * does what had been a batch of four and a moved-back one (or one of two
+ * for the rest), reading and writing rows 0..n-1 only. A lane a kernel hands to
  * the C library (a joint bent far) is handed once per row (td_first_lanes,
  * vrepeat). TD_ROW(l) is lane l's row; a kernel indexes its items by it
  * wherever it takes a lane's item by hand. (Lanes 4..7 as rows n-4..n-1,
@@ -58,8 +58,8 @@
 #ifndef TD_TAIL_N
 #define TD_TAIL_N TD_W
 #endif
-#if TD_TAIL_N > TD_W || (TD_TAIL_N < TD_W && (TD_W != 8 || TD_TAIL_N < 5))
-#error "TD_TAIL_N: 5 to 8 with eight lanes, else the lanes"
+#if TD_TAIL_N > TD_W || TD_TAIL_N < 1
+#error "TD_TAIL_N: 1 to TD_W"
 #endif
 #define TD_ROW(l) ((size_t)((l) < TD_TAIL_N ? (l) : TD_TAIL_N - 1))
 
@@ -85,14 +85,14 @@ static inline td_vd vsel(td_vm m, td_vd a, td_vd b) { return (td_vd)((m & (td_vm
 static inline td_vd vld(const double *p, size_t stride)
 {
 #if TD_W == 2
-  return (td_vd){p[0], p[stride]};
+  return (td_vd){p[0], p[TD_ROW(1) * stride]};
 #elif TD_W == 4
-  return (td_vd){p[0], p[stride], p[2 * stride], p[3 * stride]};
+  return (td_vd){p[0], p[TD_ROW(1) * stride], p[TD_ROW(2) * stride], p[TD_ROW(3) * stride]};
 #elif TD_W == 8
   return (td_vd){p[0],
-                 p[stride],
-                 p[2 * stride],
-                 p[3 * stride],
+                 p[TD_ROW(1) * stride],
+                 p[TD_ROW(2) * stride],
+                 p[TD_ROW(3) * stride],
                  p[TD_ROW(4) * stride],
                  p[TD_ROW(5) * stride],
                  p[TD_ROW(6) * stride],

@@ -157,11 +157,13 @@ extern const td_simd_ops tubedem_i_simd_w2;
 extern const td_simd_ops tubedem_i_simd_avx2;
 extern const td_simd_ops tubedem_i_simd_avx512;
 /* The wide variant's tails, for exactly 5, 6 and 7 items (avx512_t5.c to
- * avx512_t7.c, lanes.h's TD_TAIL_N): what avx512 hands those counts to. Only
- * the entries avx512's batches hand on are batched there; the rest forward
- * to avx2. */
+ * avx512_t7.c, simd/tail.h, lanes.h's TD_TAIL_N): what avx512 hands those
+ * counts to. Only the entries the batches hand on are batched there; the
+ * rest forward to avx2. */
 extern const td_simd_ops tubedem_i_simd_avx512_t5, tubedem_i_simd_avx512_t6, tubedem_i_simd_avx512_t7;
 extern const td_simd_ops *const tubedem_i_simd_avx512_tail[3];
+/* the same for avx2 and 3 items (avx2_t3.c) */
+extern const td_simd_ops tubedem_i_simd_avx2_t3;
 #endif
 
 #endif

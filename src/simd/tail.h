@@ -1,25 +1,28 @@
 /*
- * The wide variant's tails: one batch of eight lanes for exactly TD_TAIL_N
- * items (5, 6 or 7), included by avx512_t5.c to avx512_t7.c, which define
- * TD_TAIL_N and TD_TAIL_NAME (the table's name). Lanes TD_TAIL_N..7 repeat
- * the last row (simd/lanes.h, TD_ROW): the same bits, stored again. Only
- * rows 0..TD_TAIL_N - 1 are read or written. For a bending test's tube (7
- * segments, 6 joints) each batched pass of the step is then one batch where
- * AVX2 took a batch of four and a moved-back one, or one of four and one of
- * two; so for each tube of a pile of seven-segment tubes in the passes
- * taken tube by tube. tests/test_batch.c compares every count against the
- * scalar kernels.
+ * A variant's tail: one batch of TD_W lanes for exactly TD_TAIL_N items,
+ * included by avx512_t5.c to avx512_t7.c (8 lanes, 5 to 7 items) and
+ * avx2_t3.c (4 lanes, 3 items), which define TD_W, TD_TAIL_N, TD_NARROWER
+ * (what takes the other counts: the variant below) and TD_TAIL_NAME (the
+ * table's name). Lanes TD_TAIL_N.. repeat the last row (simd/lanes.h,
+ * TD_ROW): the same bits, stored again. Only rows 0..TD_TAIL_N - 1 are
+ * read or written. For a bending test's tube (7 segments, 6 joints) each
+ * batched pass of the step is then one batch of eight where AVX2 took a
+ * batch of four and a moved-back one, or one of four and one of two; so for
+ * each tube of a pile of seven-segment tubes in the passes taken tube by
+ * tube; and its three element contacts one batch of four where SSE2 took
+ * two of two. tests/test_batch.c compares every count against the scalar
+ * kernels.
  *
  * The batch functions of the headers below are not used here: they loop
- * by eight and move their last batch back, which needs eight rows.
+ * by TD_W and move their last batch back, which needs TD_W rows.
  */
-#define TD_W 8
 #include "simd/simd.h"
-#define TD_NARROWER tubedem_i_simd_avx2
 #include "simd/lanes.h"
 
 /* their batch functions (and those they call) are left unused */
 #pragma GCC diagnostic ignored "-Wunused-function"
+#include "simd/capsule.h"
+#include "simd/contact.h"
 #include "simd/joint_kin.h"
 #include "simd/kick_drift.h"
 #include "simd/kick.h"
@@ -122,7 +125,7 @@ static int section_finish_tail(const tubedem_bending_params *p, const double *cs
 {
   td_section_consts sc;
   td_section_prepare(p, def, &sc);
-  /* P > 1: the energy by quadrature, not rendered (AVX2 hands it on too) */
+  /* P > 1: the energy by quadrature, not rendered (the narrower variant hands it on too) */
   if (count != TD_TAIL_N || ((features & TD_SEC_OVAL) && sc.P > 1.0))
     return TD_NARROWER.section_finish(p, cs2, def, features, count, kin, state_in, state_out, out);
   const int buckle = (features & TD_SEC_BUCKLE) != 0;
@@ -136,12 +139,45 @@ static int section_finish_tail(const tubedem_bending_params *p, const double *cs
   return finite;
 }
 
-/* the kernels avx512's batches do not hand on: AVX2's */
-static void capsule_pairs_fwd(const double *ends, const double *r, const uint32_t *ab, size_t n,
+static void capsule_pairs_tail(const double *ends, const double *rad, const uint32_t *ab, size_t n,
                                tubedem_contact_geometry *g)
 {
-  TD_NARROWER.capsule_pairs(ends, r, ab, n, g);
+  if (n != TD_TAIL_N) {
+    TD_NARROWER.capsule_pairs(ends, rad, ab, n, g);
+    return;
+  }
+  const double *ea[TD_W], *eb[TD_W];
+  double ra[TD_W], rb[TD_W];
+#define TD_PAIR(l)                                                                                 \
+  {                                                                                                \
+    uint32_t a = ab[2 * TD_ROW(l)], b = ab[2 * TD_ROW(l) + 1];                                     \
+    ea[l] = &ends[6 * (size_t)a];                                                                  \
+    eb[l] = &ends[6 * (size_t)b];                                                                  \
+    ra[l] = rad[a];                                                                                \
+    rb[l] = rad[b];                                                                                \
+  }
+  TD_EACH(TD_PAIR)
+#undef TD_PAIR
+  /* lane i is row i below TD_TAIL_N */
+  unsigned redo = tail_rows(capsule_lanes(ea, eb, ra, rb, g));
+  for (size_t i = 0; redo; i++, redo >>= 1)
+    if (redo & 1u)
+      tubedem_geometry_capsule_capsule(ea[i], ea[i] + 3, ra[i], eb[i], eb[i] + 3, rb[i], 0.0, &g[i]);
+  vleave();
 }
+
+static void contact_linear_tail(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
+                                tubedem_contact_output *out)
+{
+  if (n != TD_TAIL_N) {
+    TD_NARROWER.contact_linear(p, n, in, out);
+    return;
+  }
+  contact_linear_lanes(p, in, out);
+  vleave();
+}
+
+/* the kernels the variants' batches do not hand on: the narrower one's */
 static void section_fwd(const tubedem_bending_params *p, const tubedem_joint_def *def, int features, size_t count,
                         const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
                         tubedem_joint_output *out)
@@ -153,11 +189,6 @@ static int joint_finish_fwd(const tubedem_joint_def *def, size_t n, const tubede
 {
   return TD_NARROWER.joint_finish(def, n, kin, out);
 }
-static void contact_linear_fwd(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
-                               tubedem_contact_output *out)
-{
-  TD_NARROWER.contact_linear(p, n, in, out);
-}
 static void element_reach_fwd(const double *ec, size_t ne, const tubedem_body_state *seg, size_t n, double sreach,
                               uint64_t *mask)
 {
@@ -165,6 +196,6 @@ static void element_reach_fwd(const double *ec, size_t ne, const tubedem_body_st
 }
 
 const td_simd_ops TD_TAIL_NAME = {
-    "avx512",           kick_drift_tail,    joint_kin_tail,   capsule_pairs_fwd,    section_fwd,
-    joint_finish_fwd,   contact_linear_fwd, element_reach_fwd, kick_check_tail,      joint_inputs_tail,
+    TD_TAIL_VARIANT,    kick_drift_tail,     joint_kin_tail,    capsule_pairs_tail, section_fwd,
+    joint_finish_fwd,   contact_linear_tail, element_reach_fwd, kick_check_tail,    joint_inputs_tail,
     segment_setup_tail, kick_check_drift_tail, section_finish_tail};
