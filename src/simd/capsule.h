@@ -60,14 +60,18 @@ static unsigned capsule_lanes(const double *const *ea, const double *const *eb, 
   ok &= d2 > 1e-28 * vmax(vmax(a, e), rs * rs);
   const td_vd k = vsel(d2 > 1e-300, dist * (1.0 / d2), 1.0 / dist);
   const td_vd hr = 0.5 * (ra - rb);
+  /* by rows, as section_finish_any stores */
+  _Static_assert(TD_CGS == 9, "contact geometry: 9 doubles");
+  td_vd row[TD_CGS];
   for (int i = 0; i < 3; i++) {
     const td_vd n = diff[i] * k;
-    vst(pg + TD_CG(point, i), TD_CGS, 0.5 * (p[i] + q[i]) + hr * n);
-    vst(pg + TD_CG(normal, i), TD_CGS, n);
+    row[TD_CG(point, i)] = 0.5 * (p[i] + q[i]) + hr * n;
+    row[TD_CG(normal, i)] = n;
   }
-  vst(pg + TD_CG(overlap, 0), TD_CGS, ra + rb - dist);
-  vst(pg + TD_CG(s, 0), TD_CGS, s);
-  vst(pg + TD_CG(t, 0), TD_CGS, t);
+  row[TD_CG(overlap, 0)] = ra + rb - dist;
+  row[TD_CG(s, 0)] = s;
+  row[TD_CG(t, 0)] = t;
+  vst_row(pg, TD_CGS, row, TD_CGS);
   return vmask_clear(ok);
 }
 

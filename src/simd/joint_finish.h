@@ -148,22 +148,27 @@ static inline __attribute__((always_inline)) int section_finish_any(const tubede
   td_vd m[3] = {z, z, z}, energy = z, set[5];
   section_core(p, def, features, gen, sc, pt, kin, si, so, ta, tb, m, &energy, set);
   finish_core(def, kin, fa, fb, ta, tb, &m[2], &energy);
+  /* stored by rows (vst_row: 4 x 4 transposes), where a field at a time
+   * took a third of this function's time (perf: the lanes taken apart for
+   * 176 scalar stores) */
+  td_vd row[22];
   for (int i = 0; i < 3; i++) {
-    vst(po + TD_JO(force_a, i), TD_JOS, fa[i]);
-    vst(po + TD_JO(torque_a, i), TD_JOS, ta[i]);
-    vst(po + TD_JO(force_b, i), TD_JOS, fb[i]);
-    vst(po + TD_JO(torque_b, i), TD_JOS, tb[i]);
-    vst(po + TD_JO(moment, i), TD_JOS, m[i]);
+    row[TD_JO(force_a, i)] = fa[i];
+    row[TD_JO(torque_a, i)] = ta[i];
+    row[TD_JO(force_b, i)] = fb[i];
+    row[TD_JO(torque_b, i)] = tb[i];
+    row[TD_JO(moment, i)] = m[i];
   }
-  vst(po + TD_JO(bend_moment, 0), TD_JOS, vsqrt(m[0] * m[0] + m[1] * m[1]));
-  vst(po + TD_JO(alpha, 0), TD_JOS, set[0]);
-  vst(po + TD_JO(theta, 0), TD_JOS, set[1]);
-  vst(po + TD_JO(d_max, 0), TD_JOS, set[2]);
-  vst(po + TD_JO(xi, 0), TD_JOS, set[3]);
-  vst(po + TD_JO(delta, 0), TD_JOS, set[4]);
-  vst(po + TD_JO(energy, 0), TD_JOS, energy);
+  row[TD_JO(bend_moment, 0)] = vsqrt(m[0] * m[0] + m[1] * m[1]);
+  row[TD_JO(alpha, 0)] = set[0];
+  row[TD_JO(theta, 0)] = set[1];
+  row[TD_JO(d_max, 0)] = set[2];
+  row[TD_JO(xi, 0)] = set[3];
+  row[TD_JO(delta, 0)] = set[4];
+  row[TD_JO(energy, 0)] = energy;
   _Static_assert(sizeof(tubedem_joint_output) == 22 * sizeof(double),
                  "section_finish_lanes: every field of tubedem_joint_output stored");
+  vst_row(po, TD_JOS, row, 22);
   return finish_finite(fa, fb, ta, tb, energy, set[4]);
 }
 

@@ -149,28 +149,34 @@ static void joint_kin_lanes(const tubedem_joint_input *restrict in, tubedem_join
   for (int i = 0; i < 3; i++)
     rate[i] = d * wa[i] - 0.5 * pxw[i] + cpw * p[i];
 
+  /* the 22 doubles after the input pointer, stored by rows (vst_row), as
+   * section_finish_any stores its outputs */
+  enum { K0 = TD_JK(rotvec, 0), KN = TD_JKS - TD_JK(rotvec, 0) };
+  _Static_assert(TD_JK(rotvec, 0) == 1 && KN == 22, "joint kinematics: the input pointer, then 22 doubles");
+  td_vd row[KN];
   for (int i = 0; i < 3; i++) {
     const td_vd *r = &ra[3 * i];
     const td_vd crp = c * (r[0] * p[0] + r[1] * p[1] + r[2] * p[2]);
-    vst(pk + TD_JK(torque_map, 3 * i + 0), TD_JKS, d * r[0] + 0.5 * (r[1] * p[2] - r[2] * p[1]) + crp * p[0]);
-    vst(pk + TD_JK(torque_map, 3 * i + 1), TD_JKS, d * r[1] + 0.5 * (r[2] * p[0] - r[0] * p[2]) + crp * p[1]);
-    vst(pk + TD_JK(torque_map, 3 * i + 2), TD_JKS, d * r[2] + 0.5 * (r[0] * p[1] - r[1] * p[0]) + crp * p[2]);
+    row[TD_JK(torque_map, 3 * i + 0) - K0] = d * r[0] + 0.5 * (r[1] * p[2] - r[2] * p[1]) + crp * p[0];
+    row[TD_JK(torque_map, 3 * i + 1) - K0] = d * r[1] + 0.5 * (r[2] * p[0] - r[0] * p[2]) + crp * p[1];
+    row[TD_JK(torque_map, 3 * i + 2) - K0] = d * r[2] + 0.5 * (r[0] * p[1] - r[1] * p[0]) + crp * p[2];
   }
   for (int i = 0; i < 3; i++) {
-    vst(pk + TD_JK(rotvec, i), TD_JKS, p[i]);
-    vst(pk + TD_JK(rotvec_rate, i), TD_JKS, rate[i]);
+    row[TD_JK(rotvec, i) - K0] = p[i];
+    row[TD_JK(rotvec_rate, i) - K0] = rate[i];
   }
-  vst(pk + TD_JK(bend, 0), TD_JKS, p[0]);
-  vst(pk + TD_JK(bend, 1), TD_JKS, p[1]);
-  vst(pk + TD_JK(bend_rate, 0), TD_JKS, rate[0]);
-  vst(pk + TD_JK(bend_rate, 1), TD_JKS, rate[1]);
+  row[TD_JK(bend, 0) - K0] = p[0];
+  row[TD_JK(bend, 1) - K0] = p[1];
+  row[TD_JK(bend_rate, 0) - K0] = rate[0];
+  row[TD_JK(bend_rate, 1) - K0] = rate[1];
   const td_vd b2 = p[0] * p[0] + p[1] * p[1];
   const td_vd alpha = vsqrt(b2);
-  vst(pk + TD_JK(alpha, 0), TD_JKS, alpha);
+  row[TD_JK(alpha, 0) - K0] = alpha;
   const td_vm pos = alpha > 0.0;
   const td_vd ia = vsel(b2 > 1e-300, alpha * (1.0 / b2), 1.0 / alpha);
-  vst(pk + TD_JK(compress_dir, 0), TD_JKS, vsel(pos, p[1] * ia, vsplat(1.0)));
-  vst(pk + TD_JK(compress_dir, 1), TD_JKS, vsel(pos, -p[0] * ia, vsplat(0.0)));
+  row[TD_JK(compress_dir, 0) - K0] = vsel(pos, p[1] * ia, vsplat(1.0));
+  row[TD_JK(compress_dir, 1) - K0] = vsel(pos, -p[0] * ia, vsplat(0.0));
+  vst_row(pk + K0, TD_JKS, row, KN);
 }
 
 /* Batches as kick_drift_batch's. */

@@ -17,13 +17,17 @@ static void segment_setup_lanes(const tubedem_body_state *seg, double half, cons
   td_vd n[3];
   vaxis(q, n);
   const td_vd gm = vld(gmass, 1), zero = vsplat(0.0);
+  /* by rows (vst_row), as section_finish_any stores */
+  td_vd fr[TD_FS], er[6];
   for (int i = 0; i < 3; i++) {
-    vst(pf + TD_BF(force, i), TD_FS, g[i] * gm);
-    vst(pf + TD_BF(torque, i), TD_FS, zero);
+    fr[TD_BF(force, i)] = g[i] * gm;
+    fr[TD_BF(torque, i)] = zero;
     const td_vd p = vld(ps + TD_BS(pos, i), TD_SS);
-    vst(ends + i, 6, p - half * n[i]);
-    vst(ends + 3 + i, 6, p + half * n[i]);
+    er[i] = p - half * n[i];
+    er[3 + i] = p + half * n[i];
   }
+  vst_row(pf, TD_FS, fr, TD_FS);
+  vst_row(ends, 6, er, 6);
 }
 
 static void segment_setup_batch(const tubedem_body_state *seg, size_t n, double half, const double *gmass,
