@@ -11,6 +11,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "mini_pile.h"
@@ -108,6 +109,98 @@ static int same_contacts(const tubedem_contact_output *a, const tubedem_contact_
   return 1;
 }
 
+/*
+ * The kernels called on heap copies of exactly the rows they may touch, so
+ * that a read or write past the count (a tail's repeated lanes, simd/tail.h)
+ * is an overflow the sanitizer build reports: the tests below check writes
+ * past the count with fill bytes, but a read there lands in the test's own
+ * larger arrays. Outputs are copied back.
+ */
+static void *dup_rows(const void *p, size_t bytes)
+{
+  void *q = malloc(bytes ? bytes : 1);
+  assert_non_null(q);
+  if (bytes)
+    memcpy(q, p, bytes);
+  return q;
+}
+
+static void kick_drift_exact(const td_simd_ops *o, const tubedem_body_state *s0, const tubedem_body_force *f0,
+                             const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
+{
+  tubedem_body_state *a = dup_rows(s0, n * sizeof *a), *b = dup_rows(s1, n * sizeof *b);
+  tubedem_body_force *f = dup_rows(f0, n * sizeof *f);
+  td_body_inv *mm = dup_rows(m, n * sizeof *mm);
+  o->kick_drift(a, f, mm, dt, b, n);
+  memcpy(s1, b, n * sizeof *b);
+  free(a), free(b), free(f), free(mm);
+}
+
+static size_t kick_check_drift_exact(const td_simd_ops *o, tubedem_body_state *s, const tubedem_body_force *f0,
+                                     const td_body_inv *m, double dt, tubedem_body_state *s_next, size_t n)
+{
+  tubedem_body_state *a = dup_rows(s, n * sizeof *a), *b = dup_rows(s_next, n * sizeof *b);
+  tubedem_body_force *f = dup_rows(f0, n * sizeof *f);
+  td_body_inv *mm = dup_rows(m, n * sizeof *mm);
+  size_t r = o->kick_check_drift(a, f, mm, dt, b, n);
+  memcpy(s, a, n * sizeof *a);
+  memcpy(s_next, b, n * sizeof *b);
+  free(a), free(b), free(f), free(mm);
+  return r;
+}
+
+/* each kinematics' input pointer made to point into in again */
+static void joint_kinematics_exact(const td_simd_ops *o, const tubedem_joint_input *in, size_t n,
+                                   tubedem_joint_kinematics *kin)
+{
+  tubedem_joint_input *a = dup_rows(in, n * sizeof *a);
+  tubedem_joint_kinematics *k = dup_rows(kin, n * sizeof *k);
+  o->joint_kinematics(a, n, k);
+  for (size_t i = 0; i < n; i++)
+    if (k[i].input == &a[i])
+      k[i].input = &in[i];
+  memcpy(kin, k, n * sizeof *k);
+  free(a), free(k);
+}
+
+static void capsule_pairs_exact(const td_simd_ops *o, const double *ends, const double *r, const uint32_t *ab,
+                                size_t n, tubedem_contact_geometry *g)
+{
+  uint32_t *a = dup_rows(ab, 2 * n * sizeof *a);
+  tubedem_contact_geometry *q = dup_rows(g, n * sizeof *q);
+  o->capsule_pairs(ends, r, a, n, q);
+  memcpy(g, q, n * sizeof *q);
+  free(a), free(q);
+}
+
+/* state_out == state_in when in_place */
+static int section_finish_exact(const td_simd_ops *o, const tubedem_bending_params *p,
+                                const tubedem_joint_def *def, int f, size_t n,
+                                const tubedem_joint_kinematics *kin, const tubedem_buckling_state *si,
+                                tubedem_buckling_state *so, int in_place, tubedem_joint_output *out)
+{
+  tubedem_joint_kinematics *k = dup_rows(kin, n * sizeof *k);
+  tubedem_buckling_state *a = dup_rows(si, n * sizeof *a), *b = in_place ? a : dup_rows(so, n * sizeof *b);
+  tubedem_joint_output *q = dup_rows(out, n * sizeof *q);
+  int r = o->section_finish(p, NULL, def, f, n, k, a, b, q);
+  memcpy(so, b, n * sizeof *b);
+  memcpy(out, q, n * sizeof *q);
+  free(k), free(a), free(q);
+  if (!in_place)
+    free(b);
+  return r;
+}
+
+static void contact_linear_exact(const td_simd_ops *o, const tubedem_contact_params *p, size_t n,
+                                 const tubedem_contact_input *in, tubedem_contact_output *out)
+{
+  tubedem_contact_input *a = dup_rows(in, n * sizeof *a);
+  tubedem_contact_output *q = dup_rows(out, n * sizeof *q);
+  o->contact_linear(p, n, a, q);
+  memcpy(out, q, n * sizeof *q);
+  free(a), free(q);
+}
+
 /* the variants this CPU runs, scalar first; at least scalar and w2 */
 static int variants(const td_simd_ops **v)
 {
@@ -142,7 +235,7 @@ static void test_kick_drift(void **st)
   for (int k = 0; k < nv; k++)
     for (size_t n = 0; n <= NB; n++) {
       memset(out, 0xA5, sizeof out);
-      v[k]->kick_drift(s0, f0, m, dt, out, n);
+      kick_drift_exact(v[k], s0, f0, m, dt, out, n);
       for (size_t i = 0; i < n; i++)
         if (!same_bits(&out[i], &ref[i], sizeof out[i], 0))
           fail_msg("kick_drift %s, n = %zu: body %zu differs from the scalar kernel", v[k]->name, n, i);
@@ -243,7 +336,7 @@ static void test_joint_kinematics(void **st)
     for (size_t o = 0; o <= 10; o++)
       for (size_t n = 0; n + o <= NJ; n++) {
         memset(out, 0xA5, sizeof out);
-        v[k]->joint_kinematics(&in[o], n, out);
+        joint_kinematics_exact(v[k], &in[o], n, out);
         for (size_t i = 0; i < n; i++)
           if (!same_bits(&out[i], &ref[o + i], sizeof out[i], offsetof(tubedem_joint_kinematics, rotvec)))
             fail_msg("joint_kinematics %s, from %zu, n = %zu: joint %zu differs from the scalar kernel",
@@ -314,7 +407,7 @@ static void test_capsule_pairs(void **st)
     for (size_t o = 0; o <= 8; o++)
       for (size_t n = 0; n + o <= NP; n++) {
         memset(out, 0xA5, sizeof out);
-        v[k]->capsule_pairs(ends, rad, &ab[2 * o], n, out);
+        capsule_pairs_exact(v[k], ends, rad, &ab[2 * o], n, out);
         for (size_t i = 0; i < n; i++)
           if (!same_bits(&out[i], &ref[o + i], sizeof out[i], 0))
             fail_msg("capsule_pairs %s, from %zu, n = %zu: pair %zu differs from the scalar function", v[k]->name,
@@ -589,11 +682,11 @@ static void test_section_finish_short_calls(void **st)
         const int rf = v[0]->joint_finish(&def, n, &kin[o], ro);
         for (int k = 1; k < nv; k++) {
           memset(oo, 0xA5, sizeof oo);
-          int of = v[k]->section_finish(&p, NULL, &def, f, n, &kin[o], &sin_[o], os, oo);
+          int of = section_finish_exact(v[k], &p, &def, f, n, &kin[o], &sin_[o], os, 0, oo);
           if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) || !same_bits(os, rs, n * sizeof os[0], 0))
             fail_msg("section_finish %s, features %d, from %zu, n = %zu: differs", v[k]->name, f, o, n);
           memcpy(os, &sin_[o], n * sizeof os[0]);
-          of = v[k]->section_finish(&p, NULL, &def, f, n, &kin[o], os, os, oo);
+          of = section_finish_exact(v[k], &p, &def, f, n, &kin[o], os, os, 1, oo);
           if (of != rf || !same_bits(oo, ro, n * sizeof oo[0], 0) || !same_bits(os, rs, n * sizeof os[0], 0))
             fail_msg("section_finish %s, features %d, from %zu, n = %zu: in place differs", v[k]->name, f, o, n);
         }
@@ -738,7 +831,7 @@ static void test_contact_linear(void **st)
       for (size_t o = 0; o <= 8; o++)
         for (size_t n = 0; n + o <= N; n++) {
           memset(out, 0xA5, sizeof out);
-          v[k]->contact_linear(&p, n, &in[o], out);
+          contact_linear_exact(v[k], &p, n, &in[o], out);
           if (!same_contacts(out, &ref[o], n))
             fail_msg("contact_linear %s, denting %d, from %zu, n = %zu: outputs differ", v[k]->name, dent, o, n);
           if (!all_bytes(&out[n], (N - n) * sizeof out[0], 0xA5))
@@ -867,7 +960,7 @@ static void test_kick_check_drift(void **st)
       for (int k = 0; k < nv; k++) {
         memcpy(out, s0, sizeof out);
         memset(nout, 0xA5, sizeof nout);
-        size_t b = v[k]->kick_check_drift(&out[o], &f0[o], &m[o], dt, &nout[o], n);
+        size_t b = kick_check_drift_exact(v[k], &out[o], &f0[o], &m[o], dt, &nout[o], n);
         if (b != rb || !same_bits(out, ref, sizeof out, 0))
           fail_msg("kick_check_drift %s, from %zu, n = %zu: the kick differs (first bad %zu, scalar %zu)",
                    v[k]->name, o, n, b, rb);

@@ -6,8 +6,8 @@
 #define TD_W 8
 #include "simd/simd.h"
 #define TD_NARROWER tubedem_i_simd_avx2
-/* 5 to 7 items: one batch of eight rows (avx512_tail.h); fewer: AVX2's */
-#define TD_TAIL_OR_NARROWER(n) ((n) >= 5 ? tubedem_i_simd_avx512_tail[(n) - 5] : &TD_NARROWER)
+/* 5 to 7 items: one batch of eight lanes (avx512_t5.c .. _t7.c, simd/tail.h); others: AVX2's */
+#define TD_TAIL_OR_NARROWER(n) ((n) >= 5 && (n) < 8 ? tubedem_i_simd_avx512_tail[(n) - 5] : &TD_NARROWER)
 #include "simd/lanes.h"
 
 #include "simd/capsule.h"

@@ -191,8 +191,8 @@ static int section_finish_lanes_gen(const tubedem_bending_params *p, const tubed
  * (tubedem_i_section_evaluate_scalar), then joint_finish. Batches the
  * section renders go through section_finish_lanes; the others get the
  * section joint by joint and then joint_finish_lanes; a tail shorter than
- * TD_W goes to the next narrower variant (the state may be updated in
- * place, so no batch is moved back over joints done). */
+ * TD_W goes to the variant's tail or the next narrower one (the state may
+ * be updated in place, so no batch is moved back over joints done). */
 static int section_finish_batch(const tubedem_bending_params *p, const double *cs2, const tubedem_joint_def *def,
                                 int features, size_t count, const tubedem_joint_kinematics *kin,
                                 const void *state_in, void *state_out, tubedem_joint_output *out)

@@ -191,7 +191,7 @@ static void joint_kin_batch(const tubedem_joint_input *in, size_t n, tubedem_joi
       i = n - TD_W;
     joint_kin_lanes(&in[i], &kin[i]);
     for (size_t l = 0; l < TD_W; l++)
-      kin[i + l].input = &in[i + l];
+      kin[i + TD_ROW(l)].input = &in[i + TD_ROW(l)];
     if (i + TD_W == n)
       break;
   }

@@ -3,8 +3,8 @@
  * the finiteness check of what it leaves, for TD_W bodies at once; included
  * by the variants' source files after simd/kick_drift.h. A kinematic body's
  * lane goes back to the scalar kernel; the kick works in place, so
- * kick_check's tail shorter than TD_W goes to the next narrower variant
- * (kick_check_drift's is one batch moved back, see there). Then the two fused:
+ * kick_check's tail shorter than TD_W goes to the variant's tail or the
+ * next narrower one (kick_check_drift's is one batch moved back, see there). Then the two fused:
  * the kick and check, and the next step's kick and drift from the values
  * the kick leaves (kick_check_drift: world.c's drift done ahead).
  * tests/test_batch.c compares bit for bit.
@@ -120,7 +120,8 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
   return vkick_drift_store(pos, rot, vel, om, fo, tq, hm, ht, ha, rho, ok, dt, (double *)s_next);
 }
 
-/* Batches of TD_W; fewer than TD_W bodies go to the next narrower variant.
+/* Batches of TD_W; fewer than TD_W bodies go to the variant's tail or the
+ * next narrower one.
  * A tail is one batch moved back to end at n: its first lanes, kicked
  * already, are not kicked again, only drifted again to the same bits (one
  * batch instead of a narrower kick and a moved-back drift: for the bending

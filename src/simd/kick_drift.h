@@ -174,7 +174,8 @@ static void kick_drift_one(const tubedem_body_state *s0, const tubedem_body_forc
 
 /* Batches of TD_W, the last one moved back to end at n (its first lanes
  * recompute bodies already done, to the same bits); fewer than TD_W bodies
- * go to the next narrower variant (NARROWER, set by the including file). */
+ * go to the variant's tail or the next narrower one (TD_TAIL_OR_NARROWER,
+ * lanes.h). */
 static void kick_drift_batch(const tubedem_body_state *s0, const tubedem_body_force *f0,
                              const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
 {

@@ -65,7 +65,7 @@
 
 /* The table a batch function hands a call of n < TD_W items to: the next
  * narrower variant's (TD_NARROWER, set by the including file), unless the
- * file sets TD_TAIL_OR_NARROWER itself (avx512.c: its tails). */
+ * file sets TD_TAIL_OR_NARROWER itself (avx2.c, avx512.c: their tails). */
 #ifndef TD_TAIL_OR_NARROWER
 #define TD_TAIL_OR_NARROWER(n) (&TD_NARROWER)
 #endif
@@ -78,7 +78,7 @@ static inline td_vd vsplat(double x) { return (td_vd){0} + x; }
 /* m ? a : b, lane by lane (m from a comparison: all ones or all zeros) */
 static inline td_vd vsel(td_vm m, td_vd a, td_vd b) { return (td_vd)((m & (td_vm)a) | (~m & (td_vm)b)); }
 
-/* Lane l of the result is p[l * stride]: one field of TD_W structs, built in
+/* Lane l of the result is p[TD_ROW(l) * stride]: one field of TD_W structs, built in
  * registers from scalar loads (the structs are not laid out by field, and a
  * vector load of values just stored one at a time would stall on store
  * forwarding). */
@@ -124,7 +124,7 @@ static inline void vst(double *p, size_t stride, td_vd v)
 
 /*
  * Fields 0..n-1 of TD_W structs at p, stride doubles apart: v[k] lane l is
- * p[l * stride + k]. With four lanes and AVX, each group of four fields is
+ * p[TD_ROW(l) * stride + k]. With four lanes and AVX, each group of four fields is
  * four 32-byte loads and a 4 x 4 transpose in registers (12 instructions for
  * what vld does in 20); with eight and AVX-512F two such transposes joined;
  * the rest go field by field. For rows not just written field by field

@@ -148,7 +148,8 @@ void tubedem_i_simd_set(const td_simd_ops *ops);
 const td_simd_ops *tubedem_i_simd_variant(int level);
 
 /* The variants' tables (simd.c, w2.c, avx2.c, avx512.c). Each hands a call
- * with fewer items than its lanes to the next narrower one. */
+ * with fewer items than its lanes to its tail for that count where it has
+ * one (simd/tail.h), else to the next narrower variant. */
 extern const td_simd_ops tubedem_i_simd_scalar;
 #if defined(TD_SIMD_VECTOR)
 extern const td_simd_ops tubedem_i_simd_w2;

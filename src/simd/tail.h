@@ -20,6 +20,7 @@
 #include "simd/lanes.h"
 
 /* their batch functions (and those they call) are left unused */
+#pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
 #include "simd/capsule.h"
 #include "simd/contact.h"
@@ -30,6 +31,7 @@
 #include "simd/segment.h"
 #include "simd/joint_finish.h"
 #include "simd/joint_input.h"
+#pragma GCC diagnostic pop
 
 /* the rows of the lanes set in `lanes` */
 static inline unsigned tail_rows(unsigned lanes)
@@ -123,10 +125,12 @@ static int section_finish_tail(const tubedem_bending_params *p, const double *cs
                                int features, size_t count, const tubedem_joint_kinematics *kin,
                                const void *state_in, void *state_out, tubedem_joint_output *out)
 {
+  if (count != TD_TAIL_N)
+    return TD_NARROWER.section_finish(p, cs2, def, features, count, kin, state_in, state_out, out);
   td_section_consts sc;
   td_section_prepare(p, def, &sc);
   /* P > 1: the energy by quadrature, not rendered (the narrower variant hands it on too) */
-  if (count != TD_TAIL_N || ((features & TD_SEC_OVAL) && sc.P > 1.0))
+  if ((features & TD_SEC_OVAL) && sc.P > 1.0)
     return TD_NARROWER.section_finish(p, cs2, def, features, count, kin, state_in, state_out, out);
   const int buckle = (features & TD_SEC_BUCKLE) != 0;
   const double *si = buckle ? (const double *)state_in : NULL;
