@@ -19,6 +19,22 @@ typedef struct mini_pile {
   int n_tubes;
 } mini_pile;
 
+/* A tube of the pile's material and law: diameter D, wall D / 10, length
+ * len, kb from E I, damping ratio 0.1; its pose and velocity left zero. */
+static inline void mini_pile_tube_def(const mini_pile *p, double D, double len, tubedem_tube_def *td)
+{
+  TH_ASSERT_OK(tubedem_tube_def_init(td, sizeof *td));
+  td->outer_diameter = D;
+  td->wall = 0.1 * D;
+  td->length = len;
+  td->youngs_modulus = 1e9;
+  td->poisson = 0.3;
+  td->density = 1000;
+  td->law = p->law;
+  td->flags = TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO;
+  td->damping_ratio = 0.1;
+}
+
 /* Three layers of four tubes, crossing layer to layer, the upper layers
  * thrown down; the middle tube of the top layer starts bent past theta_b so
  * that its joints carry plastic memory. threads and skin go to the world
@@ -54,16 +70,7 @@ static inline void mini_pile_make(mini_pile *p, int threads, double skin)
   for (int layer = 0; layer < 3; layer++)
     for (int k = 0; k < 4; k++) {
       tubedem_tube_def td;
-      TH_ASSERT_OK(tubedem_tube_def_init(&td, sizeof td));
-      td.outer_diameter = D * (1.0 - 0.1 * k);
-      td.wall = 0.1 * td.outer_diameter;
-      td.length = 0.16;
-      td.youngs_modulus = 1e9;
-      td.poisson = 0.3;
-      td.density = 1000;
-      td.law = p->law;
-      td.flags = TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO;
-      td.damping_ratio = 0.1;
+      mini_pile_tube_def(p, D * (1.0 - 0.1 * k), 0.16, &td);
       double z = 0.5 * D + 0.0002 + layer * (D + 0.0002);
       double off = 0.02 + 0.035 * k;
       if (layer % 2 == 0) {

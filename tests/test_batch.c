@@ -568,6 +568,18 @@ static void make_straight(tubedem_joint_kinematics *k, double sign)
     k->torque_map[i] = sign * tm[i];
 }
 
+/* The section_finish tests' sample: n joints (make_kin) with translations,
+ * joints 1 and 2 straight and at rest, the tube and law of section_setup. */
+static void section_finish_sample(size_t n, tubedem_joint_input *in, tubedem_joint_kinematics *kin,
+                                  tubedem_joint_def *def, tubedem_bending_params *p, tubedem_buckling_state *sin_)
+{
+  make_kin(n, in, kin);
+  make_translations(n, 4242, in);
+  make_straight(&kin[1], 1.0);
+  make_straight(&kin[2], -1.0);
+  section_setup(def, p, n, sin_);
+}
+
 /* section_finish (a built-in law and the kernel's springs fused) against
  * the scalar steps it stands for: outputs zeroed, the scalar section, the
  * scalar joint_finish; every variant, the laws' features, the energy in
@@ -581,14 +593,10 @@ static void test_section_finish(void **st)
   enum { N = 23 };
   tubedem_joint_input in[N];
   tubedem_joint_kinematics kin[N];
-  make_kin(N, in, kin);
-  make_translations(N, 4242, in);
-  make_straight(&kin[1], 1.0);
-  make_straight(&kin[2], -1.0);
   tubedem_joint_def def;
   tubedem_bending_params p;
   tubedem_buckling_state sin_[N];
-  section_setup(&def, &p, N, sin_);
+  section_finish_sample(N, in, kin, &def, &p, sin_);
   assert_both_paths(kin, sin_, N, p.theta_b);
   const td_simd_ops *v[TD_ISA_COUNT];
   int nv = variants(v);
@@ -660,13 +668,10 @@ static void test_section_finish_short_calls(void **st)
   enum { N = 23 };
   tubedem_joint_input in[N];
   tubedem_joint_kinematics kin[N];
-  make_kin(N, in, kin);
-  make_translations(N, 4242, in);
-  make_straight(&kin[1], 1.0);
   tubedem_joint_def def;
   tubedem_bending_params p;
   tubedem_buckling_state sin_[N];
-  section_setup(&def, &p, N, sin_);
+  section_finish_sample(N, in, kin, &def, &p, sin_);
   sin_[3].delta = 1e-4;
   assert_true(0.5 * kin[3].alpha < p.theta_b);
   set_springs(&def, 3);

@@ -176,16 +176,7 @@ static tubedem_world *lone_tube(mini_pile *m, double z0, double vx, tubedem_elem
   if (tubedem_world_create(&wd, &m->world, &err) != TUBEDEM_OK)
     fail_msg("world_create: %s", err.message);
   tubedem_tube_def td;
-  TH_ASSERT_OK(tubedem_tube_def_init(&td, sizeof td));
-  td.outer_diameter = 0.008;
-  td.wall = 0.0008;
-  td.length = 0.16;
-  td.youngs_modulus = 1e9;
-  td.poisson = 0.3;
-  td.density = 1000;
-  td.law = m->law;
-  td.flags = TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO;
-  td.damping_ratio = 0.1;
+  mini_pile_tube_def(m, 0.008, 0.16, &td);
   td.axis[0] = 1;
   td.origin[2] = z0;
   td.velocity[0] = vx;
@@ -329,16 +320,7 @@ static void add_tube_both(pair *p, double len, double D, double y, tubedem_tube_
   for (int w = 0; w < 2; w++) {
     mini_pile *m = w ? &p->b : &p->a;
     tubedem_tube_def td;
-    TH_ASSERT_OK(tubedem_tube_def_init(&td, sizeof td));
-    td.outer_diameter = D;
-    td.wall = 0.1 * D;
-    td.length = len;
-    td.youngs_modulus = 1e9;
-    td.poisson = 0.3;
-    td.density = 1000;
-    td.law = m->law;
-    td.flags = TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO;
-    td.damping_ratio = 0.1;
+    mini_pile_tube_def(m, D, len, &td);
     td.axis[0] = 1;
     td.origin[0] = 0.005, td.origin[1] = y, td.origin[2] = 0.04;
     td.velocity[2] = -0.5;

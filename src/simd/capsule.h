@@ -75,6 +75,30 @@ static unsigned capsule_lanes(const double *const *ea, const double *const *eb, 
   return vmask_clear(ok);
 }
 
+/* The pairs ab[0..] of one batch (TD_ROW's rows): their ends gathered, the
+ * lanes, and the lanes handed back done by the scalar function, once per
+ * row (a tail's repeats are the same pair). */
+static void capsule_pairs_one(const double *ends, const double *rad, const uint32_t *ab,
+                              tubedem_contact_geometry *g)
+{
+  const double *ea[TD_W], *eb[TD_W];
+  double ra[TD_W], rb[TD_W];
+#define TD_PAIR(l)                                                                                 \
+  {                                                                                                \
+    uint32_t a = ab[2 * TD_ROW(l)], b = ab[2 * TD_ROW(l) + 1];                                     \
+    ea[l] = &ends[6 * (size_t)a];                                                                  \
+    eb[l] = &ends[6 * (size_t)b];                                                                  \
+    ra[l] = rad[a];                                                                                \
+    rb[l] = rad[b];                                                                                \
+  }
+  TD_EACH(TD_PAIR)
+#undef TD_PAIR
+  unsigned redo = capsule_lanes(ea, eb, ra, rb, g) & td_first_lanes();
+  for (int l = 0; redo; l++, redo >>= 1)
+    if (redo & 1u)
+      tubedem_geometry_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[TD_ROW(l)]);
+}
+
 /* Batches as kick_drift_batch's. */
 static void capsule_pairs_batch(const double *ends, const double *rad, const uint32_t *ab, size_t n,
                                 tubedem_contact_geometry *g)
@@ -86,22 +110,7 @@ static void capsule_pairs_batch(const double *ends, const double *rad, const uin
   for (size_t i = 0;; i += TD_W) {
     if (i + TD_W > n)
       i = n - TD_W;
-    const double *ea[TD_W], *eb[TD_W];
-    double ra[TD_W], rb[TD_W];
-#define TD_PAIR(l)                                                                                 \
-  {                                                                                                \
-    uint32_t a = ab[2 * (i + TD_ROW(l))], b = ab[2 * (i + TD_ROW(l)) + 1];                         \
-    ea[l] = &ends[6 * (size_t)a];                                                                  \
-    eb[l] = &ends[6 * (size_t)b];                                                                  \
-    ra[l] = rad[a];                                                                                \
-    rb[l] = rad[b];                                                                                \
-  }
-    TD_EACH(TD_PAIR)
-#undef TD_PAIR
-    unsigned redo = capsule_lanes(ea, eb, ra, rb, &g[i]);
-    for (int l = 0; redo; l++, redo >>= 1)
-      if (redo & 1u)
-        tubedem_geometry_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[i + TD_ROW(l)]);
+    capsule_pairs_one(ends, rad, &ab[2 * i], &g[i]);
     if (i + TD_W == n)
       break;
   }

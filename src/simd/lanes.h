@@ -53,7 +53,8 @@
  * the C library (a joint bent far) is handed once per row (td_first_lanes,
  * vrepeat). TD_ROW(l) is lane l's row; a kernel indexes its items by it
  * wherever it takes a lane's item by hand. (Lanes 4..7 as rows n-4..n-1,
- * two overlapping groups of four, measured no faster.)
+ * two overlapping groups of four, measured faster in some interleaved
+ * rounds and slower in others: no better overall.)
  */
 #ifndef TD_TAIL_N
 #define TD_TAIL_N TD_W

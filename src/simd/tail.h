@@ -150,23 +150,7 @@ static void capsule_pairs_tail(const double *ends, const double *rad, const uint
     TD_NARROWER.capsule_pairs(ends, rad, ab, n, g);
     return;
   }
-  const double *ea[TD_W], *eb[TD_W];
-  double ra[TD_W], rb[TD_W];
-#define TD_PAIR(l)                                                                                 \
-  {                                                                                                \
-    uint32_t a = ab[2 * TD_ROW(l)], b = ab[2 * TD_ROW(l) + 1];                                     \
-    ea[l] = &ends[6 * (size_t)a];                                                                  \
-    eb[l] = &ends[6 * (size_t)b];                                                                  \
-    ra[l] = rad[a];                                                                                \
-    rb[l] = rad[b];                                                                                \
-  }
-  TD_EACH(TD_PAIR)
-#undef TD_PAIR
-  /* lane i is row i below TD_TAIL_N */
-  unsigned redo = tail_rows(capsule_lanes(ea, eb, ra, rb, g));
-  for (size_t i = 0; redo; i++, redo >>= 1)
-    if (redo & 1u)
-      tubedem_geometry_capsule_capsule(ea[i], ea[i] + 3, ra[i], eb[i], eb[i] + 3, rb[i], 0.0, &g[i]);
+  capsule_pairs_one(ends, rad, ab, g);
   vleave();
 }
 
