@@ -7,13 +7,14 @@
 #     R runs of 500 steps from the same settled state), the speedup, and
 #     simulated seconds per wall second at the stable dt on 2 threads;
 #  2. scaling of the settled piles (the issue's scene at both sizes): N = 1000
-#     and N = 10000 settled, measured in R alternating rounds so that a slow
-#     spell of the machine hits both sizes alike; per thread count the median
-#     of the rounds' ratios and the ratio of the fastest runs (the two sizes
-#     in the machine's quiet spells);
+#     and N = 10000 settled, timed run after run in one process (bulk_speed
+#     --vs) so that a slow spell of the machine hits both sizes alike; per
+#     thread count the median of the runs' ratios and the ratio of the
+#     fastest runs (the two sizes in the machine's quiet spells);
 #  3. scaling: N = 1000 and N = 10000 after the same 0.05 s of deposition
 #     (lower layers landed, upper ones falling: the same stage of the same
-#     scene at both sizes), ms per step on 1 and 2 threads, and the ratio;
+#     scene at both sizes), timed run after run as in 2, ms per step on 1
+#     and 2 threads, and the ratio;
 #     also ten 1000-tube worlds stepped in turn (bulk_speed --cold 10: each
 #     step's data comes from memory, as all of a 10000-tube world's does),
 #     and the 10000-tube step over ten of those, the ratio the step's
@@ -42,7 +43,6 @@ bench="$build/bench/bulk_speed"
 [ -x "$bench" ] || { echo "bulk.sh: $bench not built (cmake --build $build)" >&2; exit 1; }
 
 val() { sed -n "s/^$1,\([^,]*\),.*/\1/p" <<<"$2" | head -n 1; }
-med() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : 0.5 * (v[NR / 2] + v[NR / 2 + 1]) }'; }
 
 echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'), $(free -g | awk '/Mem:/ { print $2 }') GiB, load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "# command: $bench ..., tubedem $(git -C "$root" describe --always --dirty 2>/dev/null || echo '?')"
@@ -53,41 +53,28 @@ echo "$s1"
 ms1="$(val ms_per_step_threads_1 "$s1")" ms2="$(val ms_per_step_threads_2 "$s1")"
 sps2="$(val sim_s_per_wall_s_threads_2 "$s1")"
 
-# the settled piles, alternating: R rounds of both sizes (the bigger one
-# settles first, once; bulk_speed saves its state)
+# the settled piles, both sizes in one process, run after run (the bigger
+# one settles first, once; bulk_speed saves its state)
 sr1="" sr2="" sm1="" sm2=""
 if [ "$big" = 1 ]; then
-  echo "== scaling of the settled piles, $runs alternating rounds"
-  declare -a sa1 sa2 sb1 sb2 q1 q2
-  for r in $(seq "$runs"); do
-    x="$("$bench" --n 1000 --threads 1,2 --runs 3 --steps 500 --state "$states/settled1000.tdck")"
-    y="$("$bench" --n 10000 --threads 1,2 --runs 3 --steps 200 --state "$states/settled10000.tdck")"
-    [ "$r" = 1 ] && echo "$y"
-    sa1+=("$(val ms_per_step_threads_1 "$x")") sa2+=("$(val ms_per_step_threads_2 "$x")")
-    sb1+=("$(val ms_per_step_threads_1 "$y")") sb2+=("$(val ms_per_step_threads_2 "$y")")
-    q1+=("$(awk -v a="${sb1[-1]}" -v b="${sa1[-1]}" 'BEGIN { printf "%.2f", a / b }')")
-    q2+=("$(awk -v a="${sb2[-1]}" -v b="${sa2[-1]}" 'BEGIN { printf "%.2f", a / b }')")
-    echo "round $r: 1 thread ${sa1[-1]} / ${sb1[-1]} ms (ratio ${q1[-1]}), 2 threads ${sa2[-1]} / ${sb2[-1]} ms (ratio ${q2[-1]})"
-  done
-  sr1="$(printf '%s\n' "${q1[@]}" | med)" sr2="$(printf '%s\n' "${q2[@]}" | med)"
-  sm1="$(awk -v a="$(printf '%s\n' "${sb1[@]}" | sort -g | head -n 1)" -v b="$(printf '%s\n' "${sa1[@]}" | sort -g | head -n 1)" 'BEGIN { printf "%.2f", a / b }')"
-  sm2="$(awk -v a="$(printf '%s\n' "${sb2[@]}" | sort -g | head -n 1)" -v b="$(printf '%s\n' "${sa2[@]}" | sort -g | head -n 1)" 'BEGIN { printf "%.2f", a / b }')"
+  echo "== scaling of the settled piles, $runs runs of each size in turn"
+  sv="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --state "$states/settled1000.tdck" \
+        --vs 10000 --vs-steps 200 --vs-state "$states/settled10000.tdck")"
+  echo "$sv"
+  sr1="$(val vs_ratio_threads_1 "$sv")" sr2="$(val vs_ratio_threads_2 "$sv")"
+  sm1="$(val vs_ratio_of_fastest_threads_1 "$sv")" sm2="$(val vs_ratio_of_fastest_threads_2 "$sv")"
 fi
 
 echo "== scaling, after 0.05 s of deposition"
-cold=""
-[ "$big" = 1 ] && cold="--cold 10"
-# shellcheck disable=SC2086 # $cold is two words or none
-d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" $cold)"
+big_args=()
+[ "$big" = 1 ] && big_args=(--cold 10 --vs 10000 --vs-steps 100 --vs-state "$states/deposit10000.tdck")
+d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" "${big_args[@]}")"
 echo "$d1"
 r1="" r2="" c1="" c2="" w1="" w2=""
 if [ "$big" = 1 ]; then
-  d10="$("$bench" --n 10000 --threads 1,2 --runs 3 --steps 100 --deposit 0.05 --state "$states/deposit10000.tdck")"
-  echo "$d10"
-  r1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
-  r2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
-  c1="$(awk -v a="$(val ms_per_step_threads_1 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
-  c2="$(awk -v a="$(val ms_per_step_threads_2 "$d10")" -v b="$(val ms_per_step_cold_10_worlds_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  r1="$(val vs_ratio_threads_1 "$d1")" r2="$(val vs_ratio_threads_2 "$d1")"
+  c1="$(awk -v a="$(val vs_ms_per_step_threads_1 "$d1")" -v b="$(val ms_per_step_cold_10_worlds_threads_1 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
+  c2="$(awk -v a="$(val vs_ms_per_step_threads_2 "$d1")" -v b="$(val ms_per_step_cold_10_worlds_threads_2 "$d1")" 'BEGIN { printf "%.2f", a / b }')"
   w1="$(val cold_over_warm_threads_1 "$d1")" w2="$(val cold_over_warm_threads_2 "$d1")"
 fi
 
@@ -97,13 +84,13 @@ echo "settled_1000_ms_per_step_2_threads,$ms2,ms [a real gain]"
 echo "settled_1000_speedup_2_threads,$(awk -v a="$ms1" -v b="$ms2" 'BEGIN { printf "%.2f", a / b }'),"
 echo "settled_1000_sim_s_per_wall_s_2_threads,$sps2,s/s [>= 2.2e-3]"
 if [ -n "$sr1" ]; then
-  echo "settled_ratio_10000_over_1000_1_thread,$sr1, [<= 11] (median of the rounds)"
-  echo "settled_ratio_10000_over_1000_2_threads,$sr2, [<= 11] (median of the rounds)"
+  echo "settled_ratio_10000_over_1000_1_thread,$sr1, [<= 11] (median of the runs' ratios)"
+  echo "settled_ratio_10000_over_1000_2_threads,$sr2, [<= 11] (median of the runs' ratios)"
   echo "settled_ratio_of_fastest_1_thread,$sm1, (fastest 10000 run over fastest 1000 run)"
   echo "settled_ratio_of_fastest_2_threads,$sm2,"
 fi
 if [ -n "$r1" ]; then
-  echo "ratio_10000_over_1000_1_thread,$r1, [<= 11] (after 0.05 s of deposition)"
+  echo "ratio_10000_over_1000_1_thread,$r1, [<= 11] (after 0.05 s of deposition; median of the runs' ratios)"
   echo "ratio_10000_over_1000_2_threads,$r2, [<= 11] (after 0.05 s of deposition)"
   echo "cold_1000_over_warm_1000_1_thread,$w1, [10 times this: the 10000/1000 ratio of a step arranged as ten 1000-tube worlds]"
   echo "cold_1000_over_warm_1000_2_threads,$w2,"

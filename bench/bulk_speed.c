@@ -3,6 +3,7 @@
  *
  *   bulk_speed [--n N] [--threads LIST] [--runs R] [--steps S] [--seed K]
  *              [--settle-max T] [--deposit T] [--state FILE] [--cold K]
+ *              [--vs N2 [--vs-steps S2] [--vs-state FILE2]]
  *
  * Builds the scene with N tubes (default 1000), deposits it until settled
  * (or --settle-max simulated seconds; --deposit T instead stops after T
@@ -23,6 +24,13 @@
  * from memory: an estimate of what a world of K N tubes would cost if its
  * step were arranged as K blocks of N tubes, each in cache through all its
  * passes (docs/bulk.md, "What blocking could give").
+ *
+ * --vs N2 also prepares the scene with N2 tubes the same way (its state in
+ * --vs-state FILE2) and times S2 of its steps (default S N / N2, at least
+ * 10) right after each run of the first, on the same thread count: the
+ * scaling ratio N2 over N per run, both sizes in the same few seconds of
+ * the machine. Its figures are prefixed "vs_"; vs_ratio_threads_T is the
+ * median of the runs' ratios.
  *
  * Prints CSV lines "name,value,unit" after a header naming the machine:
  * ms per step (median, min, max) per thread count, the stable dt, simulated
@@ -152,6 +160,141 @@ done:
   return rc;
 }
 
+/* The scene with n tubes, settled (or deposited for `deposit` s when > 0),
+ * from `state_file` when it exists, else settled here and saved there
+ * (when given). Prints the scene's figures, each name prefixed by `pfx`.
+ * NULL on failure (the error printed). */
+static tubedem_bulk *scene(const tubedem_bulk_def *def, double deposit, const char *state_file,
+                           const char *pfx)
+{
+  tubedem_bulk *b = NULL;
+  tubedem_error err;
+  if (tubedem_bulk_create(def, &b, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "bulk_speed: %s\n", err.message);
+    return NULL;
+  }
+  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_bulk_info info;
+  tubedem_bulk_get_info(b, &info);
+  printf("%sdt,%.6g,s\n%scritical_dt,%.6g,s\n%sbox_side,%.6g,m\n", pfx, info.dt, pfx,
+         info.critical_dt, pfx, info.box_side);
+
+  if (state_file && access(state_file, R_OK) == 0) {
+    if (tubedem_checkpoint_load(w, state_file, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: %s (delete it to settle afresh)\n", err.message);
+      tubedem_bulk_destroy(b);
+      return NULL;
+    }
+    fprintf(stderr, "bulk_speed: settled state from %s (t = %g s)\n", state_file,
+            tubedem_world_time(w));
+    return b;
+  }
+  double t0 = now();
+  uint64_t chunk = 2000;
+  while (info.phase == TUBEDEM_BULK_SETTLING && !(deposit > 0 && tubedem_world_time(w) >= deposit)) {
+    uint64_t done = 0, want = chunk;
+    if (deposit > 0) {
+      /* stop on the first step at or after the deposition time, so that
+       * every N stops at the same simulated time */
+      double left = ceil((deposit - tubedem_world_time(w)) / tubedem_world_dt(w));
+      if (left < (double)want)
+        want = left < 1 ? 1 : (uint64_t)left;
+    }
+    tubedem_status s = tubedem_bulk_advance(b, want, &done);
+    if (s != TUBEDEM_OK) {
+      fprintf(stderr, "bulk_speed: settling: %s\n", tubedem_world_last_error(w));
+      tubedem_bulk_destroy(b);
+      return NULL;
+    }
+    tubedem_bulk_get_info(b, &info);
+    double el = now() - t0;
+    fprintf(stderr, "\rsettling: t = %.4f s, %.0f steps/s, max speed %.3g m/s   ",
+            tubedem_world_time(w), (double)tubedem_world_step_count(w) / el, info.max_speed);
+  }
+  fprintf(stderr, "\n");
+  printf("%ssettle_time,%.6g,s\n%ssettled_by_speed,%d,\n%ssettle_wall,%.3f,s\n%spile_height,%.6g,m\n",
+         pfx, deposit > 0 ? tubedem_world_time(w) : info.settle_time, pfx,
+         deposit > 0 ? 0 : info.settled, pfx, now() - t0, pfx,
+         deposit > 0 ? tubedem_world_top(w) : info.pile_height);
+  fflush(stdout);
+  if (state_file && tubedem_checkpoint_save(w, state_file, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "bulk_speed: %s\n", err.message);
+    tubedem_bulk_destroy(b);
+    return NULL;
+  }
+  return b;
+}
+
+/* A world's whole state as a malloc'ed blob (*size set); NULL when out of
+ * memory (the error printed). */
+static unsigned char *state_blob(const tubedem_world *w, size_t *size)
+{
+  *size = 0;
+  tubedem_world_state_size(w, size);
+  unsigned char *p = malloc(*size);
+  if (!p) {
+    fprintf(stderr, "bulk_speed: out of memory for a state (%zu bytes)\n", *size);
+    return NULL;
+  }
+  tubedem_world_save_state(w, p, *size, NULL);
+  return p;
+}
+
+/* One timed run: `state` restored into w, then `steps` steps; ms per step,
+ * or NAN (the error printed). */
+static double timed_run(tubedem_world *w, const unsigned char *state, size_t size, long steps)
+{
+  tubedem_error err;
+  if (tubedem_world_load_state(w, state, size, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "bulk_speed: %s\n", err.message);
+    return NAN;
+  }
+  double t0 = now();
+  if (tubedem_world_step(w, (uint64_t)steps) != TUBEDEM_OK) {
+    fprintf(stderr, "bulk_speed: %s\n", tubedem_world_last_error(w));
+    return NAN;
+  }
+  return 1e3 * (now() - t0) / (double)steps;
+}
+
+/* Whether w's state equals the blob *ref; the first call (*ref NULL) takes
+ * w's state as the reference. -1 when out of memory. */
+static int same_as(const tubedem_world *w, unsigned char **ref, size_t *ref_size)
+{
+  size_t sz = 0;
+  unsigned char *mine = state_blob(w, &sz);
+  if (!mine)
+    return -1;
+  if (!*ref) {
+    *ref = mine;
+    *ref_size = sz;
+    return 1;
+  }
+  int same = sz == *ref_size && memcmp(*ref, mine, sz) == 0;
+  free(mine);
+  return same;
+}
+
+/* The median of v[0..n) (sorts v), its least and greatest values. */
+static double median_lo_hi(double *v, int n, double *lo, double *hi)
+{
+  double m = median(v, n);
+  *lo = v[0];
+  *hi = v[n - 1];
+  return m;
+}
+
+/* The world's counts and memory, each name prefixed by `pfx`. */
+static void print_stats(const tubedem_world *w, int n_tubes, const char *pfx)
+{
+  tubedem_world_stats st;
+  tubedem_world_get_stats(w, &st);
+  printf("%ssegments,%zu,\n%spairs,%zu,\n%scontacts,%zu,\n%spair_builds_last_run,%llu,\n%sskin,%.3g,m\n",
+         pfx, st.segments, pfx, st.pairs, pfx, st.contacts, pfx, (unsigned long long)st.pair_builds, pfx,
+         st.skin);
+  printf("%sbytes_per_tube,%.0f,B\n", pfx, (double)st.bytes / n_tubes);
+}
+
 int main(int argc, char **argv)
 {
   passive_wait_unless_chosen(argv);
@@ -160,8 +303,9 @@ int main(int argc, char **argv)
   long steps = 2000;
   unsigned long long seed = 1;
   double settle_max = 1.0, deposit = 0;
-  int cold = 0;
-  const char *threads_list = "1,2", *state_file = NULL;
+  int cold = 0, vs = 0;
+  long vs_steps = 0;
+  const char *threads_list = "1,2", *state_file = NULL, *vs_state = NULL;
   for (int i = 1; i < argc; i++) {
     const char *o = argv[i], *a = i + 1 < argc ? argv[i + 1] : NULL;
     long v;
@@ -184,9 +328,16 @@ int main(int argc, char **argv)
       state_file = a;
     else if (ok && !strcmp(o, "--cold"))
       ok = bench_whole(a, 2, 64, &v) && (cold = (int)v, 1);
+    else if (ok && !strcmp(o, "--vs"))
+      ok = bench_whole(a, 1, 1000000, &v) && (vs = (int)v, 1);
+    else if (ok && !strcmp(o, "--vs-steps"))
+      ok = bench_whole(a, 1, 100000000, &vs_steps);
+    else if (ok && !strcmp(o, "--vs-state"))
+      vs_state = a;
     else {
       fprintf(stderr, "usage: bulk_speed [--n N] [--threads 1,2] [--runs R] [--steps S] [--seed K] "
-                      "[--settle-max T] [--deposit T] [--state FILE] [--cold K]\n");
+                      "[--settle-max T] [--deposit T] [--state FILE] [--cold K] "
+                      "[--vs N2 [--vs-steps S2] [--vs-state FILE2]]\n");
       return 2;
     }
     if (!ok) {
@@ -196,11 +347,25 @@ int main(int argc, char **argv)
               : !strcmp(o, "--settle-max") ? "simulated seconds > 0"
               : !strcmp(o, "--deposit")    ? "simulated seconds >= 0"
               : !strcmp(o, "--seed")       ? "a whole number from 0 to 2147483647"
-              : !strcmp(o, "--n")          ? "a whole number of tubes from 1 to 1000000"
+              : !strcmp(o, "--n") || !strcmp(o, "--vs") ? "a whole number of tubes from 1 to 1000000"
                                            : "a whole number of steps from 1 to 100000000");
       return 2;
     }
     i++;
+  }
+  if (!vs && (vs_steps || vs_state)) {
+    fprintf(stderr, "bulk_speed: %s: only with --vs N2\n", vs_steps ? "--vs-steps" : "--vs-state");
+    return 2;
+  }
+  if (vs && state_file && vs_state && !strcmp(state_file, vs_state)) {
+    fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state; the two sizes need a state each\n",
+            vs_state);
+    return 2;
+  }
+  if (vs && !vs_steps) {
+    /* about the same wall time for both sizes */
+    double s2 = (double)steps * n_tubes / vs;
+    vs_steps = s2 < 10 ? 10 : s2 > 100000000 ? 100000000 : (long)s2;
   }
   int tl[16], ntl = 0;
   for (const char *p = threads_list; *p && ntl < 16;) {
@@ -243,120 +408,68 @@ int main(int argc, char **argv)
   def.seed = seed;
   def.threads = tl[ntl - 1] > 0 ? tl[ntl - 1] : 0; /* settle with the most threads asked for */
   def.settle_time_max = deposit > 0 ? deposit + 1.0 : settle_max;
-  tubedem_bulk *b = NULL;
-  tubedem_error err;
-  if (tubedem_bulk_create(&def, &b, &err) != TUBEDEM_OK) {
-    fprintf(stderr, "bulk_speed: %s\n", err.message);
+  tubedem_bulk *b = scene(&def, deposit, state_file, "");
+  if (!b)
     return 1;
-  }
   tubedem_world *w = tubedem_bulk_world(b);
-  tubedem_bulk_info info;
-  tubedem_bulk_get_info(b, &info);
-  printf("dt,%.6g,s\ncritical_dt,%.6g,s\nbox_side,%.6g,m\n", info.dt, info.critical_dt,
-         info.box_side);
-
-  int loaded = 0;
-  if (state_file && access(state_file, R_OK) == 0) {
-    if (tubedem_checkpoint_load(w, state_file, &err) != TUBEDEM_OK) {
-      fprintf(stderr, "bulk_speed: %s (delete it to settle afresh)\n", err.message);
-      return 1;
-    }
-    loaded = 1;
-    fprintf(stderr, "bulk_speed: settled state from %s (t = %g s)\n", state_file,
-            tubedem_world_time(w));
-  }
-  if (!loaded) {
-    double t0 = now();
-    uint64_t chunk = 2000;
-    while (info.phase == TUBEDEM_BULK_SETTLING &&
-           !(deposit > 0 && tubedem_world_time(w) >= deposit)) {
-      uint64_t done = 0, want = chunk;
-      if (deposit > 0) {
-        /* stop on the first step at or after the deposition time, so that
-         * every N stops at the same simulated time */
-        double left = ceil((deposit - tubedem_world_time(w)) / tubedem_world_dt(w));
-        if (left < (double)want)
-          want = left < 1 ? 1 : (uint64_t)left;
-      }
-      tubedem_status s = tubedem_bulk_advance(b, want, &done);
-      if (s != TUBEDEM_OK) {
-        fprintf(stderr, "bulk_speed: settling: %s\n", tubedem_world_last_error(w));
-        return 1;
-      }
-      tubedem_bulk_get_info(b, &info);
-      double el = now() - t0;
-      fprintf(stderr, "\rsettling: t = %.4f s, %.0f steps/s, max speed %.3g m/s   ",
-              tubedem_world_time(w), (double)tubedem_world_step_count(w) / el, info.max_speed);
-    }
-    fprintf(stderr, "\n");
-    printf("settle_time,%.6g,s\nsettled_by_speed,%d,\nsettle_wall,%.3f,s\npile_height,%.6g,m\n",
-           deposit > 0 ? tubedem_world_time(w) : info.settle_time, deposit > 0 ? 0 : info.settled,
-           now() - t0, deposit > 0 ? tubedem_world_top(w) : info.pile_height);
-    fflush(stdout);
-    if (state_file && tubedem_checkpoint_save(w, state_file, &err) != TUBEDEM_OK) {
-      fprintf(stderr, "bulk_speed: %s\n", err.message);
-      return 1;
-    }
-  }
-  size_t size = 0;
-  tubedem_world_state_size(w, &size);
-  unsigned char *settled = malloc(size), *final0 = NULL;
-  size_t final0_size = 0;
-  if (!settled) {
-    fprintf(stderr, "bulk_speed: out of memory for the settled state (%zu bytes)\n", size);
+  tubedem_bulk_def vdef = def;
+  vdef.n_tubes = vs;
+  tubedem_bulk *vb = vs ? scene(&vdef, deposit, vs_state, "vs_") : NULL;
+  if (vs && !vb)
     return 1;
-  }
-  tubedem_world_save_state(w, settled, size, NULL);
-
-  double *ms = malloc(sizeof(double) * (size_t)runs);
-  if (!ms) {
+  tubedem_world *vw = vb ? tubedem_bulk_world(vb) : NULL;
+  size_t size = 0, vsize = 0;
+  unsigned char *settled = state_blob(w, &size), *vsettled = vw ? state_blob(vw, &vsize) : NULL;
+  double *ms = malloc(sizeof(double) * (size_t)runs), *vms = malloc(sizeof(double) * (size_t)runs),
+         *ratio = malloc(sizeof(double) * (size_t)runs);
+  if (!settled || (vw && !vsettled) || !ms || !vms || !ratio) {
     fprintf(stderr, "bulk_speed: out of memory\n");
     return 1;
   }
   double ms1 = NAN, ms_best_multi = NAN;
   int identical = 1;
+  /* the final state of each thread count's last run, compared across
+   * thread counts (its length varies with the contact count, so it is
+   * compared too) */
+  unsigned char *final0 = NULL, *vfinal0 = NULL;
+  size_t final0_size = 0, vfinal0_size = 0;
   for (int k = 0; k < ntl; k++) {
     tubedem_world_set_threads(w, tl[k]);
+    if (vw)
+      tubedem_world_set_threads(vw, tl[k]);
     for (int r = 0; r < runs; r++) {
-      if (tubedem_world_load_state(w, settled, size, &err) != TUBEDEM_OK) {
-        fprintf(stderr, "bulk_speed: %s\n", err.message);
+      /* --vs: the other size right after, so that both see the same spell
+       * of the machine */
+      ms[r] = timed_run(w, settled, size, steps);
+      if (isnan(ms[r]))
         return 1;
+      if (vw) {
+        vms[r] = timed_run(vw, vsettled, vsize, vs_steps);
+        if (isnan(vms[r]))
+          return 1;
+        ratio[r] = vms[r] / ms[r];
       }
-      double t0 = now();
-      if (tubedem_world_step(w, (uint64_t)steps) != TUBEDEM_OK) {
-        fprintf(stderr, "bulk_speed: %s\n", tubedem_world_last_error(w));
-        return 1;
-      }
-      ms[r] = 1e3 * (now() - t0) / (double)steps;
     }
-    /* the final state of the last run, compared across thread counts (its
-     * length varies with the contact count, so it is compared too) */
-    size_t sz2 = 0;
-    tubedem_world_state_size(w, &sz2);
-    unsigned char *mine = malloc(sz2);
-    if (!mine) {
-      fprintf(stderr, "bulk_speed: out of memory for a final state (%zu bytes)\n", sz2);
+    int same = same_as(w, &final0, &final0_size);
+    if (same >= 0 && vw) {
+      int vsame = same_as(vw, &vfinal0, &vfinal0_size);
+      same = vsame < 0 ? vsame : same && vsame;
+    }
+    if (same < 0)
       return 1;
-    }
-    tubedem_world_save_state(w, mine, sz2, NULL);
-    if (k == 0) {
-      free(final0);
-      final0 = mine;
-      final0_size = sz2;
-    } else {
-      if (sz2 != final0_size || memcmp(final0, mine, sz2) != 0)
-        identical = 0;
-      free(mine);
-    }
-    double lo = ms[0], hi = ms[0];
-    for (int r = 0; r < runs; r++) {
-      if (ms[r] < lo) lo = ms[r];
-      if (ms[r] > hi) hi = ms[r];
-    }
-    double med = median(ms, runs);
+    identical = identical && same;
     int used = tubedem_world_threads(w);
+    double lo, hi, med = median_lo_hi(ms, runs, &lo, &hi);
     printf("ms_per_step_threads_%d,%.4f,ms (min %.4f max %.4f)\n", used, med, lo, hi);
     printf("sim_s_per_wall_s_threads_%d,%.4g,s/s\n", used, tubedem_world_dt(w) / (1e-3 * med));
+    if (vw) {
+      double vlo, vhi, vmed = median_lo_hi(vms, runs, &vlo, &vhi), rlo, rhi;
+      double rmed = median_lo_hi(ratio, runs, &rlo, &rhi);
+      printf("vs_ms_per_step_threads_%d,%.4f,ms (min %.4f max %.4f)\n", used, vmed, vlo, vhi);
+      printf("vs_ratio_threads_%d,%.3f,(median of the runs' ratios %d over %d tubes; min %.3f max %.3f)\n",
+             used, rmed, vs, n_tubes, rlo, rhi);
+      printf("vs_ratio_of_fastest_threads_%d,%.3f,\n", used, vlo / lo);
+    }
     if (used == 1)
       ms1 = med;
     else if (!(ms_best_multi <= med))
@@ -367,14 +480,17 @@ int main(int argc, char **argv)
   if (cold >= 2 && cold_runs(&def, cold, tl, ntl, runs, steps, settled, size) != 0)
     return 1;
   printf("identical_across_threads,%d,\n", identical);
-  tubedem_world_stats st;
-  tubedem_world_get_stats(w, &st);
-  printf("segments,%zu,\npairs,%zu,\ncontacts,%zu,\npair_builds_last_run,%llu,\nskin,%.3g,m\n",
-         st.segments, st.pairs, st.contacts, (unsigned long long)st.pair_builds, st.skin);
-  printf("bytes_per_tube,%.0f,B\n", (double)st.bytes / n_tubes);
+  print_stats(w, n_tubes, "");
+  if (vw)
+    print_stats(vw, vs, "vs_");
   free(ms);
+  free(vms);
+  free(ratio);
   free(settled);
+  free(vsettled);
   free(final0);
+  free(vfinal0);
   tubedem_bulk_destroy(b);
+  tubedem_bulk_destroy(vb);
   return identical ? 0 : 3;
 }
