@@ -53,8 +53,9 @@ echo "$s1"
 ms1="$(val ms_per_step_threads_1 "$s1")" ms2="$(val ms_per_step_threads_2 "$s1")"
 sps2="$(val sim_s_per_wall_s_threads_2 "$s1")"
 
-# the settled piles, both sizes in one process, run after run (the bigger
-# one settles first, once; bulk_speed saves its state)
+# the settled piles, both sizes in one process, run after run (the 1000-tube
+# state is the one settled above; the 10000-tube pile is settled the first
+# time only, and bulk_speed saves its state in --states)
 sr1="" sr2="" sm1="" sm2=""
 if [ "$big" = 1 ]; then
   echo "== scaling of the settled piles, $runs runs of each size in turn"
@@ -68,7 +69,7 @@ fi
 echo "== scaling, after 0.05 s of deposition"
 big_args=()
 [ "$big" = 1 ] && big_args=(--cold 10 --vs 10000 --vs-steps 100 --vs-state "$states/deposit10000.tdck")
-d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" "${big_args[@]}")"
+d1="$("$bench" --n 1000 --threads 1,2 --runs "$runs" --steps 500 --deposit 0.05 --state "$states/deposit1000.tdck" ${big_args[@]+"${big_args[@]}"})"
 echo "$d1"
 r1="" r2="" c1="" c2="" w1="" w2=""
 if [ "$big" = 1 ]; then

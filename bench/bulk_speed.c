@@ -30,7 +30,10 @@
  * 10) right after each run of the first, on the same thread count: the
  * scaling ratio N2 over N per run, both sizes in the same few seconds of
  * the machine. Its figures are prefixed "vs_"; vs_ratio_threads_T is the
- * median of the runs' ratios.
+ * median of the runs' ratios, vs_ratio_of_fastest_threads_T the fastest
+ * run of N2 over the fastest of N. Each run of N starts with the other
+ * world's data in the caches (its first step of S pays for it). --cold
+ * uses the first size only.
  *
  * Prints CSV lines "name,value,unit" after a header naming the machine:
  * ms per step (median, min, max) per thread count, the stable dt, simulated
@@ -41,6 +44,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -275,6 +279,51 @@ static int same_as(const tubedem_world *w, unsigned char **ref, size_t *ref_size
   return same;
 }
 
+/* Whether paths a and b name one existing file (links and spellings such
+ * as "./x" and "x" included). */
+static int same_file(const char *a, const char *b)
+{
+  struct stat sa, sb;
+  return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+/* A state file option's value: one that can be read, or created where it
+ * is to be saved, so that a settling of minutes is not lost at its end.
+ * 0 with the error printed when not (NULL: no file, fine). */
+static int state_usable(const char *opt, const char *path)
+{
+  if (!path)
+    return 1;
+  if (!*path) {
+    fprintf(stderr, "bulk_speed: %s '': expected a file name\n", opt);
+    return 0;
+  }
+  if (access(path, F_OK) == 0) {
+    if (access(path, R_OK) != 0) {
+      fprintf(stderr, "bulk_speed: %s '%s': the file exists but cannot be read\n", opt, path);
+      return 0;
+    }
+    return 1;
+  }
+  /* try to create it (checkpoint.h saves through PATH.tmp, then renames) */
+  char tmp[4096];
+  if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
+    fprintf(stderr, "bulk_speed: %s '%s': path too long\n", opt, path);
+    return 0;
+  }
+  int existed = access(tmp, F_OK) == 0;
+  FILE *f = fopen(tmp, "ab");
+  if (!f) {
+    fprintf(stderr, "bulk_speed: %s '%s': no such file, and '%s' cannot be created (the state is saved there after settling)\n",
+            opt, path, tmp);
+    return 0;
+  }
+  fclose(f);
+  if (!existed)
+    remove(tmp);
+  return 1;
+}
+
 /* The median of v[0..n) (sorts v), its least and greatest values. */
 static double median_lo_hi(double *v, int n, double *lo, double *hi)
 {
@@ -309,6 +358,15 @@ int main(int argc, char **argv)
   for (int i = 1; i < argc; i++) {
     const char *o = argv[i], *a = i + 1 < argc ? argv[i + 1] : NULL;
     long v;
+    static const char *const valued[] = {"--n",      "--threads",    "--runs",  "--steps", "--seed",
+                                         "--settle-max", "--deposit", "--state", "--cold", "--vs",
+                                         "--vs-steps", "--vs-state"};
+    if (!a)
+      for (size_t k = 0; k < sizeof valued / sizeof *valued; k++)
+        if (!strcmp(o, valued[k])) {
+          fprintf(stderr, "bulk_speed: %s: expected a value after it\n", o);
+          return 2;
+        }
     int ok = a != NULL;
     if (ok && !strcmp(o, "--n"))
       ok = bench_whole(a, 1, 1000000, &v) && (n_tubes = (int)v, 1);
@@ -357,7 +415,9 @@ int main(int argc, char **argv)
     fprintf(stderr, "bulk_speed: %s: only with --vs N2\n", vs_steps ? "--vs-steps" : "--vs-state");
     return 2;
   }
-  if (vs && state_file && vs_state && !strcmp(state_file, vs_state)) {
+  if (!state_usable("--state", state_file) || !state_usable("--vs-state", vs_state))
+    return 2;
+  if (vs && state_file && vs_state && (!strcmp(state_file, vs_state) || same_file(state_file, vs_state))) {
     fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state; the two sizes need a state each\n",
             vs_state);
     return 2;
@@ -401,6 +461,9 @@ int main(int argc, char **argv)
          tubedem_version(), host, cpu, sysconf(_SC_NPROCESSORS_ONLN), load[0],
          getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "(default)", n_tubes, runs,
          steps);
+  if (vs)
+    printf("# vs: N2 = %d, %ld steps per run, each run right after one of N = %d\n", vs, vs_steps,
+           n_tubes);
 
   tubedem_bulk_def def;
   tubedem_bulk_def_init(&def, sizeof def);
@@ -412,6 +475,11 @@ int main(int argc, char **argv)
   if (!b)
     return 1;
   tubedem_world *w = tubedem_bulk_world(b);
+  if (vs && state_file && vs_state && same_file(state_file, vs_state)) {
+    fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state '%s'; the two sizes need a state each\n",
+            vs_state, state_file);
+    return 2;
+  }
   tubedem_bulk_def vdef = def;
   vdef.n_tubes = vs;
   tubedem_bulk *vb = vs ? scene(&vdef, deposit, vs_state, "vs_") : NULL;
