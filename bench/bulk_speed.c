@@ -287,6 +287,19 @@ static int same_file(const char *a, const char *b)
   return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
+/* Whether --state and --vs-state name two files (either NULL: yes); 0 with
+ * the error printed when not. Checked before settling and again after the
+ * first size's state is saved: two spellings of one file that did not exist
+ * yet are the same file then. */
+static int states_apart(const char *state_file, const char *vs_state)
+{
+  if (!state_file || !vs_state || (strcmp(state_file, vs_state) && !same_file(state_file, vs_state)))
+    return 1;
+  fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state '%s'; the two sizes need a state each\n",
+          vs_state, state_file);
+  return 0;
+}
+
 /* A state file option's value: one that can be read, or created where it
  * is to be saved, so that a settling of minutes is not lost at its end.
  * 0 with the error printed when not (NULL: no file, fine). */
@@ -417,11 +430,8 @@ int main(int argc, char **argv)
   }
   if (!state_usable("--state", state_file) || !state_usable("--vs-state", vs_state))
     return 2;
-  if (vs && state_file && vs_state && (!strcmp(state_file, vs_state) || same_file(state_file, vs_state))) {
-    fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state; the two sizes need a state each\n",
-            vs_state);
+  if (vs && !states_apart(state_file, vs_state))
     return 2;
-  }
   if (vs && !vs_steps) {
     /* about the same wall time for both sizes */
     double s2 = (double)steps * n_tubes / vs;
@@ -475,11 +485,8 @@ int main(int argc, char **argv)
   if (!b)
     return 1;
   tubedem_world *w = tubedem_bulk_world(b);
-  if (vs && state_file && vs_state && same_file(state_file, vs_state)) {
-    fprintf(stderr, "bulk_speed: --vs-state '%s': the same file as --state '%s'; the two sizes need a state each\n",
-            vs_state, state_file);
+  if (vs && !states_apart(state_file, vs_state))
     return 2;
-  }
   tubedem_bulk_def vdef = def;
   vdef.n_tubes = vs;
   tubedem_bulk *vb = vs ? scene(&vdef, deposit, vs_state, "vs_") : NULL;
