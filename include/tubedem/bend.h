@@ -83,6 +83,31 @@ typedef struct tubedem_bend_def {
    * (TUBEDEM_E_CALLBACK). May be NULL. Default NULL. */
   int (*frame)(const tubedem_world *world, const tubedem_bend_sample *sample, void *user_data);
   void *frame_user_data;
+  /* The plunger's distance from mid-span along the tube, m; |value| <
+   * span / 2. Default 0. A perfectly centred plunger on a tube with an odd
+   * number of segments loads two joints alike: they would buckle together,
+   * where a real tube (and the paper's 1 mm/s simulation, through
+   * round-off) buckles at one of them while the other unloads. With an
+   * inertia-scaled tube (the accelerated mode) that choice grows too slowly
+   * from round-off; an offset of a few 1e-4 of the span makes it at once.
+   * tubedem_bend_def_from_measurement() sets 3e-4 of the span in the
+   * accelerated mode. */
+  double plunger_offset;
+  /* Quasi-static servo, >= 0; 0: off (the plunger keeps its prescribed
+   * speed). When on, the plunger stops whenever the tube moves in a way its
+   * pace does not explain -- the kinetic energy of the tube over that of
+   * the whole tube moving at the plunger's speed (1/2 M rate^2, M as
+   * integrated), or the fastest joint's bending rate over 3 rate / span --
+   * by more than `servo`, and starts again along the starting half cosine
+   * once both have fallen below servo / 20 (or after five starting ramps: a
+   * tube sliding off its supports never comes to rest). A tube that snaps
+   * through (a buckle, a fracture) then does so at constant travel, as it
+   * does at the paper's 1 mm/s, where the snap is fast next to the
+   * plunger; an inertia-scaled tube would otherwise go on being pressed
+   * while it falls, and ring after it. Samples are taken by travel, so
+   * none falls in a stop. tubedem_bend_def_from_measurement() sets 2 in the
+   * accelerated mode. Default 0. */
+  double servo;
 } tubedem_bend_def;
 
 TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size);

@@ -379,6 +379,9 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
   if (accelerated) {
     def->tube.inertia_scale = 1000;
     def->rate = 0.01;
+    /* the post-buckle path of the 1 mm/s test: see bend.h */
+    def->plunger_offset = 3e-4 * def->span;
+    def->servo = 2.0;
   } else {
     def->tube.inertia_scale = 1;
     def->rate = t->rate;

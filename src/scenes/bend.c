@@ -113,6 +113,11 @@ static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *e
                              d->unload_travel, d->max_travel);
   TD_TRY(td_check_pos(err, "sample_travel", d->sample_travel, "m"));
   TD_TRY(td_check_nonneg(err, "unload_ramp", d->unload_ramp, "m"));
+  TD_TRY(td_check_nonneg(err, "servo", d->servo, ""));
+  if (!(fabs(d->plunger_offset) < 0.5 * d->span))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "plunger_offset = %g m: expected |value| < span / 2 = %g m",
+                             d->plunger_offset, 0.5 * d->span);
   TD_TRY(td_check_nonneg(err, "dt", d->dt, "s"));
   if (d->dt == 0 && !(d->dt_fraction > 0 && d->dt_fraction <= 0.9))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "dt_fraction = %g: expected 0 < value <= 0.9",
@@ -219,7 +224,7 @@ static tubedem_status scene_build(const tubedem_bend_def *d, bend_scene *sc, tub
     s = tubedem_world_add_element(sc->world, &ed, &sc->el_s2);
   ed.radius = d->plunger_radius;
   ed.contact = plunger;
-  v3_set(ed.position, 0, 0, 2.0 * r + d->plunger_radius);
+  v3_set(ed.position, d->plunger_offset, 0, 2.0 * r + d->plunger_radius);
   if (s == TUBEDEM_OK)
     s = tubedem_world_add_element(sc->world, &ed, &sc->el_plunger);
   if (s != TUBEDEM_OK)
@@ -300,6 +305,20 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
   double max_ratio = 0;
   tubedem_body_state pl0;
   tubedem_element_get_state(sc.world, sc.el_plunger, &pl0);
+  /* The servo (def->servo): two measures of motion the plunger's own pace
+   * does not explain, against the threshold: the tube's kinetic energy over
+   * that of the whole tube moving at the plunger's speed, and the fastest
+   * joint's rate of bending over three times the pace the plunger sets
+   * (travel / span per unit of travel: the quasi-static loading of the
+   * paper's tubes stays near one). The plunger stops above the threshold
+   * and starts again below a twentieth of it, or after five starting ramps
+   * at the most: a tube that slides off its supports never comes to rest. */
+  const int servo = d->servo > 0;
+  const double ke_ref = 0.5 * info.segment_mass * (double)nseg * d->rate * d->rate;
+  const double pace_ref = 3.0 * d->rate / d->span;
+  int holding = 0;
+  double go_time = 0, hold_time = 0;
+  double alpha_prev[TUBEDEM_BEND_MAX_JOINTS] = {0};
 
   for (;;) {
     /* record */
@@ -326,7 +345,40 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
     }
     if (path >= total - 1e-12 * total)
       break;
-    if (loading) {
+    if (servo) {
+      /* the speed the plunger would have without the servo, times the
+       * servo's factor: 0 while the tube is in motion, then the start's
+       * half cosine again */
+      double tnow = tubedem_world_time(sc.world) + dt;
+      tubedem_tube_get_segments(sc.world, sc.tube, seg, (size_t)nseg);
+      double ke = 0;
+      for (int k = 0; k < nseg; k++)
+        ke += 0.5 * info.segment_mass * v3_dot(seg[k].vel, seg[k].vel);
+      size_t nq = 0;
+      const tubedem_joint_output *jq = tubedem_i_tube_joints(sc.world, sc.tube, &nq);
+      double wmax = 0;
+      for (size_t j = 0; jq && j < nq && j < TUBEDEM_BEND_MAX_JOINTS; j++) {
+        wmax = fmax(wmax, fabs(jq[j].alpha - alpha_prev[j]) / dt);
+        alpha_prev[j] = jq[j].alpha;
+      }
+      const double motion = fmax(ke / ke_ref, wmax / pace_ref);
+      if (!holding && motion > d->servo && tnow > ramp_time) {
+        holding = 1;
+        hold_time = tnow;
+      } else if (holding && (motion < d->servo / 20.0 || tnow - hold_time > 5.0 * ramp_time)) {
+        holding = 0;
+        go_time = tnow;
+      }
+      double nominal = 1.0;
+      if (!loading && unload >= 0 && d->unload_ramp > 0) {
+        double frac = (tnow - dt - t_turn) / (2.0 * d->unload_ramp / d->rate);
+        nominal = frac < 1 ? frac : 1;
+      }
+      double since = tnow - go_time;
+      double f = holding ? 0.0 : since < ramp_time ? 0.5 * (1.0 - cos(TD_PI * since / ramp_time)) : 1.0;
+      const double v[3] = {0, 0, (loading ? -1.0 : 1.0) * d->rate * nominal * f};
+      tubedem_element_set_velocity(sc.world, sc.el_plunger, v, NULL);
+    } else if (loading) {
       double tnow = tubedem_world_time(sc.world) + dt;
       if (tnow < ramp_time + dt) {
         double f = tnow < ramp_time ? 0.5 * (1.0 - cos(TD_PI * tnow / ramp_time)) : 1.0;
@@ -381,7 +433,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
         tubedem_element_set_velocity(sc.world, sc.el_plunger, up, NULL);
       else
         path = total;
-    } else if (!loading && unload >= 0 && d->unload_ramp > 0) {
+    } else if (!servo && !loading && unload >= 0 && d->unload_ramp > 0) {
       /* linear rise of the speed over unload_ramp of travel: it takes
        * 2 ramp / rate of time */
       double up_time = 2.0 * d->unload_ramp / d->rate;
