@@ -11,10 +11,8 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "fit.h"
 
-int cli_number(const char *cmd, const char *opt, const char *text, double *out);
-int fit_parse_common(const char *cmd, int argc, char **argv, int *i, fit_options *opt,
-                     int *handled);
 
 static const char *const diag_help =
     "usage: tubedem diagnose FILE [OPTIONS]\n"

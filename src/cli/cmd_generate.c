@@ -12,8 +12,8 @@
 #include <string.h>
 
 #include "cli.h"
+#include "fit.h"
 
-int cli_number(const char *cmd, const char *opt, const char *text, double *out);
 
 static const char *const gen_help =
     "usage: tubedem generate --cause ID -o FILE [OPTIONS]\n"
@@ -83,21 +83,6 @@ static void hidden_effect(tubedem_model *m, int ext, int have_strength, double s
 }
 
 static uint64_t rng_state;
-static double gauss(void)
-{
-  /* splitmix64 then Box-Muller: reproducible on any platform */
-  uint64_t z;
-  double u[2];
-  for (int k = 0; k < 2; k++) {
-    z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    u[k] = ((double)(z >> 11) + 0.5) * 0x1.0p-53;
-  }
-  return sqrt(-2.0 * log(u[0])) * cos(2.0 * 3.14159265358979323846 * u[1]);
-}
-
 
 int cmd_generate(int argc, char **argv)
 {
@@ -258,7 +243,7 @@ int cmd_generate(int argc, char **argv)
       }
       for (size_t j = 0; j < nm; j++) {
         /* transducer noise, then the machine's resolution */
-        mf[j] = round((mf[j] + noise * gauss()) * 100.0) / 100.0;
+        mf[j] = round((mf[j] + noise * cli_rng_gauss(&rng_state)) * 100.0) / 100.0;
         md[j] = round(md[j] * 1e6) / 1e6;
         mt[j] = round(mt[j] * 1e4) / 1e4;
       }

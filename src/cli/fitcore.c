@@ -17,30 +17,7 @@
 #include <nlopt.h>
 
 #include "cli.h"
-
-int cli_quiet = 0;
-
-void cli_progress(const char *fmt, ...)
-{
-  if (cli_quiet)
-    return;
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-  fflush(stderr);
-}
-
-int cli_usage_error(const char *cmd, const char *fmt, ...)
-{
-  va_list ap;
-  fprintf(stderr, "tubedem %s: ", cmd);
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-  fprintf(stderr, "\n(try 'tubedem %s --help')\n", cmd);
-  return EXIT_USAGE;
-}
+#include "fit.h"
 
 /* ------------------------------------------------------------------------ */
 /* Data                                                                     */
@@ -683,18 +660,6 @@ static double objective_fn(unsigned n, const double *x, double *grad, void *data
   return rss;
 }
 
-/* A small deterministic generator (splitmix64): the same seed gives the
- * same starts on every machine. */
-static uint64_t split_next(uint64_t *s)
-{
-  uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-static double uniform01(uint64_t *s) { return (double)(split_next(s) >> 11) * 0x1.0p-53; }
-
 static double local_once(objective *o, double *x, int maxeval, double step0)
 {
   /* Nelder-Mead (bounded, NLopt's): on these objectives, whose finest
@@ -818,7 +783,7 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
     }
     for (int r = 0; r < opt->starts; r++, ns++)
       for (int k = 0; k < n; k++)
-        xs[(size_t)ns * (size_t)n + (size_t)k] = uniform01(&rng);
+        xs[(size_t)ns * (size_t)n + (size_t)k] = cli_rng_uniform(&rng);
     for (int s = 0; s < ns; s++)
       fs[s] = objective_fn((unsigned)n, xs + (size_t)s * (size_t)n, NULL, &o);
     cli_progress("  %s: %d starts evaluated, best RSS %.6g N^2\n", what, ns, o.best);
@@ -1002,25 +967,3 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
 /* JSON                                                                     */
 /* ------------------------------------------------------------------------ */
 
-void json_string(FILE *f, const char *s)
-{
-  fputc('"', f);
-  for (; s && *s; s++) {
-    unsigned char c = (unsigned char)*s;
-    if (c == '"' || c == '\\')
-      fprintf(f, "\\%c", c);
-    else if (c < 0x20)
-      fprintf(f, "\\u%04x", c);
-    else
-      fputc(c, f);
-  }
-  fputc('"', f);
-}
-
-void json_number(FILE *f, double v)
-{
-  if (isfinite(v))
-    fprintf(f, "%.10g", v);
-  else
-    fprintf(f, "null");
-}

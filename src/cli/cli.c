@@ -1,0 +1,94 @@
+/*
+ * What the subcommands of the `tubedem` program share: progress on stderr,
+ * usage errors, number options, the JSON writer's helpers and the seeded
+ * generator (SplitMix64) of every random draw the program makes.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+int cli_quiet = 0;
+
+void cli_progress(const char *fmt, ...)
+{
+  if (cli_quiet)
+    return;
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fflush(stderr);
+}
+
+int cli_usage_error(const char *cmd, const char *fmt, ...)
+{
+  va_list ap;
+  fprintf(stderr, "tubedem %s: ", cmd);
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fprintf(stderr, "\n(try 'tubedem %s --help')\n", cmd);
+  return EXIT_USAGE;
+}
+
+/* Parse a number option; returns 0 and a usage message on failure. */
+int cli_number(const char *cmd, const char *opt, const char *text, double *out)
+{
+  char *end = NULL;
+  double v = text ? strtod(text, &end) : NAN;
+  if (!text || end == text || *end || !isfinite(v)) {
+    cli_usage_error(cmd, "%s '%s': expected a finite number", opt, text ? text : "");
+    return 0;
+  }
+  *out = v;
+  return 1;
+}
+
+uint64_t cli_rng_next(uint64_t *state)
+{
+  /* SplitMix64 (Steele, Lea and Flood 2014): the same seed gives the same
+   * draws on every platform */
+  uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+double cli_rng_uniform(uint64_t *state)
+{
+  return ((double)(cli_rng_next(state) >> 11) + 0.5) * 0x1.0p-53;
+}
+
+double cli_rng_gauss(uint64_t *state)
+{
+  /* Box-Muller */
+  double u = cli_rng_uniform(state), v = cli_rng_uniform(state);
+  return sqrt(-2.0 * log(u)) * cos(2.0 * 3.14159265358979323846 * v);
+}
+
+void json_string(FILE *f, const char *s)
+{
+  fputc('"', f);
+  for (; s && *s; s++) {
+    unsigned char c = (unsigned char)*s;
+    if (c == '"' || c == '\\')
+      fprintf(f, "\\%c", c);
+    else if (c < 0x20)
+      fprintf(f, "\\u%04x", c);
+    else
+      fputc(c, f);
+  }
+  fputc('"', f);
+}
+
+void json_number(FILE *f, double v)
+{
+  if (isfinite(v))
+    fprintf(f, "%.10g", v);
+  else
+    fprintf(f, "null");
+}
