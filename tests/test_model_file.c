@@ -128,8 +128,9 @@ static void test_extension_tables(void **state)
   (void)state;
   static const char *const ids[] = {"rig_compliance", "seating", "plastic_hinge",
                                     "viscoelastic",   "pre_peak_yield", "support_friction",
-                                    "plastic_denting"};
-  assert_int_equal(TUBEDEM_EXT_COUNT, 7);
+                                    "plastic_denting", "contact_stiffness", "fracture",
+                                    "specimen_variability"};
+  assert_int_equal(TUBEDEM_EXT_COUNT, 10);
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
     assert_string_equal(tubedem_extension_name(e), ids[e]); /* stable identifiers */
     assert_int_equal(tubedem_extension_find(ids[e]), e);

@@ -11,6 +11,10 @@
  *   pre_peak_yield     moments saturate before the buckle    joint law "extended"
  *   support_friction   Coulomb mu at the supports            contact law parameter
  *   plastic_denting    plunger dent softens past a yield     contact law "plastic_dent"
+ *   contact_stiffness  denting stiffness other than Eq. 17   the tube's radial springs
+ *   fracture           a joint breaks at a bending angle     joint law "extended"
+ *   specimen_variability  the specimens of a family differ   a population of models
+ *                      (kb and the buckling thresholds)      (tubedem_model_draw)
  *
  * The identifiers are stable: model files and the diagnosis's JSON use them.
  * Each extension has at most TUBEDEM_EXT_MAX_PARAMS parameters (SI in the
@@ -39,7 +43,10 @@ typedef enum tubedem_extension {
   TUBEDEM_EXT_PRE_PEAK_YIELD = 4,
   TUBEDEM_EXT_SUPPORT_FRICTION = 5,
   TUBEDEM_EXT_PLASTIC_DENTING = 6,
-  TUBEDEM_EXT_COUNT = 7
+  TUBEDEM_EXT_CONTACT_STIFFNESS = 7,
+  TUBEDEM_EXT_FRACTURE = 8,
+  TUBEDEM_EXT_SPECIMEN_VARIABILITY = 9,
+  TUBEDEM_EXT_COUNT = 10
 } tubedem_extension;
 
 enum { TUBEDEM_EXT_MAX_PARAMS = 2 };
@@ -97,6 +104,15 @@ TUBEDEM_API tubedem_status tubedem_extension_param(int ext, int k,
  *     m / (1 + (|m| / yield_moment)^s)^(1/s), s = TUBEDEM_YIELD_SHARPNESS:
  *     a rounded elastic-plastic knee at yield_moment before the buckle.
  *
+ *   fracture: once the relative angle alpha first reaches fracture_angle
+ *     the joint is broken for good (state `broken`), and everything the law
+ *     gives is multiplied by fracture_residual: the moment drops at once to
+ *     that fraction of what the joint would carry intact, as a plant stem or
+ *     a brittle tube that cracks and keeps some strength in its unbroken
+ *     fibres. A criterion on the angle (a curvature over the segment), not
+ *     on the moment, because a yielded joint's moment stops growing while
+ *     it goes on bending until it breaks.
+ *
  * cb in `bending` is used as given (the tube's CB_FROM_RATIO flag applies to
  * built-in laws only; tubedem_model_bend_run() sets it).
  */
@@ -106,12 +122,16 @@ typedef struct tubedem_extended_law_params {
   double hinge;                   /* 0 <= hinge < 1. Default 0 */
   double rate_factor;             /* > 0. Default 1 */
   double yield_moment;            /* N m, > 0, INFINITY for none. Default INFINITY */
+  double fracture_angle;          /* relative angle, rad, > 0, INFINITY for none. Default
+                                     INFINITY */
+  double fracture_residual;       /* 0 <= value <= 1: what a broken joint keeps. Default 0 */
 } tubedem_extended_law_params;
 
 typedef struct tubedem_extended_state {
   tubedem_buckling_state buckling; /* the combined law's plastic state */
   double beta_p[2];                /* plastic hinge rotation, A's body frame, rad */
   double alpha_max;                /* largest relative angle so far, rad */
+  double broken;                   /* 1 once the joint has broken (fracture), else 0 */
 } tubedem_extended_state;
 
 TUBEDEM_API tubedem_status tubedem_extended_law_params_init(tubedem_extended_law_params *p,

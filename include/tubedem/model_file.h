@@ -110,6 +110,19 @@ TUBEDEM_API tubedem_status tubedem_model_bend_run(const tubedem_model *model,
                                                   tubedem_bend_result *result,
                                                   tubedem_error *err);
 
+/*
+ * One specimen of a model's population. With the specimen_variability
+ * extension, kb and both buckling thresholds (theta_b, theta_b2 together)
+ * are multiplied by lognormal factors of median 1 whose coefficients of
+ * variation are the extension's kb_cv and threshold_cv, drawn from `seed`
+ * (the same seed, the same specimen, on every platform); the specimen has
+ * the other extensions and not this one. Without it the specimen is the
+ * model. A bulk scene draws each tube's law from this. tubedem_model_bend_run()
+ * of a model with the extension runs its median specimen.
+ */
+TUBEDEM_API tubedem_status tubedem_model_draw(const tubedem_model *model, uint64_t seed,
+                                              tubedem_model *specimen, tubedem_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -55,6 +55,23 @@ static const ext_row rows[TUBEDEM_EXT_COUNT] = {
      "displacement at high force that elastic denting does not give",
      2,
      {{"yield_force_N", 1.0, 2.0, 3000.0, 3000.0, 1}, {"ratio", 1.0, 0.05, 1.0, 1.0, 0}}},
+    {"contact_stiffness",
+     "the cross-section dents under the plunger and the supports more or less easily than Eq. 17 "
+     "says, which changes the initial stiffness of short spans more than of long ones",
+     1,
+     {{"factor", 1.0, 0.02, 100.0, 1.0, 1}}},
+    {"fracture",
+     "the specimen breaks: a joint that reaches a bending angle cracks and keeps only part of "
+     "its strength, so the force drops suddenly where the model would go on",
+     2,
+     {{"angle_deg", 3.14159265358979323846 / 180.0, 0.5 * 3.14159265358979323846 / 180.0,
+       0.5 * 3.14159265358979323846, 0.5 * 3.14159265358979323846, 1},
+      {"residual", 1.0, 0.0, 1.0, 1.0, 0}}},
+    {"specimen_variability",
+     "the specimens of one family differ: each test has its own kb and buckling thresholds, "
+     "spread about the family's median by more than the noise can explain",
+     2,
+     {{"kb_cv", 1.0, 0.0, 2.0, 0.0, 0}, {"threshold_cv", 1.0, 0.0, 2.0, 0.0, 0}}},
 };
 
 const char *tubedem_extension_name(int ext)
@@ -105,6 +122,8 @@ tubedem_status tubedem_extended_law_params_init(tubedem_extended_law_params *p,
   p->hinge = 0;
   p->rate_factor = 1;
   p->yield_moment = INFINITY;
+  p->fracture_angle = INFINITY;
+  p->fracture_residual = 0;
   return TUBEDEM_OK;
 }
 
@@ -129,6 +148,14 @@ static tubedem_status ext_check(const void *params, const tubedem_joint_def *def
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "extended law: yield_moment = %g N m: expected > 0 or INFINITY",
                              p->yield_moment);
+  if (!(p->fracture_angle > 0)) /* INFINITY allowed, NaN refused */
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "extended law: fracture_angle = %g rad: expected > 0 or INFINITY",
+                             p->fracture_angle);
+  if (!(p->fracture_residual >= 0 && p->fracture_residual <= 1))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "extended law: fracture_residual = %g: expected 0 <= value <= 1",
+                             p->fracture_residual);
   return tubedem_joint_law_type_combined()->check(&p->bending, def, err);
 }
 
@@ -202,6 +229,10 @@ static void ext_evaluate(const void *params, const tubedem_joint_def *def, size_
       const double q = TUBEDEM_YIELD_SHARPNESS;
       g /= pow(1.0 + pow(m, q), 1.0 / q);
     }
+    if (k->alpha >= p->fracture_angle)
+      s.broken = 1;
+    if (s.broken)
+      g *= p->fracture_residual;
     scale_output(&o, g);
     tubedem_joint_output *r = &out[i];
     for (int j = 0; j < 3; j++) {
