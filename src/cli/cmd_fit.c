@@ -73,7 +73,7 @@ int fit_parse_common(const char *cmd, int argc, char **argv, int *i, fit_options
 int cmd_fit(int argc, char **argv)
 {
   const char *file = NULL, *out_path = NULL, *json_path = NULL, *start_path = NULL;
-  fit_options opt = {1, 6, 250, 1, NULL, 0};
+  fit_options opt = {.seed = 1, .starts = 6, .local_evals = 250, .n_local = 1, .lm_iters = 8};
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     int handled;
@@ -141,7 +141,7 @@ int cmd_fit(int argc, char **argv)
   double *resid = malloc(fd.n_total * sizeof *resid);
   double value[FIT_MAX_PARAMS], sd[FIT_MAX_PARAMS], corr[FIT_MAX_PARAMS * FIT_MAX_PARAMS];
   if (!isfinite(rss) || !isfinite(fit_residuals(&fd, &model, NULL, resid)) ||
-      fit_uncertainty(&fd, p, n, &model, NULL, value, sd, corr)) {
+      fit_uncertainty(&fd, p, n, &model, NULL, NULL, value, sd, corr)) {
     fprintf(stderr, "tubedem fit: a simulation failed at the best parameters\n");
     goto done;
   }
@@ -150,12 +150,12 @@ int cmd_fit(int argc, char **argv)
   printf("\n%-12s %8s %8s %10s %10s\n", "test", "span_mm", "rate", "R^2", "RMSE_N");
   for (size_t i = 0; i < m->n_tests; i++) {
     double r2, rmse;
-    fit_test_stats(&fd, resid, i, &r2, &rmse);
+    fit_test_stats(&fd, resid, i, 0, &r2, &rmse);
     printf("%-12s %8.1f %8.3g %10.4f %10.4g\n", m->tests[i].name, m->tests[i].span * 1e3,
            m->tests[i].rate * 1e3, r2, rmse);
   }
   printf("overall RMSE %.4g N (noise %s %.3g N)\n", sqrt(rss / (double)fd.n_total),
-         fd.noise_from_header ? "from the header" : "estimated", fd.noise);
+         fd.noise.from_header ? "from the header" : "estimated", fd.noise_sd);
   printf("\n%-14s %14s %14s\n", "parameter", "value", "std. error");
   for (int k = 0; k < n; k++)
     printf("%-14s %14.6g %14.3g\n", p[k].name, value[k], sd[k]);
@@ -190,7 +190,7 @@ int cmd_fit(int argc, char **argv)
     fprintf(f, ",\n  \"tests\": [");
     for (size_t i = 0; i < m->n_tests; i++) {
       double r2, rmse;
-      fit_test_stats(&fd, resid, i, &r2, &rmse);
+      fit_test_stats(&fd, resid, i, 0, &r2, &rmse);
       fprintf(f, "%s\n    {\"name\": ", i ? "," : "");
       json_string(f, m->tests[i].name);
       fprintf(f, ", \"r2\": ");

@@ -1,10 +1,10 @@
 /*
  * tubedem generate: synthetic measurement files for the hidden-effect tests
  * and the benchmark. The "truth" is the simulator with one extension (the
- * hidden effect) or none, sampled as a testing machine would (a fixed
- * displacement step from a fixed sampling rate, crosshead displacement,
- * force with Gaussian transducer noise and a 0.01 N resolution). Seeded: the
- * same command writes the same file.
+ * hidden effect) or none, predicted on a testing machine's samples (a fixed
+ * displacement step from a fixed sampling rate, crosshead displacement) as
+ * the fit predicts them, with Gaussian transducer noise and a 0.01 N
+ * resolution. Seeded: the same command writes the same file.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -163,105 +163,84 @@ int cmd_generate(int argc, char **argv)
   tubedem_measurement_set_extra(m, "generator", "tubedem generate", NULL);
   tubedem_measurement_set_extra(m, "generator_seed", seedtext, NULL);
   int rc = 1;
-  const double spans[2] = {0.2, 0.3};
+  /* The tests as a machine would run them (even displacement steps from a
+   * fixed sampling rate, down to the largest displacement and back), then
+   * their forces as the fit itself predicts them (fit_predict_test: the
+   * accelerated mode of tubedem_bend_def_from_measurement(), the rig
+   * applied after the run), so that a fit of the truth's own form can
+   * reach the noise; then noise and the machine's resolution. */
+  tubedem_measurement *tm = NULL;
+  tubedem_measurement_create(&tm);
+  tm->outer_diameter = m->outer_diameter;
+  tm->wall = m->wall;
+  tm->youngs_modulus = m->youngs_modulus;
+  tm->poisson = m->poisson;
+  tm->mass_per_length = m->mass_per_length;
+  tm->support_radius = m->support_radius;
+  tm->plunger_radius = m->plunger_radius;
+  tm->friction_support = m->friction_support;
+  const double spans[2] = {0.2, 0.3}, h = step * 1e-3;
+  const size_t n_down = (size_t)floor(travel / step + 1e-9) + 1;
+  const size_t nmax = unload ? 2 * n_down - 1 : n_down;
+  double *mt = malloc(nmax * sizeof *mt), *md = malloc(nmax * sizeof *md);
+  double *mf = malloc(nmax * sizeof *mf);
+  fit_data fd;
+  memset(&fd, 0, sizeof fd);
+  if (!tm || !mt || !md || !mf) {
+    fprintf(stderr, "tubedem generate: out of memory\n");
+    goto done;
+  }
+  for (size_t j = 0; j < nmax; j++) {
+    size_t q = j < n_down ? j : 2 * (n_down - 1) - j;
+    md[j] = round((double)q * h * 1e9) / 1e9;
+    mt[j] = round((double)j * h / 1e-3 * 1e4) / 1e4; /* placeholder: the rate's own below */
+    mf[j] = 0;
+  }
   for (int si = 0; si < 2; si++)
     for (int k = 0; k < (int)per_span; k++) {
       double rate = (k % 2) ? 10e-3 : 1e-3;
-      tubedem_bend_def d;
-      tubedem_bend_def_init(&d, sizeof d);
-      d.span = spans[si];
-      d.tube.outer_diameter = m->outer_diameter;
-      d.tube.wall = m->wall;
-      d.tube.youngs_modulus = m->youngs_modulus;
-      d.tube.poisson = m->poisson;
-      d.tube.mass_per_length = m->mass_per_length;
-      d.support_radius = m->support_radius;
-      d.plunger_radius = m->plunger_radius;
-      d.friction_support = m->friction_support;
-      d.tube.inertia_scale = 1000;
-      d.rate = 0.01;
-      d.unload_ramp = 3e-4;
-      d.max_travel = travel * 1e-3;
-      d.unload_travel = unload ? 0.0 : -1;
-      d.unload_stop_at_zero = unload;
-      /* finer than the machine's step, so that interpolation adds nothing */
-      d.sample_travel = fmin(step * 1e-3 / 4.0, 2e-5);
-      size_t cap = (size_t)(2.0 * d.max_travel / d.sample_travel) + 64;
-      tubedem_bend_sample *s = malloc(cap * sizeof *s);
-      double *disp = malloc(cap * sizeof *disp), *bx = malloc(cap * sizeof *bx);
-      double *by = malloc(cap * sizeof *by);
-      size_t ns = 0, nmax = (size_t)(4.0 * travel / step) + 16, nm = 0;
-      double *mt = malloc(nmax * sizeof *mt), *md = malloc(nmax * sizeof *md);
-      double *mf = malloc(nmax * sizeof *mf);
-      cli_progress("tubedem generate: span %.0f mm, %g mm/s\n", d.span * 1e3, rate * 1e3);
-      if (tubedem_model_bend_run(&truth, &d, rate, s, cap, &ns, disp, NULL, &err) != TUBEDEM_OK) {
-        fprintf(stderr, "tubedem generate: %s\n", err.message);
-        free(s), free(disp), free(bx), free(by), free(mt), free(md), free(mf);
-        goto done;
-      }
-      size_t jt = 0;
-      for (size_t j = 0; j < ns; j++)
-        if (s[j].travel > s[jt].travel)
-          jt = j;
-      /* loading: crosshead from 0 to its largest value in even steps */
-      size_t nl = 0;
-      double run = -INFINITY;
-      for (size_t j = 0; j <= jt; j++) {
-        run = fmax(run, disp[j]);
-        bx[nl] = run;
-        by[nl++] = s[j].force;
-      }
-      double dtop = bx[nl - 1], path = 0, h = step * 1e-3;
-      for (double q = 0; q <= dtop + 1e-12 && nm < nmax; q += h) {
-        mt[nm] = path / rate;
-        md[nm] = q;
-        mf[nm++] = fit_interp(bx, by, nl, q);
-        path += h;
-      }
-      if (unload) {
-        size_t nu = 0;
-        /* reversed unloading branch (x grows) */
-        double lowest = INFINITY;
-        for (size_t j = jt; j < ns; j++)
-          lowest = fmin(lowest, disp[j]);
-        for (size_t j = ns; j-- > jt;) {
-          bx[nu] = disp[j];
-          by[nu++] = s[j].force;
-        }
-        for (size_t a = 1; a < nu; a++)
-          bx[a] = fmax(bx[a], bx[a - 1]);
-        /* back down to 0.3 mm below where the plunger lost the tube (zeros
-         * there, as a machine records them), or to 0 */
-        double qend = fmax(0.0, lowest - 0.3e-3);
-        double q = md[nm - 1] - h;
-        for (; q >= qend - 1e-12 && nm < nmax; q -= h) {
-          mt[nm] = path / rate;
-          md[nm] = q;
-          mf[nm++] = q < lowest ? 0.0 : fit_interp(bx, by, nu, q);
-          path += h;
-        }
-      }
-      for (size_t j = 0; j < nm; j++) {
-        /* transducer noise, then the machine's resolution */
-        mf[j] = round((mf[j] + noise * cli_rng_gauss(&rng_state)) * 100.0) / 100.0;
-        md[j] = round(md[j] * 1e6) / 1e6;
-        mt[j] = round(mt[j] * 1e4) / 1e4;
-      }
+      for (size_t j = 0; j < nmax; j++)
+        mt[j] = round((double)j * h / rate * 1e4) / 1e4;
       char name[32];
-      snprintf(name, sizeof name, "s%.0f_%d", d.span * 1e3, k + 1);
-      tubedem_status st = tubedem_measurement_add_test(m, name, d.span, rate, nm, mt, md, mf, &err);
-      free(s), free(disp), free(bx), free(by), free(mt), free(md), free(mf);
-      if (st != TUBEDEM_OK) {
+      snprintf(name, sizeof name, "s%.0f_%d", spans[si] * 1e3, k + 1);
+      if (tubedem_measurement_add_test(tm, name, spans[si], rate, nmax, mt, md, mf, &err) !=
+          TUBEDEM_OK) {
         fprintf(stderr, "tubedem generate: %s\n", err.message);
         goto done;
       }
     }
+  if (fit_data_init(&fd, tm, &err)) {
+    fprintf(stderr, "tubedem generate: %s\n", err.message);
+    goto done;
+  }
+  for (size_t i = 0; i < tm->n_tests; i++) {
+    const tubedem_measurement_test *t = &tm->tests[i];
+    cli_progress("tubedem generate: test %s, span %.0f mm, %g mm/s\n", t->name, t->span * 1e3,
+                 t->rate * 1e3);
+    if (fit_predict_test(&fd, i, &truth, mf, &err)) {
+      fprintf(stderr, "tubedem generate: test %s: %s\n", t->name, err.message);
+      goto done;
+    }
+    for (size_t j = 0; j < t->n; j++)
+      /* transducer noise, then the machine's resolution */
+      mf[j] = round((mf[j] + noise * cli_rng_gauss(&rng_state)) * 100.0) / 100.0;
+    if (tubedem_measurement_add_test(m, t->name, t->span, t->rate, t->n, t->time,
+                                     t->displacement, mf, &err) != TUBEDEM_OK) {
+      fprintf(stderr, "tubedem generate: %s\n", err.message);
+      goto done;
+    }
+  }
   if (tubedem_measurement_write(m, out_path, &err) != TUBEDEM_OK) {
     fprintf(stderr, "tubedem generate: %s\n", err.message);
     goto done;
   }
   rc = 0;
 done:
+  fit_data_free(&fd);
+  free(mt);
+  free(md);
+  free(mf);
+  tubedem_measurement_destroy(tm);
   tubedem_measurement_destroy(m);
   return rc;
 }
