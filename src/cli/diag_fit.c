@@ -282,11 +282,21 @@ static void normalise_factors(const fit_data *fd, fit_factor *f, tubedem_model *
 
 /* Specimen factors: each test's two factors alone (its own runs only),
  * then the shared parameters with the factors held, twice over. */
-static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, const char *what)
+static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, int rounds,
+                        const char *what)
 {
   fit_data *fd = d->fd;
   int *mask = calloc(fd->n_tests, sizeof *mask);
-  for (int round = 0; round < 2; round++) {
+  if (rounds == 0) {
+    /* the factors held: the shared parameters alone */
+    fit_options o = d->opt;
+    o.factors = f->factors;
+    o.profile = f->exts & FIT_RIG_EXTS;
+    o.local_evals = d->ext_evals;
+    o.lm_iters = d->lm_iters;
+    fit_run(fd, p, n, &f->model, &o, 0, what);
+  }
+  for (int round = 0; round < rounds; round++) {
     for (size_t i = 0; i < fd->n_tests; i++) {
       fit_param q[2];
       fit_params_factors(fd, i, q);
@@ -333,13 +343,16 @@ int diag_fit_form(diag *d, const diag_fit *from, unsigned add, int variability, 
   unsigned fresh = add & ~FIT_RIG_EXTS & ~(1u << TUBEDEM_EXT_SPECIMEN_VARIABILITY);
   profile_new(d, fresh, &out->model, out->factors, profile);
   if (variability || out->variability) {
+    /* new factors: twice over each test and the shared parameters; held
+     * factors while another candidate is screened; once over when refined */
+    int rounds = !out->factors ? 2 : d->screening ? 0 : 1;
     out->variability = 1;
     if (!out->factors) {
       out->factors = malloc(fd->n_tests * sizeof *out->factors);
       for (size_t i = 0; i < fd->n_tests; i++)
         out->factors[i] = (fit_factor){1.0, 1.0};
     }
-    fit_factors(d, p, n, out, what);
+    fit_factors(d, p, n, out, rounds, what);
   } else {
     fit_options o = d->opt;
     o.profile = profile;
