@@ -17,6 +17,7 @@
 #include "tubedem/host.h"
 #include "tubedem/bend.h"
 #include "tubedem/bulk.h"
+#include "tubedem/file.h"
 #include "tubedem/checkpoint.h"
 #include "tubedem/vtk.h"
 #include "tubedem/measurement.h"
