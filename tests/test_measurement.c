@@ -134,6 +134,35 @@ static void test_round_trip(void **state)
   remove(p2);
 }
 
+/* A test name of any length is written whole and read back (the writer cut
+ * names at 160 bytes of "name,span,rate", so the file did not read back). */
+static void test_long_name_round_trip(void **state)
+{
+  (void)state;
+  char path[] = "/tmp/tubedem_meas_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  tubedem_measurement *m = parse_ok(good), *back = NULL;
+  char name[400];
+  for (size_t i = 0; i < sizeof name - 1; i++)
+    name[i] = "abcdefghij.-_0123456789"[i % 23];
+  name[sizeof name - 1] = '\0';
+  const double d[2] = {0, 1e-4}, f[2] = {0, 2};
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_add_test(m, name, 0.25, 1e-3, 2, d, d, f, &err),
+                   TUBEDEM_OK);
+  assert_int_equal(tubedem_measurement_write(m, path, &err), TUBEDEM_OK);
+  if (tubedem_measurement_read(path, &back, &err) != TUBEDEM_OK)
+    fail_msg("read back: %s", err.message);
+  assert_int_equal(back->n_tests, 3);
+  assert_string_equal(back->tests[2].name, name);
+  assert_int_equal(back->tests[2].n, 2);
+  tubedem_measurement_destroy(m);
+  tubedem_measurement_destroy(back);
+  remove(path);
+}
+
 static void test_build_and_write(void **state)
 {
   (void)state;
@@ -262,6 +291,7 @@ int main(void)
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_read_fields),
       cmocka_unit_test(test_round_trip),
+      cmocka_unit_test(test_long_name_round_trip),
       cmocka_unit_test(test_build_and_write),
       cmocka_unit_test(test_rejections),
       cmocka_unit_test(test_crlf_and_missing_file),

@@ -46,10 +46,12 @@ extern "C" {
  * for hosts that checksum their own data the same way. Pure. */
 TUBEDEM_API uint64_t tubedem_fnv1a64(const void *data, size_t size);
 
-/* Write the world's state to path. The file is written beside it under a
- * temporary name and renamed over path when complete, so an interrupted
- * save never leaves a half-written checkpoint at path. Not from a callback
- * of this world's step (TUBEDEM_E_LOCKED). */
+/* Write the world's state to path through the safe-write path (file.h): a
+ * temporary file beside it (unnamed where the system offers it, so a
+ * killed save leaves nothing behind), synced to the disk, renamed over
+ * path, the folder synced; path is the old checkpoint or the whole new one.
+ * A symbolic link at path is refused, not followed. Not from a callback of
+ * this world's step (TUBEDEM_E_LOCKED). */
 TUBEDEM_API tubedem_status tubedem_checkpoint_save(const tubedem_world *world, const char *path,
                                                    tubedem_error *err);
 

@@ -103,8 +103,9 @@ TUBEDEM_API tubedem_status tubedem_measurement_check(const tubedem_measurement *
  * check fails). Keys in a fixed order, then the unknown keys as they were;
  * columns test,span_mm,rate_mm_s[,time_s],displacement_mm,force_N (time_s
  * when every test has times). Numbers with 10 significant digits, so a file
- * read and written again is the same text. TUBEDEM_E_IO on a write error
- * (a partial file is removed). */
+ * read and written again is the same text. Written through the safe-write
+ * path (file.h): path is the old file or the whole new one; TUBEDEM_E_IO
+ * on a write error, with the old file kept. */
 TUBEDEM_API tubedem_status tubedem_measurement_write(const tubedem_measurement *m,
                                                      const char *path, tubedem_error *err);
 

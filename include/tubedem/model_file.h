@@ -64,7 +64,8 @@ TUBEDEM_API tubedem_status tubedem_model_parse(const char *text, size_t len, con
 
 /* Write a model file. comment (may be NULL) is written as '#' lines after
  * the first line (each '\n' starts a new comment line). 10 significant
- * digits. A partial file is removed on a write error. */
+ * digits. Written through the safe-write path (file.h): on TUBEDEM_E_IO
+ * the old file at path is kept whole. */
 TUBEDEM_API tubedem_status tubedem_model_write(const tubedem_model *model, const char *path,
                                                const char *comment, tubedem_error *err);
 

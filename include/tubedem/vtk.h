@@ -18,8 +18,11 @@
  *     tubedem_contact_record, -1 for tube lines).
  * Numbers are written with 12 significant digits (Float64 arrays).
  *
+ * Every file is written through the safe-write path (file.h): a frame or a
+ * .pvd is the old file or the whole new one, never a part.
+ *
  * Errors: TUBEDEM_E_INVALID for NULL arguments, TUBEDEM_E_IO when a file
- * cannot be written (a partly written frame is removed), TUBEDEM_E_NOMEM.
+ * cannot be written (the old file is kept), TUBEDEM_E_NOMEM.
  * err (may be NULL) says which file.
  *
  * Thread rules: the world is only read; call between steps (or from a step

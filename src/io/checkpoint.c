@@ -8,6 +8,7 @@
 
 #include "core/check.h"
 #include "tubedem/checkpoint.h"
+#include "tubedem/file.h"
 
 static const unsigned char ck_magic[8] = {'T', 'D', 'C', 'K', 'P', 'T', '\r', '\n'};
 enum { CK_HEADER = 32, CK_TRAILER = 8 };
@@ -66,36 +67,14 @@ tubedem_status tubedem_checkpoint_save_with(const tubedem_world *world, const ch
     memcpy(buf + CK_HEADER + ws, user, user_size);
   put_u64(buf + CK_HEADER + ws + user_size, tubedem_fnv1a64(buf, total - CK_TRAILER));
 
-  /* write beside the target, then rename: path is either the old file or
-   * the complete new one */
-  size_t pl = strlen(path);
-  char *tmp = malloc(pl + 8);
-  if (!tmp) {
-    free(buf);
-    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "checkpoint: out of memory");
+  /* through the safe-write path (file.h): path is either the old file or
+   * the complete new one, synced to the disk with its folder */
+  tubedem_file *f;
+  s = tubedem_file_open(path, &f, err);
+  if (s == TUBEDEM_OK) {
+    tubedem_file_write(f, buf, total);
+    s = tubedem_file_commit(f, err);
   }
-  memcpy(tmp, path, pl);
-  memcpy(tmp + pl, ".tmp", 5);
-  FILE *f = fopen(tmp, "wb");
-  if (!f) {
-    s = tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint '%s': cannot create '%s'", path, tmp);
-  } else {
-    size_t n = fwrite(buf, 1, total, f);
-    int bad = n != total;
-    bad |= fflush(f) != 0;
-    bad |= fclose(f) != 0;
-    if (bad) {
-      remove(tmp);
-      s = tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint '%s': writing %zu bytes failed", tmp,
-                            total);
-    } else if (rename(tmp, path) != 0) {
-      remove(tmp);
-      s = tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint: cannot rename '%s' to '%s'", tmp, path);
-    } else {
-      tubedem_error_clear(err);
-    }
-  }
-  free(tmp);
   free(buf);
   return s;
 }

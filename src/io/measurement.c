@@ -14,7 +14,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/check.h"
 #include "io/text.h"
+#include "tubedem/file.h"
 #include "tubedem/measurement.h"
 
 /* ------------------------------------------------------------------------ */
@@ -764,49 +766,44 @@ tubedem_status tubedem_measurement_write(const tubedem_measurement *m, const cha
     return s;
   if (m->material && (strchr(m->material, '\n') || strchr(m->material, '\r')))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "material has a line break");
-  FILE *f = fopen(path, "w");
-  if (!f)
-    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot create: %s", path, strerror(errno));
-  fprintf(f, "# tubedem-measurement 1\n");
+  tubedem_file *f;
+  TD_TRY(tubedem_file_open(path, &f, err));
+  tubedem_file_printf(f, "# tubedem-measurement 1\n");
   if (m->material)
-    fprintf(f, "# material = %s\n", m->material);
-  fprintf(f, "# outer_diameter_mm = %.10g\n", m->outer_diameter * 1e3);
-  fprintf(f, "# wall_mm = %.10g\n", m->wall * 1e3);
-  fprintf(f, "# youngs_modulus_Pa = %.10g\n", m->youngs_modulus);
-  fprintf(f, "# poisson = %.10g\n", m->poisson);
-  fprintf(f, "# mass_per_m_kg = %.10g\n", m->mass_per_length);
-  fprintf(f, "# support_radius_mm = %.10g\n", m->support_radius * 1e3);
-  fprintf(f, "# plunger_radius_mm = %.10g\n", m->plunger_radius * 1e3);
-  fprintf(f, "# friction_support = %.10g\n", m->friction_support);
+    tubedem_file_printf(f, "# material = %s\n", m->material);
+  tubedem_file_printf(f, "# outer_diameter_mm = %.10g\n", m->outer_diameter * 1e3);
+  tubedem_file_printf(f, "# wall_mm = %.10g\n", m->wall * 1e3);
+  tubedem_file_printf(f, "# youngs_modulus_Pa = %.10g\n", m->youngs_modulus);
+  tubedem_file_printf(f, "# poisson = %.10g\n", m->poisson);
+  tubedem_file_printf(f, "# mass_per_m_kg = %.10g\n", m->mass_per_length);
+  tubedem_file_printf(f, "# support_radius_mm = %.10g\n", m->support_radius * 1e3);
+  tubedem_file_printf(f, "# plunger_radius_mm = %.10g\n", m->plunger_radius * 1e3);
+  tubedem_file_printf(f, "# friction_support = %.10g\n", m->friction_support);
   if (m->tube_length > 0)
-    fprintf(f, "# tube_length_mm = %.10g\n", m->tube_length * 1e3);
+    tubedem_file_printf(f, "# tube_length_mm = %.10g\n", m->tube_length * 1e3);
   if (m->noise > 0)
-    fprintf(f, "# noise_N = %.10g\n", m->noise);
+    tubedem_file_printf(f, "# noise_N = %.10g\n", m->noise);
   for (size_t i = 0; i < m->n_extra; i++)
-    fprintf(f, "# %s = %s\n", m->extra[i].key, m->extra[i].value);
+    tubedem_file_printf(f, "# %s = %s\n", m->extra[i].key, m->extra[i].value);
   int has_time = 1;
   for (size_t i = 0; i < m->n_tests; i++)
     has_time &= m->tests[i].time != NULL;
-  fprintf(f, has_time ? "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N\n"
-                      : "test,span_mm,rate_mm_s,displacement_mm,force_N\n");
-  for (size_t i = 0; i < m->n_tests; i++) {
+  tubedem_file_printf(f, "%s\n", has_time ? "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N"
+                                          : "test,span_mm,rate_mm_s,displacement_mm,force_N");
+  /* every write is checked by the file (a failure sticks and the commit
+   * reports it); stop early once one has failed */
+  s = TUBEDEM_OK;
+  for (size_t i = 0; i < m->n_tests && s == TUBEDEM_OK; i++) {
     const tubedem_measurement_test *t = &m->tests[i];
-    char head[160];
-    snprintf(head, sizeof head, "%s,%.10g,%.10g", t->name, t->span * 1e3, t->rate * 1e3);
-    for (size_t j = 0; j < t->n; j++) {
+    const double span = t->span * 1e3, rate = t->rate * 1e3;
+    for (size_t j = 0; j < t->n && s == TUBEDEM_OK; j++) {
       if (has_time)
-        fprintf(f, "%s,%.10g,%.10g,%.10g\n", head, t->time[j], t->displacement[j] * 1e3,
-                t->force[j]);
+        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g,%.10g\n", t->name, span, rate,
+                                t->time[j], t->displacement[j] * 1e3, t->force[j]);
       else
-        fprintf(f, "%s,%.10g,%.10g\n", head, t->displacement[j] * 1e3, t->force[j]);
+        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g\n", t->name, span, rate,
+                                t->displacement[j] * 1e3, t->force[j]);
     }
   }
-  int bad = ferror(f);
-  bad |= fclose(f) != 0;
-  if (bad) {
-    remove(path);
-    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: write error", path);
-  }
-  tubedem_error_clear(err);
-  return TUBEDEM_OK;
+  return tubedem_file_commit(f, err);
 }

@@ -12,7 +12,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/check.h"
 #include "io/text.h"
+#include "tubedem/file.h"
 #include "tubedem/host.h"
 #include "tubedem/model_file.h"
 
@@ -278,48 +280,42 @@ tubedem_status tubedem_model_write(const tubedem_model *m, const char *path, con
   tubedem_status s = tubedem_model_check(m, err);
   if (s != TUBEDEM_OK)
     return s;
-  FILE *f = fopen(path, "w");
-  if (!f)
-    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot create: %s", path, strerror(errno));
-  fprintf(f, "# tubedem-model 1\n");
+  tubedem_file *f;
+  TD_TRY(tubedem_file_open(path, &f, err));
+  /* each call's failure is kept by the file and reported by the commit */
+  tubedem_file_printf(f, "# tubedem-model 1\n");
   if (comment) {
     const char *c = comment;
     while (*c) {
       const char *nl = strchr(c, '\n');
       size_t n = nl ? (size_t)(nl - c) : strlen(c);
-      fprintf(f, "# %.*s\n", (int)n, c);
+      tubedem_file_printf(f, "# %.*s\n", (int)n, c);
       c += n + (nl ? 1 : 0);
     }
   }
   const tubedem_bending_params *b = &m->bending;
-  fprintf(f, "law = combined\n");
-  fprintf(f, "kb_N_m = %.10g\n", b->kb);
-  fprintf(f, "p_ov_per_m2 = %.10g\n", b->p_ov);
-  fprintf(f, "theta_b_deg = %.10g\n", b->theta_b / DEG);
-  fprintf(f, "b = %.10g\n", b->b);
-  fprintf(f, "theta_b2_deg = %.10g\n", b->theta_b2 / DEG);
-  fprintf(f, "b2_rad = %.10g\n", b->b2);
-  fprintf(f, "extensions = ");
+  tubedem_file_printf(f, "law = combined\n");
+  tubedem_file_printf(f, "kb_N_m = %.10g\n", b->kb);
+  tubedem_file_printf(f, "p_ov_per_m2 = %.10g\n", b->p_ov);
+  tubedem_file_printf(f, "theta_b_deg = %.10g\n", b->theta_b / DEG);
+  tubedem_file_printf(f, "b = %.10g\n", b->b);
+  tubedem_file_printf(f, "theta_b2_deg = %.10g\n", b->theta_b2 / DEG);
+  tubedem_file_printf(f, "b2_rad = %.10g\n", b->b2);
+  tubedem_file_printf(f, "extensions = ");
   int any = 0;
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++)
     if (m->extensions & (1u << e))
-      fprintf(f, "%s%s", any++ ? ", " : "", tubedem_extension_name(e));
-  fprintf(f, "%s\n", any ? "" : "none");
+      tubedem_file_printf(f, "%s%s", any++ ? ", " : "", tubedem_extension_name(e));
+  tubedem_file_printf(f, "%s\n", any ? "" : "none");
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
     if (!(m->extensions & (1u << e)))
       continue;
     for (int k = 0; k < tubedem_extension_param_count(e); k++) {
       tubedem_extension_param_info pi;
       tubedem_extension_param(e, k, &pi);
-      fprintf(f, "%s.%s = %.10g\n", tubedem_extension_name(e), pi.key, m->ext[e][k] / pi.to_si);
+      tubedem_file_printf(f, "%s.%s = %.10g\n", tubedem_extension_name(e), pi.key,
+                          m->ext[e][k] / pi.to_si);
     }
   }
-  int bad = ferror(f);
-  bad |= fclose(f) != 0;
-  if (bad) {
-    remove(path);
-    return tubedem_error_set(err, TUBEDEM_E_IO, "%s: write error", path);
-  }
-  tubedem_error_clear(err);
-  return TUBEDEM_OK;
+  return tubedem_file_commit(f, err);
 }

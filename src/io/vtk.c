@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "core/check.h"
+#include "tubedem/file.h"
 #include "tubedem/host.h"
 #include "tubedem/vtk.h"
 
@@ -108,96 +109,90 @@ static tubedem_status frame_gather(const tubedem_world *w, frame *f)
 
 #define G "%.12g"
 
-static void write_scalars(FILE *o, const char *name, const double *tube_vals, size_t nt, size_t nc)
+/* Text into the frame; a failure is kept by the file and reported by its
+ * commit (file.h). */
+static void put(tubedem_file *o, const char *text) { tubedem_file_write(o, text, strlen(text)); }
+
+static void write_scalars(tubedem_file *o, const char *name, const double *tube_vals, size_t nt, size_t nc)
 {
-  fprintf(o, "        <DataArray type=\"Float64\" Name=\"%s\" format=\"ascii\">\n", name);
+  tubedem_file_printf(o, "        <DataArray type=\"Float64\" Name=\"%s\" format=\"ascii\">\n", name);
   for (size_t i = 0; i < nt; i++)
-    fprintf(o, G "\n", tube_vals[i]);
+    tubedem_file_printf(o, G "\n", tube_vals[i]);
   for (size_t i = 0; i < nc; i++)
-    fputs("0\n", o);
-  fputs("        </DataArray>\n", o);
+    put(o, "0\n");
+  put(o, "        </DataArray>\n");
 }
 
-static int write_frame_file(const frame *f, FILE *o)
+static void write_frame_file(const frame *f, tubedem_file *o)
 {
   const size_t np = f->n_tube_pts + f->n_contacts;
-  fputs("<?xml version=\"1.0\"?>\n"
+  put(o, "<?xml version=\"1.0\"?>\n"
         "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
-        "header_type=\"UInt64\">\n  <PolyData>\n",
-        o);
-  fprintf(o,
+        "header_type=\"UInt64\">\n  <PolyData>\n");
+  tubedem_file_printf(o,
           "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"%zu\" "
           "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
           np, f->n_contacts, f->n_tubes);
-  fputs("      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
-        "format=\"ascii\">\n",
-        o);
+  put(o, "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+        "format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_tube_pts; i++)
-    fprintf(o, G " " G " " G "\n", f->pts[3 * i], f->pts[3 * i + 1], f->pts[3 * i + 2]);
+    tubedem_file_printf(o, G " " G " " G "\n", f->pts[3 * i], f->pts[3 * i + 1], f->pts[3 * i + 2]);
   for (size_t i = 0; i < f->n_contacts; i++) {
     const double *p = f->contacts[i].point;
-    fprintf(o, G " " G " " G "\n", p[0], p[1], p[2]);
+    tubedem_file_printf(o, G " " G " " G "\n", p[0], p[1], p[2]);
   }
-  fputs("        </DataArray>\n      </Points>\n", o);
+  put(o, "        </DataArray>\n      </Points>\n");
 
-  fputs("      <PointData Scalars=\"radius\" Vectors=\"force\">\n", o);
+  put(o, "      <PointData Scalars=\"radius\" Vectors=\"force\">\n");
   write_scalars(o, "radius", f->radius, f->n_tube_pts, f->n_contacts);
   write_scalars(o, "xi", f->xi, f->n_tube_pts, f->n_contacts);
   write_scalars(o, "delta", f->delta, f->n_tube_pts, f->n_contacts);
-  fputs("        <DataArray type=\"Float64\" Name=\"force\" NumberOfComponents=\"3\" "
-        "format=\"ascii\">\n",
-        o);
+  put(o, "        <DataArray type=\"Float64\" Name=\"force\" NumberOfComponents=\"3\" "
+        "format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_tube_pts; i++)
-    fputs("0 0 0\n", o);
+    put(o, "0 0 0\n");
   for (size_t i = 0; i < f->n_contacts; i++) {
     const double *q = f->contacts[i].force;
-    fprintf(o, G " " G " " G "\n", q[0], q[1], q[2]);
+    tubedem_file_printf(o, G " " G " " G "\n", q[0], q[1], q[2]);
   }
-  fputs("        </DataArray>\n      </PointData>\n", o);
+  put(o, "        </DataArray>\n      </PointData>\n");
 
   /* cell data: vertices first, then lines */
-  fputs("      <CellData>\n        <DataArray type=\"Int64\" Name=\"tube\" format=\"ascii\">\n", o);
+  put(o, "      <CellData>\n        <DataArray type=\"Int64\" Name=\"tube\" format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_contacts; i++)
-    fputs("-1\n", o);
+    put(o, "-1\n");
   for (size_t i = 0; i < f->n_tubes; i++)
-    fprintf(o, "%zu\n", i);
-  fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_a\" format=\"ascii\">\n",
-        o);
+    tubedem_file_printf(o, "%zu\n", i);
+  put(o, "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_a\" format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%ld\n", (long)f->contacts[i].body_a);
+    tubedem_file_printf(o, "%ld\n", (long)f->contacts[i].body_a);
   for (size_t i = 0; i < f->n_tubes; i++)
-    fputs("-1\n", o);
-  fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_b\" format=\"ascii\">\n",
-        o);
+    put(o, "-1\n");
+  put(o, "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_b\" format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%ld\n", (long)f->contacts[i].body_b);
+    tubedem_file_printf(o, "%ld\n", (long)f->contacts[i].body_b);
   for (size_t i = 0; i < f->n_tubes; i++)
-    fputs("-1\n", o);
-  fputs("        </DataArray>\n      </CellData>\n", o);
+    put(o, "-1\n");
+  put(o, "        </DataArray>\n      </CellData>\n");
 
-  fputs("      <Verts>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
-        o);
+  put(o, "      <Verts>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%zu\n", f->n_tube_pts + i);
-  fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n",
-        o);
+    tubedem_file_printf(o, "%zu\n", f->n_tube_pts + i);
+  put(o, "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%zu\n", i + 1);
-  fputs("        </DataArray>\n      </Verts>\n", o);
+    tubedem_file_printf(o, "%zu\n", i + 1);
+  put(o, "        </DataArray>\n      </Verts>\n");
 
-  fputs("      <Lines>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
-        o);
+  put(o, "      <Lines>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
   for (size_t t = 0; t < f->n_tubes; t++) {
     for (size_t p = f->first[t]; p < f->first[t + 1]; p++)
-      fprintf(o, "%zu ", p);
-    fputc('\n', o);
+      tubedem_file_printf(o, "%zu ", p);
+    put(o, "\n");
   }
-  fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n",
-        o);
+  put(o, "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
   for (size_t t = 0; t < f->n_tubes; t++)
-    fprintf(o, "%zu\n", f->first[t + 1]);
-  fputs("        </DataArray>\n      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", o);
-  return ferror(o) == 0;
+    tubedem_file_printf(o, "%zu\n", f->first[t + 1]);
+  put(o, "        </DataArray>\n      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
 }
 
 tubedem_status tubedem_vtk_write_frame(const tubedem_world *w, const char *path, tubedem_error *err)
@@ -211,20 +206,14 @@ tubedem_status tubedem_vtk_write_frame(const tubedem_world *w, const char *path,
     return tubedem_error_set(err, s, "vtk '%s': reading the world: %s", path,
                              tubedem_status_string(s));
   }
-  FILE *o = fopen(path, "w");
-  if (!o) {
-    frame_free(&f);
-    return tubedem_error_set(err, TUBEDEM_E_IO, "vtk '%s': cannot create", path);
+  tubedem_file *o;
+  s = tubedem_file_open(path, &o, err);
+  if (s == TUBEDEM_OK) {
+    write_frame_file(&f, o);
+    s = tubedem_file_commit(o, err);
   }
-  int ok = write_frame_file(&f, o);
-  ok &= fclose(o) == 0;
   frame_free(&f);
-  if (!ok) {
-    remove(path);
-    return tubedem_error_set(err, TUBEDEM_E_IO, "vtk '%s': write failed", path);
-  }
-  tubedem_error_clear(err);
-  return TUBEDEM_OK;
+  return s;
 }
 
 /* ------------------------------------------------------------------------ */
@@ -271,21 +260,15 @@ tubedem_status tubedem_vtk_series_open(const char *pvd_path, tubedem_vtk_series 
 
 static tubedem_status write_pvd(const tubedem_vtk_series *s, tubedem_error *err)
 {
-  FILE *o = fopen(s->pvd, "w");
-  if (!o)
-    return tubedem_error_set(err, TUBEDEM_E_IO, "vtk series '%s': cannot create", s->pvd);
-  fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" "
-        "byte_order=\"LittleEndian\">\n  <Collection>\n",
-        o);
+  tubedem_file *o;
+  TD_TRY(tubedem_file_open(s->pvd, &o, err));
+  put(o, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" "
+         "byte_order=\"LittleEndian\">\n  <Collection>\n");
   for (size_t i = 0; i < s->n; i++)
-    fprintf(o, "    <DataSet timestep=\"%.12g\" part=\"0\" file=\"%s_%06zu.vtp\"/>\n", s->times[i],
-            s->base, i);
-  fputs("  </Collection>\n</VTKFile>\n", o);
-  int ok = ferror(o) == 0;
-  ok &= fclose(o) == 0;
-  if (!ok)
-    return tubedem_error_set(err, TUBEDEM_E_IO, "vtk series '%s': write failed", s->pvd);
-  return TUBEDEM_OK;
+    tubedem_file_printf(o, "    <DataSet timestep=\"%.12g\" part=\"0\" file=\"%s_%06zu.vtp\"/>\n",
+                        s->times[i], s->base, i);
+  put(o, "  </Collection>\n</VTKFile>\n");
+  return tubedem_file_commit(o, err);
 }
 
 tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *s, const tubedem_world *w,
