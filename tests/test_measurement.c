@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <tubedem/tubedem.h>
@@ -286,6 +287,195 @@ static void test_crlf_and_missing_file(void **state)
   assert_int_equal(tubedem_measurement_parse(NULL, 3, "x", &m, &err), TUBEDEM_E_INVALID);
 }
 
+/* The writer's last line is "# end"; a file cut at a line boundary reads
+ * (complete = 0) and is refused with TUBEDEM_MEASUREMENT_REQUIRE_END; a
+ * line after "# end" is refused; old files without it read. */
+static void test_end_line(void **state)
+{
+  (void)state;
+  char path[] = "/tmp/tubedem_meas_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  tubedem_measurement *m = parse_ok(good), *back = NULL;
+  assert_int_equal(m->complete, 0); /* the text has no "# end" */
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_write(m, path, &err), TUBEDEM_OK);
+  char *text = slurp(path);
+  size_t n = strlen(text);
+  assert_true(n > 6 && !strcmp(text + n - 6, "# end\n"));
+  assert_int_equal(tubedem_measurement_read_with(path, TUBEDEM_MEASUREMENT_REQUIRE_END, &back,
+                                                 &err),
+                   TUBEDEM_OK);
+  assert_int_equal(back->complete, 1);
+  tubedem_measurement_destroy(back);
+  /* cut after every line but the first eleven (still a readable table) */
+  int cuts = 0;
+  for (size_t at = n - 6; at > 0; at--) {
+    if (text[at - 1] != '\n')
+      continue;
+    back = NULL;
+    tubedem_status s = tubedem_measurement_parse(text, at, "cut.csv", &back, &err);
+    if (s != TUBEDEM_OK)
+      break; /* cut into the header: refused anyway */
+    assert_int_equal(back->complete, 0);
+    tubedem_measurement_destroy(back);
+    tubedem_measurement *sentinel = (tubedem_measurement *)(uintptr_t)0x1234, *x = sentinel;
+    assert_int_equal(tubedem_measurement_parse_with(text, at, "cut.csv",
+                                                    TUBEDEM_MEASUREMENT_REQUIRE_END, &x, &err),
+                     TUBEDEM_E_PARSE);
+    assert_non_null(strstr(err.message, "'# end'"));
+    assert_ptr_equal(x, sentinel);
+    cuts++;
+  }
+  assert_true(cuts >= 6); /* every data row of the file */
+  /* a line after "# end": a damaged or concatenated file */
+  char *twice = malloc(2 * n + 1);
+  memcpy(twice, text, n);
+  memcpy(twice + n, text, n + 1);
+  back = NULL;
+  assert_int_equal(tubedem_measurement_parse(twice, 2 * n, "twice.csv", &back, &err),
+                   TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "after '# end'"));
+  assert_null(back);
+  assert_int_equal(tubedem_measurement_parse_with(text, n, "x", 0x100, &back, &err),
+                   TUBEDEM_E_INVALID);
+  free(twice);
+  free(text);
+  tubedem_measurement_destroy(m);
+  remove(path);
+}
+
+/* Text values: a carriage return, a line break or another control
+ * character, or blanks at an end, would not read back as written: refused
+ * by the reader (with the line), the setters and the writer's check; a tab
+ * inside, '=' and bytes above 127 round-trip. */
+static void test_text_values(void **state)
+{
+  (void)state;
+  static const char *const bad_values[] = {"PVC\r16", "a\x01b", "tail\x7f"};
+  for (size_t i = 0; i < 3; i++) {
+    char text[1024];
+    snprintf(text, sizeof text, "%s# material = %s\n" COLS "a,200,1,0,0,0\n", HEAD,
+             bad_values[i]);
+    tubedem_measurement *m = NULL;
+    tubedem_error err;
+    assert_int_equal(tubedem_measurement_parse(text, strlen(text), "cr.csv", &m, &err),
+                     TUBEDEM_E_PARSE);
+    assert_non_null(strstr(err.message, "cr.csv:8:"));
+    assert_non_null(strstr(err.message, "control character"));
+    snprintf(text, sizeof text, "%s# lab = %s\n" COLS "a,200,1,0,0,0\n", HEAD, bad_values[i]);
+    assert_int_equal(tubedem_measurement_parse(text, strlen(text), "cr.csv", &m, &err),
+                     TUBEDEM_E_PARSE);
+    assert_null(m);
+  }
+  tubedem_measurement *m = parse_ok(good), *back = NULL;
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_set_material(m, "a\rb"), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_measurement_set_material(m, " padded"), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_measurement_set_extra(m, "lab", "x\ny", &err), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_measurement_set_extra(m, "lab", "x ", &err), TUBEDEM_E_INVALID);
+  assert_string_equal(m->material, "PVC 16 x 1.49"); /* unchanged */
+  const char *odd = "Cu\t= 8 \xc3\x97 0.64";
+  assert_int_equal(tubedem_measurement_set_material(m, odd), TUBEDEM_OK);
+  assert_int_equal(tubedem_measurement_set_extra(m, "lab", "", &err), TUBEDEM_OK);
+  char path[] = "/tmp/tubedem_meas_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  assert_int_equal(tubedem_measurement_write(m, path, &err), TUBEDEM_OK);
+  assert_int_equal(tubedem_measurement_read(path, &back, &err), TUBEDEM_OK);
+  assert_string_equal(back->material, odd);
+  assert_string_equal(back->extra[0].value, "");
+  /* a value changed behind the setters is caught before anything is written */
+  free(back->material);
+  back->material = strdup("a\rb");
+  assert_int_equal(tubedem_measurement_write(back, path, &err), TUBEDEM_E_INVALID);
+  assert_non_null(strstr(err.message, "material"));
+  tubedem_measurement_destroy(back);
+  tubedem_measurement_destroy(m);
+  remove(path);
+}
+
+/* Larger than TUBEDEM_MEASUREMENT_MAX_BYTES: refused with the limit named,
+ * without reading past it (/dev/zero never ends). */
+static void test_size_limit(void **state)
+{
+  (void)state;
+  tubedem_measurement *m = NULL;
+  tubedem_error err;
+  assert_int_equal(tubedem_measurement_read("/dev/zero", &m, &err), TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "TUBEDEM_MEASUREMENT_MAX_BYTES"));
+  assert_null(m);
+  const char one = '#';
+  assert_int_equal(tubedem_measurement_parse(&one, (size_t)TUBEDEM_MEASUREMENT_MAX_BYTES + 1,
+                                             "big.csv", &m, &err),
+                   TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "big.csv"));
+}
+
+/* A file of n tests (one row each) or of n unknown keys. */
+static char *many(size_t n, int keys, size_t *len)
+{
+  size_t cap = 256 + 48 * n + sizeof HEAD + sizeof COLS;
+  char *s = malloc(cap), *p = s;
+  p += sprintf(p, "%s", HEAD);
+  for (size_t i = 0; keys && i < n; i++)
+    p += sprintf(p, "# key_%zu = v%zu\n", i, i);
+  p += sprintf(p, "%s", COLS);
+  for (size_t i = 0; i < (keys ? 1 : n); i++)
+    p += sprintf(p, "t%zu,200,1,0,0,0\n", i);
+  *len = (size_t)(p - s);
+  return s;
+}
+
+static double cpu_now(void)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The least CPU time of 5 rounds of reading (and, to /dev/null, writing) a
+ * file of n tests or keys. */
+static double parse_time(size_t n, int keys)
+{
+  size_t len;
+  char *text = many(n, keys, &len);
+  double best = 1e30;
+  for (int r = 0; r < 5; r++) {
+    tubedem_measurement *m = NULL;
+    tubedem_error err;
+    double t0 = cpu_now();
+    tubedem_status s = tubedem_measurement_parse(text, len, "many.csv", &m, &err);
+    if (s == TUBEDEM_OK)
+      s = tubedem_measurement_write(m, "/dev/null", &err);
+    double t = cpu_now() - t0;
+    if (s != TUBEDEM_OK)
+      fail_msg("%s", err.message);
+    assert_int_equal(keys ? m->n_extra : m->n_tests, n);
+    tubedem_measurement_destroy(m);
+    if (t < best)
+      best = t;
+  }
+  free(text);
+  return best;
+}
+
+/* Reading and writing n tests or keys takes time linear in n: four times
+ * the tests take less than 8 times as long (a linear parser 4, the
+ * quadratic one this replaces 16: 80 000 tests took 16.7 s). */
+static void test_linear_time(void **state)
+{
+  (void)state;
+  for (int keys = 0; keys < 2; keys++) {
+    double t1 = parse_time(5000, keys), t4 = parse_time(20000, keys);
+    print_message("%s: 5000 in %.2f ms, 20000 in %.2f ms, ratio %.2f\n", keys ? "keys" : "tests",
+                  1e3 * t1, 1e3 * t4, t4 / t1);
+    assert_true(t4 / t1 < 8.0);
+  }
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -295,6 +485,10 @@ int main(void)
       cmocka_unit_test(test_build_and_write),
       cmocka_unit_test(test_rejections),
       cmocka_unit_test(test_crlf_and_missing_file),
+      cmocka_unit_test(test_end_line),
+      cmocka_unit_test(test_text_values),
+      cmocka_unit_test(test_size_limit),
+      cmocka_unit_test(test_linear_time),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -14,9 +14,25 @@
  * infinity, an empty field, a wall not thinner than the radius, a missing
  * column, a row with the wrong number of fields, a test whose rows are not
  * contiguous or not in time order, span or rate changing within a test, a
- * last line cut short) fails with TUBEDEM_E_PARSE and a message
- * "FILE:LINE: what was found: what was expected"; *out is then untouched
- * and nothing is left allocated.
+ * last line cut short, a control character in a text value, a line after
+ * "# end", more than TUBEDEM_MEASUREMENT_MAX_BYTES) fails with
+ * TUBEDEM_E_PARSE and a message "FILE:LINE: what was found: what was
+ * expected"; *out is then untouched and nothing is left allocated.
+ *
+ * Completeness: tubedem_measurement_write() ends every file with the line
+ * "# end" (a comment to older readers). A file cut short at a line
+ * boundary lacks it: the reader sets `complete` to 0 then, and refuses the
+ * file with TUBEDEM_MEASUREMENT_REQUIRE_END (files written before the line
+ * existed read without the flag).
+ *
+ * Round trip: whatever the reader accepts the writer writes back so that it
+ * reads as the same names, text and (to 10 significant digits) numbers.
+ * Text values (material, unknown keys' values) may hold any byte but the
+ * control characters (a tab is fine) and have no blanks at either end: the
+ * setters, the check and the reader refuse others.
+ *
+ * Reading is linear in the size of the file (test names and keys are
+ * hashed), numbers are read in the C locale whatever the caller's.
  *
  * Ownership: a tubedem_measurement and everything it points to belong to the
  * library; free it with tubedem_measurement_destroy(). Its fields may be read
@@ -36,6 +52,12 @@ extern "C" {
 #endif
 
 #define TUBEDEM_MEASUREMENT_FORMAT_VERSION 1
+
+/* The largest file the reader takes: 256 MiB (some 5 million rows). */
+#define TUBEDEM_MEASUREMENT_MAX_BYTES (256ull << 20)
+
+/* Flags of the _with readers. */
+#define TUBEDEM_MEASUREMENT_REQUIRE_END 1u /* refuse a file without "# end" */
 
 /* One test: a contiguous block of rows with one test identifier. */
 typedef struct tubedem_measurement_test {
@@ -73,10 +95,13 @@ typedef struct tubedem_measurement {
   tubedem_measurement_extra *extra;
   size_t n_tests;
   tubedem_measurement_test *tests;
+  int complete;              /* read from a file ending in "# end" (0 if built) */
 } tubedem_measurement;
 
 /* A new, empty measurement with the defaults above (required fields 0: set
- * them before writing). *out receives it. TUBEDEM_E_NOMEM, TUBEDEM_E_INVALID. */
+ * them before writing). *out receives it. TUBEDEM_E_NOMEM, TUBEDEM_E_INVALID.
+ * Every measurement comes from here (or from a reader): the library keeps
+ * its own bookkeeping beside the struct, so never make one yourself. */
 TUBEDEM_API tubedem_status tubedem_measurement_create(tubedem_measurement **out);
 
 /* Free everything (NULL is a no-op). */
@@ -94,6 +119,16 @@ TUBEDEM_API tubedem_status tubedem_measurement_parse(const char *text, size_t le
                                                      tubedem_measurement **out,
                                                      tubedem_error *err);
 
+/* The same with flags (TUBEDEM_MEASUREMENT_REQUIRE_END, or 0 as above);
+ * unknown flag bits are TUBEDEM_E_INVALID. */
+TUBEDEM_API tubedem_status tubedem_measurement_read_with(const char *path, unsigned flags,
+                                                         tubedem_measurement **out,
+                                                         tubedem_error *err);
+TUBEDEM_API tubedem_status tubedem_measurement_parse_with(const char *text, size_t len,
+                                                          const char *name, unsigned flags,
+                                                          tubedem_measurement **out,
+                                                          tubedem_error *err);
+
 /* Check a measurement as the reader would (required fields, ranges, every
  * sample finite, time order) without a file; err names the field or test. */
 TUBEDEM_API tubedem_status tubedem_measurement_check(const tubedem_measurement *m,
@@ -102,7 +137,8 @@ TUBEDEM_API tubedem_status tubedem_measurement_check(const tubedem_measurement *
 /* Write m to path in the format (checked first; nothing is written when the
  * check fails). Keys in a fixed order, then the unknown keys as they were;
  * columns test,span_mm,rate_mm_s[,time_s],displacement_mm,force_N (time_s
- * when every test has times). Numbers with 10 significant digits, so a file
+ * when every test has times), then "# end". Numbers with 10 significant
+ * digits in the C locale, so a file
  * read and written again is the same text. Written through the safe-write
  * path (file.h): path is the old file or the whole new one; TUBEDEM_E_IO
  * on a write error, with the old file kept. */
@@ -120,11 +156,13 @@ TUBEDEM_API tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, 
                                                         const double *force, tubedem_error *err);
 
 /* Set (or replace) an unknown key's value, kept and written after the known
- * keys. The key must be an identifier that is not a known key. */
+ * keys. The key must be an identifier that is not a known key; the value
+ * a text value as above. */
 TUBEDEM_API tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m, const char *key,
                                                          const char *value, tubedem_error *err);
 
-/* Set the material text (copied; NULL clears it). */
+/* Set the material text (copied; NULL clears it). TUBEDEM_E_INVALID for a
+ * text value the file cannot hold (see above), TUBEDEM_E_NOMEM. */
 TUBEDEM_API tubedem_status tubedem_measurement_set_material(tubedem_measurement *m,
                                                             const char *material);
 

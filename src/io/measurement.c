@@ -3,7 +3,9 @@
  *
  * The reader works on the whole text in memory and builds a fresh object;
  * only when every line has been accepted is it handed to the caller, so a
- * failure leaves nothing half-read.
+ * failure leaves nothing half-read. Test names and unknown keys are found
+ * through hash indexes kept beside the public struct and the arrays grow by
+ * doubling, so n tests or keys read in O(n) time.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <ctype.h>
@@ -15,6 +17,8 @@
 #include <string.h>
 
 #include "core/check.h"
+#include "io/c_locale.h"
+#include "io/name_index.h"
 #include "io/text.h"
 #include "tubedem/file.h"
 #include "tubedem/measurement.h"
@@ -58,17 +62,70 @@ static int valid_key(const char *s)
 }
 
 
+/* A text value (material, an unknown key's value) that the file holds as
+ * it is: the reader trims blanks at both ends and ends a line at CR LF, so
+ * a value with a control character (a tab apart) or with blanks at an end
+ * would not read back as written. NULL when fine, else why not. */
+static const char *text_value_error(const char *s)
+{
+  size_t n = strlen(s);
+  if (n && (s[0] == ' ' || s[0] == '\t' || s[n - 1] == ' ' || s[n - 1] == '\t'))
+    return "spaces or tabs at its start or end";
+  for (; *s; s++)
+    if (((unsigned char)*s < 0x20 && *s != '\t') || *s == 0x7f)
+      return "a control character (a line break, a carriage return, ...)";
+  return NULL;
+}
+
 /* ------------------------------------------------------------------------ */
 /* Object                                                                   */
 /* ------------------------------------------------------------------------ */
+
+/* The library's allocation of a measurement: the public struct first, then
+ * the capacities of its arrays and the name indexes. Every measurement
+ * comes from tubedem_measurement_create() (the header says so). */
+typedef struct meas_obj {
+  tubedem_measurement pub;
+  size_t cap_tests, cap_extra;
+  tubedem_i_index test_ix, extra_ix;
+} meas_obj;
+
+static meas_obj *obj_of(tubedem_measurement *m) { return (meas_obj *)(void *)m; }
+
+static const char *test_name_at(const void *ctx, size_t i)
+{
+  return ((const tubedem_measurement *)ctx)->tests[i].name;
+}
+
+static const char *extra_key_at(const void *ctx, size_t i)
+{
+  return ((const tubedem_measurement *)ctx)->extra[i].key;
+}
+
+/* Room for one more element in an array of n with capacity *cap. */
+static int grow(void **arr, size_t *cap, size_t n, size_t elem)
+{
+  if (n < *cap)
+    return 1;
+  size_t c = *cap ? 2 * *cap : 8;
+  if (c > SIZE_MAX / elem)
+    return 0;
+  void *p = realloc(*arr, c * elem);
+  if (!p)
+    return 0;
+  *arr = p;
+  *cap = c;
+  return 1;
+}
 
 tubedem_status tubedem_measurement_create(tubedem_measurement **out)
 {
   if (!out)
     return TUBEDEM_E_INVALID;
-  tubedem_measurement *m = calloc(1, sizeof *m);
-  if (!m)
+  meas_obj *o = calloc(1, sizeof *o);
+  if (!o)
     return TUBEDEM_E_NOMEM;
+  tubedem_measurement *m = &o->pub;
   m->struct_size = sizeof *m;
   m->poisson = 0.3;
   m->friction_support = 0.4;
@@ -97,12 +154,14 @@ void tubedem_measurement_destroy(tubedem_measurement *m)
   for (size_t i = 0; i < m->n_tests; i++)
     free_test(&m->tests[i]);
   free(m->tests);
-  free(m);
+  tubedem_i_index_free(&obj_of(m)->test_ix);
+  tubedem_i_index_free(&obj_of(m)->extra_ix);
+  free(obj_of(m));
 }
 
 tubedem_status tubedem_measurement_set_material(tubedem_measurement *m, const char *material)
 {
-  if (!m)
+  if (!m || (material && text_value_error(material)))
     return TUBEDEM_E_INVALID;
   char *p = NULL;
   if (material && !(p = dup_str(material)))
@@ -148,34 +207,42 @@ static int known_key(const char *key)
   return -1;
 }
 
+static size_t find_extra(const tubedem_measurement *m, const char *key)
+{
+  return tubedem_i_index_find(&obj_of((tubedem_measurement *)m)->extra_ix, key, extra_key_at, m);
+}
+
 static tubedem_status add_extra(tubedem_measurement *m, const char *key, const char *value,
                                 int line)
 {
-  for (size_t i = 0; i < m->n_extra; i++)
-    if (!strcmp(m->extra[i].key, key)) {
-      char *v = dup_str(value);
-      if (!v)
-        return TUBEDEM_E_NOMEM;
-      free(m->extra[i].value);
-      m->extra[i].value = v;
-      m->extra[i].line = line;
+  size_t at = find_extra(m, key);
+  if (at != TUBEDEM_I_NOT_FOUND) {
+    char *v = dup_str(value);
+    if (!v)
+      return TUBEDEM_E_NOMEM;
+    free(m->extra[at].value);
+    m->extra[at].value = v;
+    m->extra[at].line = line;
+    return TUBEDEM_OK;
+  }
+  meas_obj *o = obj_of(m);
+  void *arr = m->extra;
+  int room = grow(&arr, &o->cap_extra, m->n_extra, sizeof *m->extra);
+  m->extra = arr;
+  char *k = room ? dup_str(key) : NULL, *v = k ? dup_str(value) : NULL;
+  if (v) {
+    tubedem_measurement_extra *e = &m->extra[m->n_extra];
+    e->key = k;
+    e->value = v;
+    e->line = line;
+    if (tubedem_i_index_add(&o->extra_ix, m->n_extra, extra_key_at, m)) {
+      m->n_extra++;
       return TUBEDEM_OK;
     }
-  tubedem_measurement_extra *e = realloc(m->extra, (m->n_extra + 1) * sizeof *e);
-  if (!e)
-    return TUBEDEM_E_NOMEM;
-  m->extra = e;
-  char *k = dup_str(key), *v = dup_str(value);
-  if (!k || !v) {
-    free(k);
-    free(v);
-    return TUBEDEM_E_NOMEM;
   }
-  e[m->n_extra].key = k;
-  e[m->n_extra].value = v;
-  e[m->n_extra].line = line;
-  m->n_extra++;
-  return TUBEDEM_OK;
+  free(k);
+  free(v);
+  return TUBEDEM_E_NOMEM;
 }
 
 tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m, const char *key,
@@ -187,9 +254,12 @@ tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m, const char 
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "set_extra: key '%s': expected an identifier that is not a known key",
                              key);
-  if (strchr(value, '\n') || strchr(value, '\r'))
-    return tubedem_error_set(err, TUBEDEM_E_INVALID, "set_extra: value of '%s' has a line break",
-                             key);
+  const char *why = text_value_error(value);
+  if (why)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "set_extra: value of '%s' has %s: expected text that reads back as "
+                             "written",
+                             key, why);
   tubedem_status s = add_extra(m, key, value, 0);
   if (s != TUBEDEM_OK)
     return tubedem_error_set(err, s, "set_extra: out of memory");
@@ -197,12 +267,10 @@ tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m, const char 
   return TUBEDEM_OK;
 }
 
-static int find_test(const tubedem_measurement *m, const char *name)
+/* The index of the test named name, or TUBEDEM_I_NOT_FOUND. */
+static size_t find_test(const tubedem_measurement *m, const char *name)
 {
-  for (size_t i = 0; i < m->n_tests; i++)
-    if (!strcmp(m->tests[i].name, name))
-      return (int)i;
-  return -1;
+  return tubedem_i_index_find(&obj_of((tubedem_measurement *)m)->test_ix, name, test_name_at, m);
 }
 
 tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *name, double span,
@@ -215,7 +283,7 @@ tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *
   if (!valid_test_name(name))
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "add_test: name '%s': expected letters, digits, '_', '-', '.'", name);
-  if (find_test(m, name) >= 0)
+  if (find_test(m, name) != TUBEDEM_I_NOT_FOUND)
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "add_test: test '%s' exists already", name);
   if (!(isfinite(span) && span > 0) || !(isfinite(rate) && rate > 0) || n == 0)
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
@@ -242,10 +310,18 @@ tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *
   t.force = malloc(n * sizeof(double));
   if (time)
     t.time = malloc(n * sizeof(double));
-  tubedem_measurement_test *grown = NULL;
-  if (t.name && t.displacement && t.force && (!time || t.time))
-    grown = realloc(m->tests, (m->n_tests + 1) * sizeof *grown);
-  if (!grown) {
+  meas_obj *o = obj_of(m);
+  int ok = t.name && t.displacement && t.force && (!time || t.time);
+  if (ok) {
+    void *arr = m->tests;
+    ok = grow(&arr, &o->cap_tests, m->n_tests, sizeof *m->tests);
+    m->tests = arr;
+  }
+  if (ok) {
+    m->tests[m->n_tests] = t;
+    ok = tubedem_i_index_add(&o->test_ix, m->n_tests, test_name_at, m);
+  }
+  if (!ok) {
     free_test(&t);
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "add_test: out of memory");
   }
@@ -253,8 +329,7 @@ tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *
   memcpy(t.force, force, n * sizeof(double));
   if (time)
     memcpy(t.time, time, n * sizeof(double));
-  m->tests = grown;
-  m->tests[m->n_tests++] = t;
+  m->n_tests++;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
 }
@@ -316,14 +391,42 @@ tubedem_status tubedem_measurement_check(const tubedem_measurement *m, tubedem_e
                              "measurement tube_length or noise < 0: expected > 0, or 0 for absent");
   if (m->n_tests == 0)
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement has no tests");
+  const char *why = m->material ? text_value_error(m->material) : NULL;
+  if (why)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "measurement material has %s: expected text that reads back as written",
+                             why);
+  for (size_t i = 0; i < m->n_extra; i++) {
+    const tubedem_measurement_extra *e = &m->extra[i];
+    if (!e->key || !e->value || !valid_key(e->key) || known_key(e->key) >= 0)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement extra key %zu is malformed", i);
+    if ((why = text_value_error(e->value)))
+      return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                               "measurement key '%s' has %s: expected text that reads back as "
+                               "written",
+                               e->key, why);
+  }
+  /* names checked afresh (the caller may have changed them): an index of
+   * its own, so that the check is linear too */
+  tubedem_i_index seen = {NULL, 0, 0};
+  tubedem_status st = TUBEDEM_OK;
+  for (size_t i = 0; i < m->n_tests && st == TUBEDEM_OK; i++) {
+    const char *name = m->tests[i].name;
+    if (!name || !valid_test_name(name))
+      st = tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test %zu is malformed", i);
+    else if (tubedem_i_index_find(&seen, name, test_name_at, m) != TUBEDEM_I_NOT_FOUND)
+      st = tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test name '%s' repeats", name);
+    else if (!tubedem_i_index_add(&seen, i, test_name_at, m))
+      st = tubedem_error_set(err, TUBEDEM_E_NOMEM, "measurement check: out of memory");
+  }
+  tubedem_i_index_free(&seen);
+  if (st != TUBEDEM_OK)
+    return st;
   for (size_t i = 0; i < m->n_tests; i++) {
     const tubedem_measurement_test *t = &m->tests[i];
     if (!t->name || !valid_test_name(t->name) || t->n == 0 || !(t->span > 0) || !(t->rate > 0) ||
         !isfinite(t->span) || !isfinite(t->rate) || !t->displacement || !t->force)
       return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test %zu is malformed", i);
-    if (find_test(m, t->name) != (int)i)
-      return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test name '%s' repeats",
-                               t->name);
     if (m->tube_length > 0 && !(m->tube_length > t->span))
       return tubedem_error_set(err, TUBEDEM_E_INVALID,
                                "tube_length %g m: expected longer than test '%s''s span %g m",
@@ -375,7 +478,9 @@ typedef struct parser {
   const char *name;
   tubedem_error *err;
   tubedem_measurement *m;
+  unsigned flags;
   int line;
+  int end_line; /* the line of "# end", 0 before it */
   /* the test being read */
   char *cur;
   double cur_span, cur_rate;
@@ -457,12 +562,21 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
       }
       continue;
     }
+    if (p->end_line) {
+      st = PERR(p, "a line after '# end' (line %d): expected the end of the file there",
+                p->end_line);
+      break;
+    }
     if (!has_newline) {
       st = PERR(p, "the last line has no end of line: the file looks truncated (expected every "
                    "line, the last too, to end with a newline)");
       break;
     }
     char *s = tubedem_i_trim(buf);
+    if (!strcmp(s, "# end")) {
+      p->end_line = p->line; /* the writer's last line: the file is whole */
+      continue;
+    }
     if (*s == '#') {
       /* "# key = value" before the table; any other '#' line is a comment. */
       char *body = tubedem_i_trim(s + 1);
@@ -478,14 +592,19 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
         break;
       }
       int k = known_key(key);
+      const char *bad_text = k < 0 || k == K_MATERIAL ? text_value_error(value) : NULL;
+      if (bad_text) {
+        st = PERR(p, "the value of '%s' has %s: expected text", key, bad_text);
+        break;
+      }
       if (k < 0) {
-        for (size_t i = 0; i < m->n_extra; i++)
-          if (!strcmp(m->extra[i].key, key)) {
-            st = PERR(p, "key '%s' repeats (first on line %d): expected one line per key", key,
-                      m->extra[i].line);
-            break;
-          }
-        if (st == TUBEDEM_OK && add_extra(m, key, value, p->line) != TUBEDEM_OK)
+        size_t at = find_extra(m, key);
+        if (at != TUBEDEM_I_NOT_FOUND) {
+          st = PERR(p, "key '%s' repeats (first on line %d): expected one line per key", key,
+                    m->extra[at].line);
+          break;
+        }
+        if (add_extra(m, key, value, p->line) != TUBEDEM_OK)
           st = tubedem_error_set(p->err, TUBEDEM_E_NOMEM, "%s: out of memory", p->name);
         continue;
       }
@@ -626,8 +745,8 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
     }
     double span = v[C_SPAN] * 1e-3, rate = v[C_RATE] * 1e-3;
     if (!p->cur || strcmp(p->cur, name) != 0) {
-      int prev = find_test(m, name);
-      if (prev >= 0) {
+      size_t prev = find_test(m, name);
+      if (prev != TUBEDEM_I_NOT_FOUND) {
         st = PERR(p, "test '%s' again, after its rows that started on line %d: expected the rows "
                      "of one test to be contiguous",
                   name, m->tests[prev].first_line);
@@ -685,22 +804,41 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
   }
   if (!p->cur)
     return PERR(p, "end of file after the column row: expected at least one data row");
+  if (!p->end_line && (p->flags & TUBEDEM_MEASUREMENT_REQUIRE_END))
+    return PERR(p, "end of file without the line '# end': the file may be cut short (a file "
+                   "written by tubedem ends with it)");
+  m->complete = p->end_line > 0;
   return flush_test(p, col[C_TIME] >= 0);
 }
 
-tubedem_status tubedem_measurement_parse(const char *text, size_t len, const char *name,
-                                         tubedem_measurement **out, tubedem_error *err)
+tubedem_status tubedem_measurement_parse_with(const char *text, size_t len, const char *name,
+                                              unsigned flags, tubedem_measurement **out,
+                                              tubedem_error *err)
 {
   if (!out || (!text && len))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_parse: NULL argument");
+  if (flags & ~(unsigned)TUBEDEM_MEASUREMENT_REQUIRE_END)
+    return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_parse: flags 0x%x: unknown bits",
+                             flags);
   parser p;
   memset(&p, 0, sizeof p);
   p.name = name ? name : "(text)";
   p.err = err;
+  p.flags = flags;
+  if (len > TUBEDEM_MEASUREMENT_MAX_BYTES)
+    return tubedem_error_set(err, TUBEDEM_E_PARSE,
+                             "%s: %zu bytes: expected at most %llu (the format's limit, "
+                             "TUBEDEM_MEASUREMENT_MAX_BYTES)",
+                             p.name, len, (unsigned long long)TUBEDEM_MEASUREMENT_MAX_BYTES);
+  td_locale_scope loc;
+  if (!tubedem_i_c_locale_enter(&loc))
+    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "%s: out of memory (the C locale)", p.name);
   tubedem_status s = tubedem_measurement_create(&p.m);
   if (s != TUBEDEM_OK)
-    return tubedem_error_set(err, s, "%s: out of memory", p.name);
-  s = parse_text(&p, text ? text : "", len);
+    s = tubedem_error_set(err, s, "%s: out of memory", p.name);
+  else
+    s = parse_text(&p, text ? text : "", len);
+  tubedem_i_c_locale_leave(&loc);
   free(p.cur);
   free(p.t.v);
   free(p.d.v);
@@ -714,19 +852,32 @@ tubedem_status tubedem_measurement_parse(const char *text, size_t len, const cha
   return TUBEDEM_OK;
 }
 
-tubedem_status tubedem_measurement_read(const char *path, tubedem_measurement **out,
-                                        tubedem_error *err)
+tubedem_status tubedem_measurement_parse(const char *text, size_t len, const char *name,
+                                         tubedem_measurement **out, tubedem_error *err)
+{
+  return tubedem_measurement_parse_with(text, len, name, 0, out, err);
+}
+
+tubedem_status tubedem_measurement_read_with(const char *path, unsigned flags,
+                                             tubedem_measurement **out, tubedem_error *err)
 {
   if (!path || !out)
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement_read: NULL argument");
   FILE *f = fopen(path, "rb");
   if (!f)
     return tubedem_error_set(err, TUBEDEM_E_IO, "%s: cannot open: %s", path, strerror(errno));
+  /* at most one byte past the limit: enough to know the file is too long,
+   * whatever it is (/dev/zero) */
+  const size_t limit = (size_t)TUBEDEM_MEASUREMENT_MAX_BYTES + 1;
   char *text = NULL;
   size_t len = 0, cap = 0;
   for (;;) {
     if (len == cap) {
       size_t c = cap ? 2 * cap : 65536;
+      if (c > limit)
+        c = limit;
+      if (c == cap)
+        break;
       char *t = realloc(text, c);
       if (!t) {
         free(text);
@@ -747,9 +898,22 @@ tubedem_status tubedem_measurement_read(const char *path, tubedem_measurement **
     free(text);
     return tubedem_error_set(err, TUBEDEM_E_IO, "%s: read error", path);
   }
-  tubedem_status s = tubedem_measurement_parse(text, len, path, out, err);
+  if (len >= limit) {
+    free(text);
+    return tubedem_error_set(err, TUBEDEM_E_PARSE,
+                             "%s: longer than %llu bytes: expected a measurement file within the "
+                             "format's limit (TUBEDEM_MEASUREMENT_MAX_BYTES)",
+                             path, (unsigned long long)TUBEDEM_MEASUREMENT_MAX_BYTES);
+  }
+  tubedem_status s = tubedem_measurement_parse_with(text, len, path, flags, out, err);
   free(text);
   return s;
+}
+
+tubedem_status tubedem_measurement_read(const char *path, tubedem_measurement **out,
+                                        tubedem_error *err)
+{
+  return tubedem_measurement_read_with(path, 0, out, err);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -764,8 +928,6 @@ tubedem_status tubedem_measurement_write(const tubedem_measurement *m, const cha
   tubedem_status s = tubedem_measurement_check(m, err);
   if (s != TUBEDEM_OK)
     return s;
-  if (m->material && (strchr(m->material, '\n') || strchr(m->material, '\r')))
-    return tubedem_error_set(err, TUBEDEM_E_INVALID, "material has a line break");
   tubedem_file *f;
   TD_TRY(tubedem_file_open(path, &f, err));
   tubedem_file_printf(f, "# tubedem-measurement 1\n");
@@ -805,5 +967,7 @@ tubedem_status tubedem_measurement_write(const tubedem_measurement *m, const cha
                                 t->displacement[j] * 1e3, t->force[j]);
     }
   }
+  /* the last line: a reader can tell the file is whole */
+  tubedem_file_printf(f, "# end\n");
   return tubedem_file_commit(f, err);
 }
