@@ -182,6 +182,65 @@ static void test_damaged_files_refused(void **st)
   remove(bad);
 }
 
+/* A copy of src whose header's world and host sizes are ws and us (the
+ * rest as it was), cut or extended to size bytes (-1: as it was). */
+static void copy_with_sizes(const char *src, const char *dst, uint64_t ws, uint64_t us, long size)
+{
+  size_t n = 0;
+  FILE *f = fopen(src, "rb");
+  assert_non_null(f);
+  unsigned char *b = malloc(1 << 20);
+  n = fread(b, 1, 1 << 20, f);
+  fclose(f);
+  memcpy(b + 16, &ws, 8);
+  memcpy(b + 24, &us, 8);
+  if (size >= 0) {
+    if ((size_t)size > n)
+      memset(b + n, 0, (size_t)size - n);
+    n = (size_t)size;
+  }
+  FILE *g = fopen(dst, "wb");
+  assert_non_null(g);
+  assert_int_equal(fwrite(b, 1, n, g), n);
+  fclose(g);
+  free(b);
+}
+
+/* Header sizes that cannot be true are named as they are (the sum used to
+ * overflow: "promises 7367 bytes" for a host size of UINT64_MAX), and no
+ * more is read or allocated than the header promises. */
+static void test_header_sizes(void **st)
+{
+  (void)st;
+  char good[512], bad[512];
+  snprintf(good, sizeof good, "%s", tmp_path("sizes.tdck"));
+  snprintf(bad, sizeof bad, "%s", tmp_path("sizes_bad.tdck"));
+  mini_pile a;
+  mini_pile_make(&a, 1, 0.0);
+  tubedem_error err;
+  TH_ASSERT_OK(tubedem_checkpoint_save(a.world, good, &err));
+  long n = file_size(good);
+  uint64_t ws = (uint64_t)n - 40;
+  copy_with_sizes(good, bad, ws, UINT64_MAX, -1);
+  expect_refused(a.world, bad, TUBEDEM_E_PARSE, "18446744073709551615 bytes of host data");
+  copy_with_sizes(good, bad, UINT64_MAX - 20, 0, -1);
+  expect_refused(a.world, bad, TUBEDEM_E_PARSE, "more than a file can hold");
+  /* a world of a terabyte promised by a short file: truncated, not out of
+   * memory (nothing of that size is allocated) */
+  copy_with_sizes(good, bad, (uint64_t)1 << 40, 0, -1);
+  char want[96];
+  snprintf(want, sizeof want, "truncated: %ld bytes, the header promises %llu", n,
+           (unsigned long long)(((uint64_t)1 << 40) + 40));
+  expect_refused(a.world, bad, TUBEDEM_E_PARSE, want);
+  /* longer than promised */
+  copy_with_sizes(good, bad, ws, 0, n + 100);
+  expect_refused(a.world, bad, TUBEDEM_E_PARSE, "longer than");
+  expect_refused(a.world, "/dev/zero", TUBEDEM_E_PARSE, "magic");
+  mini_pile_free(&a);
+  remove(good);
+  remove(bad);
+}
+
 static void test_other_material_refused(void **st)
 {
   (void)st;
@@ -341,6 +400,7 @@ int main(int argc, char **argv)
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_restart_is_bit_identical),
       cmocka_unit_test(test_damaged_files_refused),
+      cmocka_unit_test(test_header_sizes),
       cmocka_unit_test(test_other_material_refused),
       cmocka_unit_test(test_user_bytes),
       cmocka_unit_test(test_bulk_scene_restart),

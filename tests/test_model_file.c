@@ -83,6 +83,11 @@ typedef struct bad_model {
 static const bad_model bad[] = {
     {"", 1, "first line"},
     {"# tubedem-model 2\n" BASE, 1, "version 2"},
+    {"# tubedem-model 99999999999\n" BASE, 1, "version 99999999999:"},
+    {"# tubedem-model 1x\n" BASE, 1, "expected exactly"},
+    {"# tubedem-model 1\nkb_N_m = 0x10\n", 2, "decimal number"},
+    {"# tubedem-model 1\nkb_N_m = inf\n", 2, "decimal number"},
+    {"# tubedem-model 1\nkb_N_m = nan\n", 2, "decimal number"},
     {"tubedem model\n" BASE, 1, "expected exactly"},
     {"# tubedem-model 1\n" BASE "colour = red\n", 9, "unknown key 'colour'"},
     {"# tubedem-model 1\n" BASE "kb_N_m = 3\n", 9, "repeats"},

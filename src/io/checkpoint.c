@@ -85,97 +85,99 @@ tubedem_status tubedem_checkpoint_save(const tubedem_world *world, const char *p
   return tubedem_checkpoint_save_with(world, path, NULL, 0, err);
 }
 
-/* The whole file in memory, or an error. */
-static tubedem_status read_file(const char *path, unsigned char **out, size_t *size,
-                                tubedem_error *err)
+/* Read path and check everything the file itself can tell: magic, byte
+ * order, version, sizes, checksum. The header is read first, and no more is
+ * read than it promises (plus one byte, to tell an over-long file), so a
+ * file of any size or none (/dev/zero) costs at most what its header says.
+ * On success *out (the caller frees it) holds the file, *ws_out and *us_out
+ * the blobs' sizes. */
+static tubedem_status ck_read(const char *path, unsigned char **out, uint64_t *ws_out,
+                              uint64_t *us_out, tubedem_error *err)
 {
   FILE *f = fopen(path, "rb");
   if (!f)
     return tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint '%s': cannot open", path);
-  size_t cap = 1 << 16, n = 0;
-  unsigned char *buf = malloc(cap);
+  unsigned char head[CK_HEADER];
+  size_t n = fread(head, 1, sizeof head, f);
   tubedem_status s = TUBEDEM_OK;
-  while (buf) {
-    if (n == cap) {
-      unsigned char *nb = cap < SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
-      if (!nb) {
-        free(buf);
-        buf = NULL;
-        break;
-      }
-      buf = nb;
-      cap *= 2;
-    }
-    size_t got = fread(buf + n, 1, cap - n, f);
-    n += got;
-    if (got == 0)
-      break;
-  }
-  if (!buf)
-    s = tubedem_error_set(err, TUBEDEM_E_NOMEM, "checkpoint '%s': out of memory", path);
-  else if (ferror(f)) {
+  uint64_t ws = 0, us = 0, total = 0;
+  if (ferror(f)) {
     s = tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint '%s': read error", path);
-    free(buf);
-  }
-  fclose(f);
-  if (s == TUBEDEM_OK) {
-    *out = buf;
-    *size = n;
-  }
-  return s;
-}
-
-/* Read path and check everything the file itself can tell: magic, byte
- * order, version, sizes, checksum. On success *buf (the caller frees it)
- * holds the file, *ws and *us the blobs' sizes. */
-static tubedem_status ck_read(const char *path, unsigned char **out, uint64_t *ws_out,
-                              uint64_t *us_out, tubedem_error *err)
-{
-  unsigned char *buf = NULL;
-  size_t n = 0;
-  TD_TRY(read_file(path, &buf, &n, err));
-  tubedem_status s = TUBEDEM_OK;
-  uint64_t ws = 0, us = 0;
-  if (n < CK_HEADER + CK_TRAILER) {
+  } else if (n >= sizeof ck_magic && memcmp(head, ck_magic, sizeof ck_magic) != 0) {
+    s = tubedem_error_set(err, TUBEDEM_E_PARSE, "checkpoint '%s': not a tubedem checkpoint (bad magic)",
+                          path);
+  } else if (n < CK_HEADER) {
     s = tubedem_error_set(err, TUBEDEM_E_PARSE,
                           "checkpoint '%s': truncated: %zu bytes, shorter than the %d-byte header "
                           "and checksum",
                           path, n, CK_HEADER + CK_TRAILER);
-  } else if (memcmp(buf, ck_magic, sizeof ck_magic) != 0) {
-    s = tubedem_error_set(err, TUBEDEM_E_PARSE, "checkpoint '%s': not a tubedem checkpoint (bad magic)",
-                          path);
-  } else if (get_u32(buf + 12) != 0x01020304u) {
+  } else if (get_u32(head + 12) != 0x01020304u) {
     s = tubedem_error_set(err, TUBEDEM_E_PARSE,
                           "checkpoint '%s': written on a machine of the other byte order", path);
-  } else if (get_u32(buf + 8) != TUBEDEM_CHECKPOINT_VERSION) {
+  } else if (get_u32(head + 8) != TUBEDEM_CHECKPOINT_VERSION) {
     s = tubedem_error_set(err, TUBEDEM_E_PARSE,
                           "checkpoint '%s': format version %u, this library reads version %u", path,
-                          get_u32(buf + 8), TUBEDEM_CHECKPOINT_VERSION);
+                          get_u32(head + 8), TUBEDEM_CHECKPOINT_VERSION);
   } else {
-    ws = get_u64(buf + 16);
-    us = get_u64(buf + 24);
-    uint64_t body = n - CK_HEADER - CK_TRAILER;
-    if (ws > body || us > body - ws) {
+    ws = get_u64(head + 16);
+    us = get_u64(head + 24);
+    const uint64_t fixed = CK_HEADER + CK_TRAILER;
+    if (ws > UINT64_MAX - fixed || us > UINT64_MAX - fixed - ws || fixed + ws + us > SIZE_MAX - 1)
       s = tubedem_error_set(err, TUBEDEM_E_PARSE,
-                            "checkpoint '%s': truncated: %zu bytes, the header promises %llu", path,
-                            n,
-                            (unsigned long long)(ws <= UINT64_MAX - us - CK_HEADER - CK_TRAILER
-                                                     ? CK_HEADER + ws + us + CK_TRAILER
-                                                     : UINT64_MAX));
-    } else if (ws + us != body) {
-      s = tubedem_error_set(err, TUBEDEM_E_PARSE,
-                            "checkpoint '%s': %llu bytes after the checksum (a damaged or "
-                            "concatenated file)",
-                            path, (unsigned long long)(body - ws - us));
-    } else {
-      uint64_t stored = get_u64(buf + n - CK_TRAILER);
-      uint64_t computed = tubedem_fnv1a64(buf, n - CK_TRAILER);
-      if (stored != computed)
-        s = tubedem_error_set(err, TUBEDEM_E_PARSE,
-                              "checkpoint '%s': checksum mismatch (stored %016llx, computed "
-                              "%016llx): the file is corrupt",
-                              path, (unsigned long long)stored, (unsigned long long)computed);
+                            "checkpoint '%s': the header promises a world state of %llu bytes "
+                            "and %llu bytes of host data: more than a file can hold (a damaged "
+                            "header)",
+                            path, (unsigned long long)ws, (unsigned long long)us);
+    else
+      total = fixed + ws + us;
+  }
+  unsigned char *buf = NULL;
+  if (s == TUBEDEM_OK) {
+    /* grow by doubling up to total + 1 bytes: memory follows what is there */
+    size_t cap = 0;
+    const size_t want = (size_t)total + 1;
+    while (s == TUBEDEM_OK) {
+      if (n >= cap) { /* first the header read above, then each full buffer */
+        if (cap == want)
+          break;
+        size_t c = cap ? (cap < want / 2 ? 2 * cap : want) : (want < 65536 ? want : 65536);
+        unsigned char *nb = realloc(buf, c);
+        if (!nb) {
+          s = tubedem_error_set(err, TUBEDEM_E_NOMEM, "checkpoint '%s': out of memory", path);
+          break;
+        }
+        if (!buf)
+          memcpy(nb, head, CK_HEADER);
+        buf = nb;
+        cap = c;
+      }
+      size_t got = fread(buf + n, 1, cap - n, f);
+      n += got;
+      if (got == 0) {
+        if (ferror(f))
+          s = tubedem_error_set(err, TUBEDEM_E_IO, "checkpoint '%s': read error", path);
+        break;
+      }
     }
+  }
+  fclose(f);
+  if (s == TUBEDEM_OK && n < total)
+    s = tubedem_error_set(err, TUBEDEM_E_PARSE,
+                          "checkpoint '%s': truncated: %zu bytes, the header promises %llu", path,
+                          n, (unsigned long long)total);
+  else if (s == TUBEDEM_OK && n > total)
+    s = tubedem_error_set(err, TUBEDEM_E_PARSE,
+                          "checkpoint '%s': longer than the %llu bytes its header promises (a "
+                          "damaged or concatenated file)",
+                          path, (unsigned long long)total);
+  if (s == TUBEDEM_OK) {
+    uint64_t stored = get_u64(buf + n - CK_TRAILER);
+    uint64_t computed = tubedem_fnv1a64(buf, n - CK_TRAILER);
+    if (stored != computed)
+      s = tubedem_error_set(err, TUBEDEM_E_PARSE,
+                            "checkpoint '%s': checksum mismatch (stored %016llx, computed "
+                            "%016llx): the file is corrupt",
+                            path, (unsigned long long)stored, (unsigned long long)computed);
   }
   if (s != TUBEDEM_OK) {
     free(buf);

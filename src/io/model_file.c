@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "core/check.h"
+#include "io/c_locale.h"
 #include "io/text.h"
 #include "tubedem/file.h"
 #include "tubedem/host.h"
@@ -100,12 +101,9 @@ static tubedem_status merr(mparse *p, const char *fmt, ...)
   return s;
 }
 
-tubedem_status tubedem_model_parse(const char *text, size_t len, const char *name,
-                                   tubedem_model *out, tubedem_error *err)
+static tubedem_status model_parse(const char *text, size_t len, const char *name,
+                                  tubedem_model *out, tubedem_error *err)
 {
-  if (!out || out->struct_size < sizeof *out || (!text && len))
-    return tubedem_error_set(err, TUBEDEM_E_INVALID,
-                             "model_parse: NULL argument or model not initialised");
   mparse p = {name ? name : "(text)", 0, err};
   tubedem_model m;
   tubedem_model_init(&m, sizeof m);
@@ -131,10 +129,15 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
       return merr(&p, "a NUL byte: expected text");
     if (p.line == 1) {
       char *t = tubedem_i_trim(line);
-      int v = 0;
-      char extra;
-      if (sscanf(t, "# tubedem-model %d%c", &v, &extra) == 1 && v > TUBEDEM_MODEL_FORMAT_VERSION)
-        return merr(&p, "model format version %d: this library reads version %d", v,
+      /* a later version is named as written: its digits, not an int they
+       * may not fit (99999999999 was reported as 1215752191) */
+      static const char head[] = "# tubedem-model ";
+      const char *v = t + sizeof head - 1;
+      size_t nd = strspn(v, "0123456789");
+      const char *r = v + strspn(v, "0"); /* the digits past leading zeros */
+      if (!strncmp(t, head, sizeof head - 1) && nd && !v[nd] &&
+          (strlen(r) > 1 || (r[0] > '0' + TUBEDEM_MODEL_FORMAT_VERSION && r[0] <= '9')))
+        return merr(&p, "model format version %.40s: this library reads version %d", v,
                     TUBEDEM_MODEL_FORMAT_VERSION);
       if (strcmp(t, "# tubedem-model 1") != 0)
         return merr(&p, "first line '%.60s': expected exactly '# tubedem-model 1'", t);
@@ -251,6 +254,22 @@ tubedem_status tubedem_model_parse(const char *text, size_t len, const char *nam
   *out = m;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_model_parse(const char *text, size_t len, const char *name,
+                                   tubedem_model *out, tubedem_error *err)
+{
+  if (!out || out->struct_size < sizeof *out || (!text && len))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "model_parse: NULL argument or model not initialised");
+  /* numbers in the C locale, whatever the caller's */
+  td_locale_scope loc;
+  if (!tubedem_i_c_locale_enter(&loc))
+    return tubedem_error_set(err, TUBEDEM_E_NOMEM, "%s: out of memory (the C locale)",
+                             name ? name : "(text)");
+  tubedem_status s = model_parse(text, len, name, out, err);
+  tubedem_i_c_locale_leave(&loc);
+  return s;
 }
 
 tubedem_status tubedem_model_read(const char *path, tubedem_model *model, tubedem_error *err)
