@@ -15,6 +15,7 @@ packages=(
   python3
   python3-vtk9
   libnlopt-dev
+  locales
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
