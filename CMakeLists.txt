@@ -43,7 +43,13 @@ set(TUBEDEM_BINARY_DIR "${CMAKE_CURRENT_BINARY_DIR}")
 option(TUBEDEM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(TUBEDEM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TUBEDEM_OPENMP "Use OpenMP inside the library when the compiler offers it" ON)
-option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/)" ${TUBEDEM_IS_TOP_LEVEL})
+# What is built besides the library: each on at top level and off when
+# tubedem is a subproject (add_subdirectory), so that a host project builds
+# the library alone. Only the program needs NLopt and only the tests cmocka;
+# gnuplot is run (when installed) by what draws plots, never by the build.
+option(TUBEDEM_BUILD_CLI "Build the tubedem program (src/cli/; needs NLopt, skipped without it)"
+       ${TUBEDEM_IS_TOP_LEVEL})
+option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/; needs cmocka)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_LTO "Link-time optimisation of the shared library in optimised builds" ON)
@@ -273,34 +279,44 @@ endif()
 target_link_libraries(tubedem_static PUBLIC ${TUBEDEM_LIBM})
 
 # ---------------------------------------------------------------------------
-# The command-line program (src/cli/*.c), if it exists
+# The command-line program (src/cli/*.c), if it exists and NLopt is there
 # ---------------------------------------------------------------------------
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
+set(_tubedem_cli_sources "")
+if(TUBEDEM_BUILD_CLI AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
   file(GLOB _tubedem_cli_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.c")
-  if(_tubedem_cli_sources)
-    add_executable(tubedem_cli ${_tubedem_cli_sources})
-    set_target_properties(tubedem_cli PROPERTIES
-      OUTPUT_NAME tubedem
-      C_STANDARD 11
-      C_STANDARD_REQUIRED ON
-      C_EXTENSIONS OFF)
-    target_link_libraries(tubedem_cli PRIVATE tubedem::tubedem ${TUBEDEM_LIBM})
-    # NLopt (Debian libnlopt-dev) for the calibration: the program links it,
-    # the library never does.
-    find_package(PkgConfig REQUIRED)
-    pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
-    target_link_libraries(tubedem_cli PRIVATE PkgConfig::NLOPT)
-    tubedem_target_warnings(tubedem_cli)
-    # The installed program finds the installed library wherever the prefix is.
-    file(RELATIVE_PATH _tubedem_bin_to_lib
-         "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
-    if(APPLE)
-      set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "@loader_path/${_tubedem_bin_to_lib}")
-    elseif(UNIX)
-      set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${_tubedem_bin_to_lib}")
-    endif()
-    install(TARGETS tubedem_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  # NLopt (Debian libnlopt-dev) for the calibration: the program links it,
+  # the library never does. Without it the rest builds.
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(NLOPT QUIET IMPORTED_TARGET nlopt)
   endif()
+  if(_tubedem_cli_sources AND NOT NLOPT_FOUND)
+    message(WARNING "tubedem: the program 'tubedem' is not built: it needs NLopt "
+                    "(pkg-config module nlopt; Debian: libnlopt-dev), which was not found. "
+                    "The library, examples, tests and benchmarks do not need it; "
+                    "-DTUBEDEM_BUILD_CLI=OFF leaves the program out without this warning.")
+    set(_tubedem_cli_sources "")
+  endif()
+endif()
+if(_tubedem_cli_sources)
+  add_executable(tubedem_cli ${_tubedem_cli_sources})
+  set_target_properties(tubedem_cli PROPERTIES
+    OUTPUT_NAME tubedem
+    C_STANDARD 11
+    C_STANDARD_REQUIRED ON
+    C_EXTENSIONS OFF)
+  target_link_libraries(tubedem_cli PRIVATE tubedem::tubedem ${TUBEDEM_LIBM})
+  target_link_libraries(tubedem_cli PRIVATE PkgConfig::NLOPT)
+  tubedem_target_warnings(tubedem_cli)
+  # The installed program finds the installed library wherever the prefix is.
+  file(RELATIVE_PATH _tubedem_bin_to_lib
+       "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}")
+  if(APPLE)
+    set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "@loader_path/${_tubedem_bin_to_lib}")
+  elseif(UNIX)
+    set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${_tubedem_bin_to_lib}")
+  endif()
+  install(TARGETS tubedem_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
 endif()
 
 # ---------------------------------------------------------------------------
@@ -368,6 +384,15 @@ install(FILES "${CMAKE_CURRENT_BINARY_DIR}/tubedem.pc"
 # Tests, examples, benchmarks
 # ---------------------------------------------------------------------------
 if(TUBEDEM_BUILD_TESTS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt")
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(CMOCKA QUIET IMPORTED_TARGET cmocka)
+  endif()
+  if(NOT CMOCKA_FOUND)
+    message(FATAL_ERROR "tubedem: TUBEDEM_BUILD_TESTS is ON but cmocka was not found (pkg-config "
+                        "module cmocka; Debian: libcmocka-dev). Install it, or configure with "
+                        "-DTUBEDEM_BUILD_TESTS=OFF to build without the tests.")
+  endif()
   enable_testing()
   add_subdirectory(tests)
 endif()
@@ -384,4 +409,16 @@ if(TUBEDEM_IS_TOP_LEVEL)
   message(STATUS "tubedem ${PROJECT_VERSION} (SONAME libtubedem.so.${TUBEDEM_SOVERSION}), "
                  "build type '${CMAKE_BUILD_TYPE}', OpenMP ${TUBEDEM_OPENMP_USED}, "
                  "sanitizers ${TUBEDEM_SANITIZE}, -Werror ${TUBEDEM_WERROR}")
+  set(_tubedem_parts "library")
+  if(TARGET tubedem_cli)
+    list(APPEND _tubedem_parts "program")
+  endif()
+  foreach(_part TESTS EXAMPLES BENCH)
+    if(TUBEDEM_BUILD_${_part})
+      string(TOLOWER "${_part}" _lower)
+      list(APPEND _tubedem_parts "${_lower}")
+    endif()
+  endforeach()
+  string(REPLACE ";" ", " _tubedem_parts "${_tubedem_parts}")
+  message(STATUS "tubedem: building ${_tubedem_parts}")
 endif()

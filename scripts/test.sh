@@ -11,6 +11,8 @@
 #  5. install build/release into a temporary prefix; build examples/ against
 #     it with find_package and with pkg-config; run the programs listed in
 #     examples/smoke.txt from both builds
+#  6. scripts/check-alone.sh: the library and examples built and installed
+#     without NLopt, cmocka or pkg-config, and as a subproject
 #
 # Environment: JOBS (build jobs, default 2), CTEST_JOBS (tests run at once,
 # default 1), ASAN_BUILD_TYPE (default Debug), KEEP_TMP=1 keeps the temporary
@@ -136,6 +138,9 @@ else
   echo "(no examples/smoke.txt: nothing to run)"
 fi
 
+banner "library alone (no NLopt, no cmocka) and as a subproject"
+JOBS="$JOBS" bash scripts/check-alone.sh "$tmp"
+
 stage="summary"
 rel_total="$(ctest_total "$tmp/ctest-release.log")"
 asan_total="$(ctest_total "$tmp/ctest-asan.log")"
@@ -146,4 +151,5 @@ echo "release ctest: $(ctest_summary "$tmp/ctest-release.log")"
 echo "asan ctest:    $(ctest_summary "$tmp/ctest-asan.log")"
 echo "ABI check:     OK"
 echo "examples:      built with find_package and pkg-config; $smoke_ok smoke runs OK"
+echo "alone:         library without NLopt/cmocka, and as a subproject: OK"
 echo "test.sh: $passed passed, 0 failed"

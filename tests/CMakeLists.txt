@@ -19,8 +19,8 @@
 # (the source tree) and TUBEDEM_BUILD_DIR (the top build folder) set, and times
 # out after 900 s. Choose by label: ctest -L unit, ctest -LE '^long$'.
 
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+# cmocka is found by the top-level CMakeLists.txt (PkgConfig::CMOCKA), which
+# says what to do when it is missing.
 
 set(TUBEDEM_TEST_TIMEOUT 900 CACHE STRING "Per-test ctest timeout in seconds")
 
@@ -122,6 +122,12 @@ foreach(_src IN LISTS _tubedem_py_tests)
   endif()
   if(NOT TUBEDEM_BUILD_EXAMPLES)
     message(STATUS "tubedem: skipping py_${_stem} (needs TUBEDEM_BUILD_EXAMPLES=ON)")
+    continue()
+  endif()
+  # the tests of the program run BUILD/tubedem
+  file(READ "${_src}" _body)
+  if(_body MATCHES "os\\.path\\.join\\(BUILD, \"tubedem\"\\)" AND NOT TARGET tubedem_cli)
+    message(STATUS "tubedem: skipping py_${_stem} (needs the program tubedem, not built)")
     continue()
   endif()
   add_test(NAME py_${_stem} COMMAND "${TUBEDEM_PYTHON}" "${_src}"
