@@ -28,6 +28,11 @@ extern "C" {
 
 enum { TUBEDEM_BEND_MAX_JOINTS = 64 };
 
+/* The most samples a run may record (the plunger's path over sample_travel):
+ * a def asking for more is refused, as is one whose run would take more
+ * than 2^53 steps (path / (rate dt), where a double stops counting). */
+#define TUBEDEM_BEND_MAX_SAMPLES 1e9
+
 typedef struct tubedem_bend_sample tubedem_bend_sample; /* below */
 
 typedef struct tubedem_bend_def {
@@ -156,6 +161,15 @@ TUBEDEM_API tubedem_status tubedem_bend_run(const tubedem_bend_def *def,
                                             tubedem_bend_sample *samples, size_t cap,
                                             size_t *count, tubedem_bend_result *result,
                                             tubedem_error *err);
+
+/* The most samples tubedem_bend_run() records for def: the capacity that
+ * holds the whole curve, counted by the library (floor(path /
+ * sample_travel) + 2) so that a program need not convert a double to a
+ * count itself. The def is checked as the run checks it (a travel or
+ * sample_travel giving more than TUBEDEM_BEND_MAX_SAMPLES is refused,
+ * naming sample_travel). */
+TUBEDEM_API tubedem_status tubedem_bend_sample_count(const tubedem_bend_def *def, size_t *count,
+                                                     tubedem_error *err);
 
 #ifdef __cplusplus
 }

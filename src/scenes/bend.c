@@ -90,6 +90,13 @@ tubedem_status tubedem_bend_def_table2(tubedem_bend_def *def, int index)
   return TUBEDEM_OK;
 }
 
+/* The plunger's whole path: down to max_travel, and back up to
+ * unload_travel when it unloads. */
+static double bend_path(const tubedem_bend_def *d)
+{
+  return d->max_travel + (d->unload_travel >= 0 ? d->max_travel - d->unload_travel : 0.0);
+}
+
 static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *err)
 {
   TD_TRY(td_check_null(err, "bend def", d));
@@ -129,6 +136,28 @@ static tubedem_status check_bend_def(const tubedem_bend_def *d, tubedem_error *e
   if (d->tube.n_segments > TUBEDEM_BEND_MAX_JOINTS + 1)
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "tube.n_segments = %d: expected at most %d",
                              d->tube.n_segments, TUBEDEM_BEND_MAX_JOINTS + 1);
+  /* the run records one sample per sample_travel of the plunger's path: a
+   * count that must fit, and a loop that must end */
+  const double samples = bend_path(d) / d->sample_travel;
+  if (!(samples <= TUBEDEM_BEND_MAX_SAMPLES))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "sample_travel = %g m: %g samples over the %g m of travel (max_travel "
+                             "%g m, unload_travel %g m): expected at most %g",
+                             d->sample_travel, samples, bend_path(d), d->max_travel,
+                             d->unload_travel, (double)TUBEDEM_BEND_MAX_SAMPLES);
+  return TUBEDEM_OK;
+}
+
+tubedem_status tubedem_bend_sample_count(const tubedem_bend_def *def, size_t *count,
+                                         tubedem_error *err)
+{
+  TD_TRY(td_check_null(err, "count", count));
+  TD_TRY(check_bend_def(def, err));
+  /* one at the start, one per sample_travel of path, one at the end; the
+   * quotient nudged up by 1e-12 of itself, as the run's own comparison
+   * allows for rounding (10 mm / 0.02 mm is 499.99999999999994) */
+  *count = (size_t)floor(bend_path(def) / def->sample_travel * (1.0 + 1e-12)) + 2;
+  tubedem_error_clear(err);
   return TUBEDEM_OK;
 }
 
@@ -259,8 +288,19 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
   }
   s = tubedem_world_set_dt(sc.world, dt);
   if (s != TUBEDEM_OK) {
+    tubedem_error_set(err, s, "%s", tubedem_world_last_error(sc.world));
     scene_free(&sc);
-    return tubedem_error_set(err, s, "%s", tubedem_world_last_error(sc.world));
+    return s;
+  }
+  /* a run of more steps than a double counts exactly never ends in any
+   * useful sense (and its time stops advancing): refused, named */
+  const double steps = bend_path(d) / (d->rate * dt);
+  if (!(steps <= 0x1p53)) {
+    scene_free(&sc);
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "rate = %g m/s with dt = %g s: %g steps over %g m of travel: expected "
+                             "at most 2^53",
+                             d->rate, dt, steps, bend_path(d));
   }
 
   const int nseg = info.n_segments, nj = info.n_joints;
@@ -295,7 +335,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
     tubedem_element_set_velocity(sc.world, sc.el_plunger, v0, NULL);
   }
   const double unload = d->unload_travel;
-  const double total = d->max_travel + (unload >= 0 ? d->max_travel - unload : 0.0);
+  const double total = bend_path(d);
   int loading = 1, collapsed = 0;
   const double collapse_floor = 50.0 * 9.81 * info.gravity_mass * (double)nseg;
   double t_turn = 0;   /* time of the turn at max_travel */

@@ -239,7 +239,17 @@ static tubedem_status place_tubes(tubedem_bulk *b, tubedem_error *err)
   const double pitch = d->diameter_max + BULK_GAP;         /* row and layer pitch */
   const double slot_len = d->length_max + d->diameter_max + BULK_GAP;
   const double room = side - 2.0 * BULK_GAP;
-  size_t n_rows = (size_t)floor(room / pitch), n_slots = (size_t)floor(room / slot_len);
+  /* counts from doubles, checked before the casts: a box of a million
+   * slots a row is far past any pile (and past the Morton key's 32 bits of
+   * cells below) */
+  const double rows_d = floor(room / pitch), slots_d = floor(room / slot_len);
+  const double cells_d = side / (0.25 * (d->length_min + d->length_max));
+  if (!(rows_d <= 1e6 && slots_d <= 1e6 && cells_d < 4294967295.0))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "box_side = %g m: %g rows of %g slots, %g curve cells across: expected "
+                             "at most 1e6 rows and slots and 2^32 cells (a box of tube sizes)",
+                             side, rows_d, slots_d, cells_d);
+  size_t n_rows = rows_d >= 1 ? (size_t)rows_d : 0, n_slots = slots_d >= 1 ? (size_t)slots_d : 0;
   if (n_rows < 1 || n_slots < 1)
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "box_side = %g m: too small for one tube slot of %g x %g m", side,
@@ -436,6 +446,14 @@ tubedem_status tubedem_bulk_create(const tubedem_bulk_def *def, tubedem_bulk **o
     s = tubedem_world_set_dt(b->world, dt);
     if (s != TUBEDEM_OK)
       s = world_fail(b->world, s, err, "setting dt");
+    /* the steps between samples become an integer count when the plate
+     * starts: bounded here, where the def can still be named */
+    double sps = def->sample_travel / (def->plate_speed * dt);
+    if (s == TUBEDEM_OK && !(sps <= 1e12))
+      s = tubedem_error_set(err, TUBEDEM_E_INVALID,
+                            "sample_travel = %g m is %g steps of the plate (plate_speed %g m/s, "
+                            "dt %g s): expected at most 1e12 steps between samples",
+                            def->sample_travel, sps, def->plate_speed, dt);
   }
   if (s == TUBEDEM_OK) {
     tubedem_step_callbacks cb = {sizeof cb, NULL, plate_force_cb, b};
@@ -480,8 +498,8 @@ static tubedem_status start_compression(tubedem_bulk *b)
   if (s != TUBEDEM_OK)
     return s;
   double step_travel = d->plate_speed * tubedem_world_dt(b->world);
-  double sps = ceil(d->sample_travel / step_travel);
-  b->steps_per_sample = sps < 1 ? 1 : (uint64_t)sps;
+  double sps = ceil(d->sample_travel / step_travel); /* <= 1e12: checked at creation */
+  b->steps_per_sample = sps < 1 ? 1 : sps > 1e12 ? (uint64_t)1e12 : (uint64_t)sps;
   b->force_sum = 0;
   b->force_steps = 0;
   b->phase = TUBEDEM_BULK_COMPRESSING;
