@@ -9,7 +9,7 @@
  * Writes into DIR (default bulk_out, created if missing):
  *   plate.csv      time_s, travel_m, force_N, plate_height_m per sample;
  *   plate.png      force against travel (gnuplot, when it is installed);
- *   pile.pvd, pile_NNNNNN.vtp   VTK frames every --vtk-every steps (0: none;
+ *   pile.pvd, pile_NNNNNN.vtp   VTK frames (raw binary) every --vtk-every steps (0: none;
  *                  default 5000) for ParaView;
  *   pile.tdck      a checkpoint of the scene every --checkpoint-every steps
  *                  (0: none, the default) and at the end of settling;
@@ -165,7 +165,10 @@ int main(int argc, char **argv)
   tubedem_vtk_series *series = NULL;
   if (vtk_every > 0) {
     snprintf(path, sizeof path, "%s/pile.pvd", out);
-    if (tubedem_vtk_series_open(path, &series, &err) != TUBEDEM_OK ||
+    tubedem_vtk_def vd; /* raw binary frames: exact, and quick to write at 10^4 tubes */
+    tubedem_vtk_def_init(&vd, sizeof vd);
+    vd.format = TUBEDEM_VTK_BINARY;
+    if (tubedem_vtk_series_open_with(path, &vd, &series, &err) != TUBEDEM_OK ||
         tubedem_vtk_series_write(series, w, &err) != TUBEDEM_OK) {
       fprintf(stderr, "bulk_pile: %s\n", err.message);
       return 1;

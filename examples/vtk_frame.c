@@ -8,7 +8,9 @@
  * lower and bent past buckling, so that the frame has tube-tube and floor
  * contacts and joints with xi and delta (the frames are taken in the first
  * steps, while both tubes are still pressed together and onto the floor). Writes DIR/frame.vtp (one frame)
- * and DIR/series.pvd with two frames, and prints one JSON object on stdout:
+ * and DIR/series.pvd with two frames in ASCII, the same frame as appended
+ * raw binary (frame_raw.vtp) and base64 (frame_b64.vtp), and the series
+ * again in raw binary (series_raw.pvd), and prints one JSON object on stdout:
  * the tubes' radii, point coordinates, xi and delta per joint, and the
  * contacts' points and forces, as the library reports them.
  */
@@ -109,19 +111,34 @@ int main(int argc, char **argv)
   tubedem_world_set_dt(w, 0.8 * crit);
   char path[1024];
   snprintf(path, sizeof path, "%s/series.pvd", dir);
-  tubedem_vtk_series *series = NULL;
+  tubedem_vtk_series *series = NULL, *raw_series = NULL;
   if (tubedem_vtk_series_open(path, &series, &err))
     return fail("series", err.message);
-  if (tubedem_world_step(w, 5) || tubedem_vtk_series_write(series, w, &err))
+  tubedem_vtk_def vd;
+  tubedem_vtk_def_init(&vd, sizeof vd);
+  vd.format = TUBEDEM_VTK_BINARY;
+  snprintf(path, sizeof path, "%s/series_raw.pvd", dir);
+  if (tubedem_vtk_series_open_with(path, &vd, &raw_series, &err))
+    return fail("raw series", err.message);
+  if (tubedem_world_step(w, 5) || tubedem_vtk_series_write(series, w, &err) ||
+      tubedem_vtk_series_write(raw_series, w, &err))
     return fail("first frame", err.message);
   if (tubedem_world_step(w, 10))
     return fail("step", tubedem_world_last_error(w));
-  if (tubedem_vtk_series_write(series, w, &err))
+  if (tubedem_vtk_series_write(series, w, &err) || tubedem_vtk_series_write(raw_series, w, &err))
     return fail("second frame", err.message);
   tubedem_vtk_series_close(series);
+  tubedem_vtk_series_close(raw_series);
   snprintf(path, sizeof path, "%s/frame.vtp", dir);
   if (tubedem_vtk_write_frame(w, path, &err))
     return fail("frame", err.message);
+  snprintf(path, sizeof path, "%s/frame_raw.vtp", dir);
+  if (tubedem_vtk_write_frame_with(w, path, &vd, &err))
+    return fail("raw frame", err.message);
+  vd.format = TUBEDEM_VTK_BASE64;
+  snprintf(path, sizeof path, "%s/frame_b64.vtp", dir);
+  if (tubedem_vtk_write_frame_with(w, path, &vd, &err))
+    return fail("base64 frame", err.message);
 
   /* what the frame must hold */
   printf("{\"time\": %.17g, \"tubes\": [", tubedem_world_time(w));

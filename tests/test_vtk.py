@@ -6,8 +6,10 @@ examples/vtk_frame writes a frame and a two-frame series of a small scene
 what the library reports: radii, tube end points, xi and delta per joint,
 contact points and forces. This test reads the files with
 vtkXMLPolyDataReader (python3-vtk9) and checks the counts, the cell
-structure and every value. The writer prints 12 significant digits, so
-values agree to a relative 1e-11 (plus an absolute 1e-300 for zeros).
+structure and every value. The ASCII writer prints 12 significant digits,
+so values agree to a relative 1e-11 (plus an absolute 1e-300 for zeros);
+the appended raw and base64 frames hold the doubles themselves, so they
+agree exactly, and with the ASCII frame array by array to 1e-11.
 """
 import json
 import math
@@ -22,8 +24,13 @@ import vtk
 REL = 1e-11
 
 
+TOL = [REL]
+
+
 def close(a, b):
-    return abs(a - b) <= REL * max(abs(a), abs(b)) + 1e-300
+    if TOL[0] == 0:
+        return a == b
+    return abs(a - b) <= TOL[0] * max(abs(a), abs(b)) + 1e-300
 
 
 def values(arr):
@@ -133,9 +140,39 @@ def main():
         for s in sets:
             read(os.path.join(d, s.get("file")))
         check_frame(read(os.path.join(d, sets[1].get("file"))), exp)
+        # binary: the same frame, exact; appended data, not ASCII
+        TOL[0] = 0
+        for name, enc in (("frame_raw.vtp", b'encoding="raw"'), ("frame_b64.vtp", b'encoding="base64"')):
+            with open(os.path.join(d, name), "rb") as f:
+                raw = f.read()
+            if enc not in raw or b'format="ascii"' in raw:
+                fail("%s: not an appended %s file" % (name, enc.decode()))
+            check_frame(read(os.path.join(d, name)), exp)
+        ascii_pd = read(os.path.join(d, "frame.vtp"))
+        raw_pd = read(os.path.join(d, "frame_raw.vtp"))
+        TOL[0] = REL
+        for data in ("GetPointData", "GetCellData"):
+            a_set, r_set = getattr(ascii_pd, data)(), getattr(raw_pd, data)()
+            for k in range(a_set.GetNumberOfArrays()):
+                name = a_set.GetArrayName(k)
+                av, rv = values(a_set.GetArray(name)), values(r_set.GetArray(name))
+                flat = lambda v: [x for t in v for x in (t if isinstance(t, tuple) else (t,))]
+                if len(av) != len(rv) or not all(close(x, y) for x, y in zip(flat(av), flat(rv))):
+                    fail("array %s differs between the ASCII and the raw frame" % name)
+        pa, pr = values(ascii_pd.GetPoints().GetData()), values(raw_pd.GetPoints().GetData())
+        if len(pa) != len(pr) or not all(close(x, y) for ta, tr in zip(pa, pr) for x, y in zip(ta, tr)):
+            fail("points differ between the ASCII and the raw frame")
+        # the raw series lists the same two frames, each readable
+        root = ET.parse(os.path.join(d, "series_raw.pvd")).getroot()
+        raw_sets = root.findall("./Collection/DataSet")
+        if [float(s.get("timestep")) for s in raw_sets] != times:
+            fail("raw series times differ from the ASCII series'")
+        TOL[0] = 0
+        check_frame(read(os.path.join(d, raw_sets[1].get("file"))), exp)
+        TOL[0] = REL
     n_pts = sum(t["n_segments"] + 1 for t in exp["tubes"]) + len(exp["contacts"])
-    print("VTK frame and series read back: %d points, %d contacts, all values within %g"
-          % (n_pts, len(exp["contacts"]), REL))
+    print("VTK frames (ASCII, raw, base64) and series (ASCII, raw) read back: %d points, "
+          "%d contacts, ASCII values within %g, binary exact" % (n_pts, len(exp["contacts"]), REL))
 
 
 if __name__ == "__main__":
