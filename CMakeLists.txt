@@ -53,6 +53,7 @@ option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/; needs cmocka)" ${TUB
 option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_LTO "Link-time optimisation of the shared library in optimised builds" ON)
+option(TUBEDEM_FUZZ "Build the libFuzzer harnesses of fuzz/ (Clang; scripts/fuzz.sh)" OFF)
 
 # Single-config generators: Release unless told otherwise.
 get_property(_tubedem_multi_config GLOBAL PROPERTY GENERATOR_IS_MULTI_CONFIG)
@@ -86,6 +87,18 @@ if(TUBEDEM_SANITIZE)
                          -fno-sanitize-recover=all)
   add_compile_options(${_tubedem_san_flags})
   add_link_options(${_tubedem_san_flags})
+endif()
+
+# Fuzzing: coverage and sanitizers on every target, the harnesses linked
+# with libFuzzer's main (fuzz/CMakeLists.txt).
+if(TUBEDEM_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "tubedem: TUBEDEM_FUZZ needs Clang (libFuzzer): configure with CC=clang "
+                        "(Debian: clang, libclang-rt-14-dev)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # Warning flags for tubedem's own targets (the library, and the in-tree tests,
@@ -395,6 +408,10 @@ if(TUBEDEM_BUILD_TESTS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.
   endif()
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if((TUBEDEM_FUZZ OR TUBEDEM_BUILD_TESTS) AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt")
+  add_subdirectory(fuzz)
 endif()
 
 if(TUBEDEM_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")

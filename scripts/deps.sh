@@ -16,6 +16,8 @@ packages=(
   python3-vtk9
   libnlopt-dev
   locales
+  clang
+  libclang-rt-14-dev
 )
 
 if ! command -v dpkg-query >/dev/null 2>&1; then

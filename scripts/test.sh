@@ -13,10 +13,13 @@
 #     examples/smoke.txt from both builds
 #  6. scripts/check-alone.sh: the library and examples built and installed
 #     without NLopt, cmocka or pkg-config, and as a subproject
+#  7. scripts/fuzz.sh: the libFuzzer harnesses of fuzz/ (Clang, ASan, UBSan),
+#     FUZZ_SECONDS each; any finding fails
 #
 # Environment: JOBS (build jobs, default 2), CTEST_JOBS (tests run at once,
-# default 1), ASAN_BUILD_TYPE (default Debug), KEEP_TMP=1 keeps the temporary
-# prefix and example builds.
+# default 1), ASAN_BUILD_TYPE (default Debug), FUZZ_SECONDS (per harness,
+# default 60; 0 skips the fuzzing), KEEP_TMP=1 keeps the temporary prefix and
+# example builds.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -141,6 +144,14 @@ fi
 banner "library alone (no NLopt, no cmocka) and as a subproject"
 JOBS="$JOBS" bash scripts/check-alone.sh "$tmp"
 
+FUZZ_SECONDS="${FUZZ_SECONDS:-60}"
+fuzz_line="skipped (FUZZ_SECONDS=0)"
+if [ "$FUZZ_SECONDS" != 0 ]; then
+  banner "fuzzing (${FUZZ_SECONDS} s a harness)"
+  FUZZ_SECONDS="$FUZZ_SECONDS" JOBS="$JOBS" TMPDIR="$tmp" bash scripts/fuzz.sh
+  fuzz_line="$(ls fuzz/fuzz_*.c | wc -l) harnesses, ${FUZZ_SECONDS} s each, no finding"
+fi
+
 stage="summary"
 rel_total="$(ctest_total "$tmp/ctest-release.log")"
 asan_total="$(ctest_total "$tmp/ctest-asan.log")"
@@ -152,4 +163,5 @@ echo "asan ctest:    $(ctest_summary "$tmp/ctest-asan.log")"
 echo "ABI check:     OK"
 echo "examples:      built with find_package and pkg-config; $smoke_ok smoke runs OK"
 echo "alone:         library without NLopt/cmocka, and as a subproject: OK"
+echo "fuzzing:       $fuzz_line"
 echo "test.sh: $passed passed, 0 failed"

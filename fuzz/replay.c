@@ -1,0 +1,74 @@
+/*
+ * fuzz/replay.c - a main() for the harnesses without libFuzzer: runs every
+ * file named on the command line (folders: every file in them) through
+ * LLVMFuzzerTestOneInput once. Built with any compiler as the ctest tests
+ * fuzz_replay_*, so that the committed corpora and the regression inputs
+ * (fuzz/regressions/, each a finding that was fixed) are checked in every
+ * build, the sanitizer build included.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <dirent.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerInitialize(int *argc, char ***argv) __attribute__((weak));
+
+static int run_file(const char *path)
+{
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    fprintf(stderr, "replay: cannot open %s\n", path);
+    return 1;
+  }
+  size_t cap = 1 << 16, n = 0;
+  unsigned char *b = malloc(cap);
+  for (;;) {
+    if (n == cap)
+      b = realloc(b, cap *= 2);
+    size_t got = fread(b + n, 1, cap - n, f);
+    n += got;
+    if (!got)
+      break;
+  }
+  fclose(f);
+  LLVMFuzzerTestOneInput(b, n);
+  free(b);
+  return 0;
+}
+
+int main(int argc, char **argv)
+{
+  if (LLVMFuzzerInitialize)
+    LLVMFuzzerInitialize(&argc, &argv);
+  int bad = 0, runs = 0;
+  for (int i = 1; i < argc; i++) {
+    struct stat st;
+    if (stat(argv[i], &st) != 0) {
+      fprintf(stderr, "replay: no %s\n", argv[i]);
+      return 1;
+    }
+    if (!S_ISDIR(st.st_mode)) {
+      bad |= run_file(argv[i]);
+      runs++;
+      continue;
+    }
+    DIR *d = opendir(argv[i]);
+    struct dirent *e;
+    while (d && (e = readdir(d))) {
+      if (e->d_name[0] == '.')
+        continue;
+      char p[4096];
+      snprintf(p, sizeof p, "%s/%s", argv[i], e->d_name);
+      bad |= run_file(p);
+      runs++;
+    }
+    if (d)
+      closedir(d);
+  }
+  printf("replay: %d inputs, every invariant held\n", runs);
+  return bad;
+}
