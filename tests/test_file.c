@@ -243,6 +243,17 @@ static void test_pipe_and_stdout(void **state)
     tubedem_file_printf(f, "via stdout\n");
     if (tubedem_file_commit(f, NULL) != TUBEDEM_OK)
       _exit(2);
+    /* /dev/stdout and /dev/fd/1 name the same descriptor, written through */
+    if (tubedem_file_open("/dev/stdout", &f, NULL) != TUBEDEM_OK)
+      _exit(5);
+    tubedem_file_printf(f, "and /dev/stdout\n");
+    if (tubedem_file_commit(f, NULL) != TUBEDEM_OK)
+      _exit(6);
+    if (tubedem_file_open("/dev/fd/1", &f, NULL) != TUBEDEM_OK)
+      _exit(7);
+    tubedem_file_printf(f, "and /dev/fd/1\n");
+    if (tubedem_file_commit(f, NULL) != TUBEDEM_OK)
+      _exit(8);
     /* stdout to a full device */
     int full = open("/dev/full", O_WRONLY);
     if (full < 0)
@@ -262,8 +273,29 @@ static void test_pipe_and_stdout(void **state)
   assert_int_equal(waitpid(pid, &st, 0), pid);
   if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
     fail_msg("stdout child: status %d", st);
-  assert_string_equal(buf, "before via stdout\n");
+  assert_string_equal(buf, "before via stdout\nand /dev/stdout\nand /dev/fd/1\n");
   assert_int_equal(lstat("/dev/full", &sb), 0);
+  /* stdout redirected to a regular file ("tubedem bend -o - > x.csv", with
+   * the program passing /dev/stdout): written in place, the link kept */
+  const char *redirected = fs_join(dir, "redirected.txt");
+  fflush(NULL);
+  pid = fork();
+  assert_true(pid >= 0);
+  if (pid == 0) {
+    int out = open(redirected, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    tubedem_file *f = NULL;
+    if (tubedem_file_open("/dev/stdout", &f, NULL) != TUBEDEM_OK)
+      _exit(1);
+    tubedem_file_printf(f, "into the file\n");
+    _exit(tubedem_file_commit(f, NULL) == TUBEDEM_OK ? 0 : 2);
+  }
+  assert_int_equal(waitpid(pid, &st, 0), pid);
+  assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  char *got_text = fs_slurp(redirected, NULL);
+  assert_string_equal(got_text, "into the file\n");
+  free(got_text);
+  assert_int_equal(lstat("/dev/stdout", &sb), 0);
   fs_remove_all(dir);
 }
 

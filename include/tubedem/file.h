@@ -16,14 +16,15 @@
  * 0666 less the umask, as fopen() would give it.
  *
  * A target that is not a regular file is written directly and never
- * unlinked: a character or block device (/dev/null), a named pipe, and "-",
- * which means the process's standard output (written through a duplicate
- * of descriptor 1, after stdout's own buffer is flushed).
+ * unlinked: a character or block device (/dev/null), a named pipe, and the
+ * names of open descriptors: "-" and /dev/stdout (the process's standard
+ * output, after stdout's own buffer is flushed), /dev/stderr, /dev/fd/N and
+ * /proc/self/fd/N, each written through a duplicate of the descriptor,
+ * whatever it is open on (a shell's "> file" is written in place).
  *
- * Refused (TUBEDEM_E_IO, nothing created): a symbolic link as the target
- * (it is never followed: name the file it points to; for the standard
- * output pass "-", not /dev/stdout), a folder, an empty path, a folder that
- * does not exist or cannot be written.
+ * Refused (TUBEDEM_E_IO, nothing created): any other symbolic link as the
+ * target (it is never followed: name the file it points to), a folder, an
+ * empty path, a folder that does not exist or cannot be written.
  *
  * Errors are sticky: after the first failed write every later write and
  * print returns TUBEDEM_E_IO without writing, and tubedem_file_commit()

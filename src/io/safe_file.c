@@ -81,17 +81,38 @@ static void fresh_name(char *out, size_t cap, const char *base, unsigned attempt
   snprintf(out, cap, ".%.200s.%s.tmp", base, suffix);
 }
 
-static tubedem_status open_direct_stdout(tubedem_file *f, tubedem_error *err)
+/* The descriptor a path names when it names one: "-" and /dev/stdout for
+ * 1, /dev/stderr for 2, /dev/fd/N and /proc/self/fd/N for N; -1 for any
+ * other path. These are open descriptors (a shell's redirection), written
+ * through as they are, never replaced. */
+static int named_descriptor(const char *path)
 {
-  fflush(stdout); /* what the program printed before comes first */
-  int fd = fcntl(1, F_DUPFD_CLOEXEC, 3);
+  if (!strcmp(path, "-") || !strcmp(path, "/dev/stdout"))
+    return 1;
+  if (!strcmp(path, "/dev/stderr"))
+    return 2;
+  const char *n = !strncmp(path, "/dev/fd/", 8)          ? path + 8
+                  : !strncmp(path, "/proc/self/fd/", 14) ? path + 14
+                                                         : NULL;
+  if (!n || !*n || strspn(n, "0123456789") != strlen(n) || strlen(n) > 6)
+    return -1;
+  return atoi(n);
+}
+
+static tubedem_status open_direct_fd(tubedem_file *f, int which, tubedem_error *err)
+{
+  if (which == 1)
+    fflush(stdout); /* what the program printed before comes first */
+  else if (which == 2)
+    fflush(stderr);
+  int fd = fcntl(which, F_DUPFD_CLOEXEC, 3);
   if (fd < 0)
-    return io_error(err, "-", "cannot use the standard output", errno);
+    return io_error(err, f->path, "cannot use that open descriptor", errno);
   f->f = fdopen(fd, "wb");
   if (!f->f) {
     int e = errno;
     close(fd);
-    return io_error(err, "-", "cannot use the standard output", e);
+    return io_error(err, f->path, "cannot use that open descriptor", e);
   }
   f->kind = K_DIRECT;
   return TUBEDEM_OK;
@@ -209,17 +230,17 @@ tubedem_status tubedem_file_open(const char *path, tubedem_file **out, tubedem_e
   f->dir_fd = -1;
   tubedem_status s = TUBEDEM_OK;
   struct stat st;
-  int is_stdout = !strcmp(path, "-");
+  const int fd_named = named_descriptor(path);
   int missing = 0;
-  if (!is_stdout && lstat(path, &st) != 0) {
+  if (fd_named < 0 && lstat(path, &st) != 0) {
     if (errno != ENOENT)
       s = io_error(err, path, "cannot write there", errno);
     missing = 1;
   }
   if (s != TUBEDEM_OK)
     ;
-  else if (is_stdout)
-    s = open_direct_stdout(f, err);
+  else if (fd_named >= 0)
+    s = open_direct_fd(f, fd_named, err);
   else if (missing)
     ; /* a new file: a temporary below */
   else if (S_ISLNK(st.st_mode))
