@@ -83,6 +83,17 @@ static inline void fuzz_put(const char *path, const void *data, size_t n)
     FUZZ_FAIL("cannot write %s", path);
 }
 
+/* The two files hold the same bytes (both readable), or the test fails. */
+static inline void fuzz_same_files(const char *p1, const char *p2)
+{
+  size_t n1 = 0, n2 = 0;
+  unsigned char *t1 = fuzz_slurp(p1, &n1), *t2 = fuzz_slurp(p2, &n2);
+  if (!t1 || !t2 || n1 != n2 || memcmp(t1, t2, n1) != 0)
+    FUZZ_FAIL("written twice, two different texts");
+  free(t1);
+  free(t2);
+}
+
 /* Two numbers equal to the file formats' 10 significant digits. */
 static inline int fuzz_close(double a, double b)
 {

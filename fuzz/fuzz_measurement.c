@@ -71,12 +71,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   same(m, back);
   if (tubedem_measurement_write(back, p2, &err) != TUBEDEM_OK)
     FUZZ_FAIL("read back, but not written again: %s", err.message);
-  size_t n1 = 0, n2 = 0;
-  unsigned char *t1 = fuzz_slurp(p1, &n1), *t2 = fuzz_slurp(p2, &n2);
-  if (!t1 || !t2 || n1 != n2 || memcmp(t1, t2, n1) != 0)
-    FUZZ_FAIL("written twice, two different texts");
-  free(t1);
-  free(t2);
+  fuzz_same_files(p1, p2);
   tubedem_measurement_destroy(back);
   tubedem_measurement_destroy(m);
   return 0;

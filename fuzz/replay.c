@@ -14,27 +14,19 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "fuzz_common.h"
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerInitialize(int *argc, char ***argv) __attribute__((weak));
 
 static int run_file(const char *path)
 {
-  FILE *f = fopen(path, "rb");
-  if (!f) {
+  size_t n = 0;
+  unsigned char *b = fuzz_slurp(path, &n);
+  if (!b) {
     fprintf(stderr, "replay: cannot open %s\n", path);
     return 1;
   }
-  size_t cap = 1 << 16, n = 0;
-  unsigned char *b = malloc(cap);
-  for (;;) {
-    if (n == cap)
-      b = realloc(b, cap *= 2);
-    size_t got = fread(b + n, 1, cap - n, f);
-    n += got;
-    if (!got)
-      break;
-  }
-  fclose(f);
   LLVMFuzzerTestOneInput(b, n);
   free(b);
   return 0;

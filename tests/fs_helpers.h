@@ -5,8 +5,8 @@
  * child process under a file-size limit (a full disk: RLIMIT_FSIZE with
  * SIGXFSZ ignored makes write() fail with EFBIG past the limit).
  *
- * Header-only (static functions); the including file defines
- * _POSIX_C_SOURCE 200809L and includes cmocka.h first.
+ * Header-only (static functions); the including file defines _GNU_SOURCE
+ * (mknod, makedev) or _POSIX_C_SOURCE 200809L and includes cmocka.h first.
  */
 #ifndef TUBEDEM_TEST_FS_HELPERS_H
 #define TUBEDEM_TEST_FS_HELPERS_H
@@ -112,6 +112,20 @@ static inline void fs_remove_all(const char *dir)
   closedir(d);
   rmdir(dir);
 }
+
+#ifdef _GNU_SOURCE
+#include <sys/sysmacros.h>
+
+/* A character device that fails every write (/dev/full's numbers), made in
+ * dir where the test may (root), so that a regression that unlinks it
+ * removes the copy; else /dev/full itself, which a test without those
+ * rights cannot remove either. */
+static inline const char *fs_full_device(const char *dir)
+{
+  const char *dev = fs_join(dir, "full");
+  return mknod(dev, S_IFCHR | 0666, makedev(1, 7)) == 0 ? dev : "/dev/full";
+}
+#endif
 
 /* Run fn(arg) in a child process whose files may not grow past limit bytes;
  * fn's return value is the child's exit status (0..255). Returns it, or

@@ -76,27 +76,41 @@ static void test_restart_is_bit_identical(void **st)
   remove(path);
 }
 
-/* Write a modified copy of src to dst: truncated to keep bytes, or with the
- * byte at flip_at xor-ed. */
-static void copy_damaged(const char *src, const char *dst, long keep, long flip_at)
+/* The whole file (with 1 KiB to spare past its end), *n its size. */
+static unsigned char *read_bytes(const char *src, size_t *n)
 {
   FILE *f = fopen(src, "rb");
   assert_non_null(f);
   fseek(f, 0, SEEK_END);
-  long n = ftell(f);
+  long len = ftell(f);
   fseek(f, 0, SEEK_SET);
-  unsigned char *b = malloc((size_t)n);
+  unsigned char *b = calloc((size_t)len + 1024, 1);
   assert_non_null(b);
-  assert_int_equal(fread(b, 1, (size_t)n, f), (size_t)n);
+  assert_int_equal(fread(b, 1, (size_t)len, f), (size_t)len);
   fclose(f);
-  if (flip_at >= 0 && flip_at < n)
-    b[flip_at] ^= 0x10;
-  if (keep < 0 || keep > n)
-    keep = n;
+  *n = (size_t)len;
+  return b;
+}
+
+static void write_bytes(const char *dst, const unsigned char *b, size_t n)
+{
   FILE *g = fopen(dst, "wb");
   assert_non_null(g);
-  assert_int_equal(fwrite(b, 1, (size_t)keep, g), (size_t)keep);
+  assert_int_equal(fwrite(b, 1, n, g), n);
   fclose(g);
+}
+
+/* Write a modified copy of src to dst: truncated to keep bytes, or with the
+ * byte at flip_at xor-ed. */
+static void copy_damaged(const char *src, const char *dst, long keep, long flip_at)
+{
+  size_t n;
+  unsigned char *b = read_bytes(src, &n);
+  if (flip_at >= 0 && (size_t)flip_at < n)
+    b[flip_at] ^= 0x10;
+  if (keep < 0 || (size_t)keep > n)
+    keep = (long)n;
+  write_bytes(dst, b, (size_t)keep);
   free(b);
 }
 
@@ -186,23 +200,15 @@ static void test_damaged_files_refused(void **st)
  * rest as it was), cut or extended to size bytes (-1: as it was). */
 static void copy_with_sizes(const char *src, const char *dst, uint64_t ws, uint64_t us, long size)
 {
-  size_t n = 0;
-  FILE *f = fopen(src, "rb");
-  assert_non_null(f);
-  unsigned char *b = malloc(1 << 20);
-  n = fread(b, 1, 1 << 20, f);
-  fclose(f);
+  size_t n;
+  unsigned char *b = read_bytes(src, &n);
   memcpy(b + 16, &ws, 8);
   memcpy(b + 24, &us, 8);
   if (size >= 0) {
-    if ((size_t)size > n)
-      memset(b + n, 0, (size_t)size - n);
+    assert_true((size_t)size <= n + 1024); /* past the end: zeros */
     n = (size_t)size;
   }
-  FILE *g = fopen(dst, "wb");
-  assert_non_null(g);
-  assert_int_equal(fwrite(b, 1, n, g), n);
-  fclose(g);
+  write_bytes(dst, b, n);
   free(b);
 }
 

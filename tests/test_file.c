@@ -13,7 +13,6 @@
 #include <cmocka.h>
 
 #include <fcntl.h>
-#include <sys/sysmacros.h>
 #include <time.h>
 
 #include <tubedem/tubedem.h>
@@ -165,17 +164,12 @@ static void test_symlink_and_folder_refused(void **state)
   fs_remove_all(dir);
 }
 
-/* A character device that fails every write (/dev/full's numbers): made in
- * the scratch folder where the test may (root), so that a regression that
- * unlinks it removes the copy; else /dev/full itself, which a test without
- * those rights cannot remove either. */
+/* A device that fails every write (fs_full_device) is reported and kept. */
 static void test_device_written_in_place_never_unlinked(void **state)
 {
   (void)state;
   const char *dir = fs_scratch("file");
-  const char *dev = fs_join(dir, "full");
-  if (mknod(dev, S_IFCHR | 0666, makedev(1, 7)) != 0)
-    dev = "/dev/full";
+  const char *dev = fs_full_device(dir);
   tubedem_file *f = NULL;
   tubedem_error err;
   assert_int_equal(tubedem_file_open(dev, &f, &err), TUBEDEM_OK);

@@ -12,8 +12,6 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include <sys/sysmacros.h>
-
 #include "fs_helpers.h"
 #include "mini_pile.h"
 
@@ -164,9 +162,7 @@ static void test_device_never_unlinked(void **state)
 {
   (void)state;
   const char *dir = fs_scratch("writers");
-  const char *dev = fs_join(dir, "full");
-  if (mknod(dev, S_IFCHR | 0666, makedev(1, 7)) != 0)
-    dev = "/dev/full"; /* without the rights to make one, nor to remove this one */
+  const char *dev = fs_full_device(dir);
   for (size_t i = 0; i < sizeof writers / sizeof writers[0]; i++) {
     tubedem_error err;
     tubedem_status s = writers[i].fn(dev, &err);

@@ -99,6 +99,20 @@ static int named_descriptor(const char *path)
   return atoi(n);
 }
 
+/* A stream on fd, written in place (the descriptor is closed on failure). */
+static tubedem_status direct_stream(tubedem_file *f, int fd, const char *what,
+                                    tubedem_error *err)
+{
+  f->f = fdopen(fd, "wb");
+  if (!f->f) {
+    int e = errno;
+    close(fd);
+    return io_error(err, f->path, what, e);
+  }
+  f->kind = K_DIRECT;
+  return TUBEDEM_OK;
+}
+
 static tubedem_status open_direct_fd(tubedem_file *f, int which, tubedem_error *err)
 {
   if (which == 1)
@@ -108,14 +122,7 @@ static tubedem_status open_direct_fd(tubedem_file *f, int which, tubedem_error *
   int fd = fcntl(which, F_DUPFD_CLOEXEC, 3);
   if (fd < 0)
     return io_error(err, f->path, "cannot use that open descriptor", errno);
-  f->f = fdopen(fd, "wb");
-  if (!f->f) {
-    int e = errno;
-    close(fd);
-    return io_error(err, f->path, "cannot use that open descriptor", e);
-  }
-  f->kind = K_DIRECT;
-  return TUBEDEM_OK;
+  return direct_stream(f, fd, "cannot use that open descriptor", err);
 }
 
 static tubedem_status open_direct(tubedem_file *f, tubedem_error *err)
@@ -131,14 +138,7 @@ static tubedem_status open_direct(tubedem_file *f, tubedem_error *err)
     return tubedem_error_set(err, TUBEDEM_E_IO, "%s: changed while being opened; try again",
                              f->path);
   }
-  f->f = fdopen(fd, "wb");
-  if (!f->f) {
-    int e = errno;
-    close(fd);
-    return io_error(err, f->path, "cannot open for writing", e);
-  }
-  f->kind = K_DIRECT;
-  return TUBEDEM_OK;
+  return direct_stream(f, fd, "cannot open for writing", err);
 }
 
 /* The folder part of path ("." when none), the name part into *base. */
