@@ -5,7 +5,9 @@
 /* A plain decimal number, [+-]digits[.digits][(e|E)[+-]digits], with at
  * least one digit in the mantissa, finite, and nothing after it: 1 and *out
  * set, or 0 and *out untouched. strtod alone would also take "nan", "inf",
- * hexadecimal and locale-dependent forms, which the formats forbid. */
+ * hexadecimal and locale-dependent forms, which the formats forbid. The
+ * caller runs it inside a C-locale scope (io/c_locale.h), as the readers
+ * do for their whole parse, so that '.' is the decimal point. */
 int tubedem_i_parse_number(const char *s, double *out);
 
 /* Trim spaces, tabs and a trailing carriage return in place; returns the
