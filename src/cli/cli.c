@@ -70,25 +70,46 @@ double cli_rng_gauss(uint64_t *state)
   return sqrt(-2.0 * log(u)) * cos(2.0 * 3.14159265358979323846 * v);
 }
 
-void json_string(FILE *f, const char *s)
+void json_string(tubedem_file *f, const char *s)
 {
-  fputc('"', f);
+  tubedem_file_write(f, "\"", 1);
   for (; s && *s; s++) {
     unsigned char c = (unsigned char)*s;
     if (c == '"' || c == '\\')
-      fprintf(f, "\\%c", c);
+      tubedem_file_printf(f, "\\%c", c);
     else if (c < 0x20)
-      fprintf(f, "\\u%04x", c);
+      tubedem_file_printf(f, "\\u%04x", c);
     else
-      fputc(c, f);
+      tubedem_file_write(f, &c, 1);
   }
-  fputc('"', f);
+  tubedem_file_write(f, "\"", 1);
 }
 
-void json_number(FILE *f, double v)
+void json_number(tubedem_file *f, double v)
 {
   if (isfinite(v))
-    fprintf(f, "%.10g", v);
+    tubedem_file_printf(f, "%.10g", v);
   else
-    fprintf(f, "null");
+    tubedem_file_printf(f, "null");
+}
+
+tubedem_file *cli_file_open(const char *cmd, const char *path)
+{
+  tubedem_file *f = NULL;
+  tubedem_error err;
+  if (tubedem_file_open(path, &f, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "tubedem %s: %s\n", cmd, err.message);
+    return NULL;
+  }
+  return f;
+}
+
+int cli_file_commit(const char *cmd, tubedem_file *f)
+{
+  tubedem_error err;
+  if (tubedem_file_commit(f, &err) != TUBEDEM_OK) {
+    fprintf(stderr, "tubedem %s: %s\n", cmd, err.message);
+    return -1;
+  }
+  return 0;
 }

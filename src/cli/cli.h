@@ -37,7 +37,14 @@ int cmd_diagnose(int argc, char **argv);
 int cmd_generate(int argc, char **argv);
 
 /* JSON helpers: a string with escapes, a number (null for non-finite). */
-void json_string(FILE *f, const char *s);
-void json_number(FILE *f, double v);
+void json_string(tubedem_file *f, const char *s);
+void json_number(tubedem_file *f, double v);
+
+/* Every file the program writes itself goes through tubedem/file.h: the
+ * old file or the whole new one, never a part. Open (NULL after a message
+ * naming the file and the reason) and commit (0, or -1 after a message:
+ * the target is then as it was). */
+tubedem_file *cli_file_open(const char *cmd, const char *path);
+int cli_file_commit(const char *cmd, tubedem_file *f);
 
 #endif /* TUBEDEM_CLI_H */

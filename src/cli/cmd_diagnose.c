@@ -151,17 +151,20 @@ int cmd_diagnose(int argc, char **argv)
   d.lm_iters = (int)lm_iters;
   d.group = malloc(m->n_tests * sizeof *d.group);
   d.feat = calloc(m->n_tests, sizeof *d.feat);
+  d.kb_data = malloc(m->n_tests * sizeof *d.kb_data);
+  for (size_t i = 0; d.kb_data && i < m->n_tests; i++)
+    d.kb_data[i] = NAN;
   diag_outcome o;
   memset(&o, 0, sizeof o);
-  if (!d.group || !d.feat) {
+  if (!d.group || !d.feat || !d.kb_data) {
     fprintf(stderr, "tubedem diagnose: out of memory\n");
     goto done;
   }
   d.n_groups = diag_heldout_groups(m, d.group, &d.scheme);
   diag_features_of(&fd, d.feat);
   cli_progress("tubedem diagnose: %zu tests, %zu samples, noise %.3g N (%s), correlation %.2f\n",
-               m->n_tests, fd.n_total, fd.noise_sd,
-               fd.noise.from_header ? "header" : "estimated", fd.noise.rho);
+               m->n_tests, fd.n_total, fd.noise_sd, fd.noise.from_header ? "header" : "estimated",
+               fd.noise.rho);
   if (diag_run(&d, allowed, (int)max_causes, &o)) {
     fprintf(stderr, "tubedem diagnose: the baseline simulation failed\n");
     goto done;
@@ -188,6 +191,7 @@ done:
   diag_outcome_free(&d, &o);
   free(d.group);
   free(d.feat);
+  free(d.kb_data);
   fit_data_free(&fd);
   tubedem_measurement_destroy(m);
   free(def_out);

@@ -34,8 +34,7 @@ static const char *const fit_help =
     "  --quiet            no progress on stderr\n"
     "  -h, --help         this help\n";
 
-int fit_parse_common(const char *cmd, int argc, char **argv, int *i, fit_options *opt,
-                     int *handled)
+int fit_parse_common(const char *cmd, int argc, char **argv, int *i, fit_options *opt, int *handled)
 {
   const char *a = argv[*i];
   double v;
@@ -44,10 +43,11 @@ int fit_parse_common(const char *cmd, int argc, char **argv, int *i, fit_options
     cli_quiet = 1;
     return 0;
   }
-  int which = !strcmp(a, "--seed") ? 0 : !strcmp(a, "--starts") ? 1
-                                     : !strcmp(a, "--evals")    ? 2
-                                     : !strcmp(a, "--locals")   ? 3
-                                                                : -1;
+  int which = !strcmp(a, "--seed")     ? 0
+              : !strcmp(a, "--starts") ? 1
+              : !strcmp(a, "--evals")  ? 2
+              : !strcmp(a, "--locals") ? 3
+                                       : -1;
   if (which < 0) {
     *handled = 0;
     return 0;
@@ -145,8 +145,8 @@ int cmd_fit(int argc, char **argv)
     fprintf(stderr, "tubedem fit: a simulation failed at the best parameters\n");
     goto done;
   }
-  printf("tubedem fit %s: %zu tests, %zu samples, %ld simulations of the set\n", file,
-         m->n_tests, fd.n_total, fd.evals);
+  printf("tubedem fit %s: %zu tests, %zu samples, %ld simulations of the set\n", file, m->n_tests,
+         fd.n_total, fd.evals);
   printf("\n%-12s %8s %8s %10s %10s\n", "test", "span_mm", "rate", "R^2", "RMSE_N");
   for (size_t i = 0; i < m->n_tests; i++) {
     double r2, rmse;
@@ -178,48 +178,47 @@ int cmd_fit(int argc, char **argv)
   }
   printf("\nmodel written to %s\n", out_path);
   if (json_path) {
-    FILE *f = fopen(json_path, "w");
-    if (!f) {
-      fprintf(stderr, "tubedem fit: cannot write %s\n", json_path);
+    tubedem_file *f = cli_file_open("fit", json_path);
+    if (!f)
       goto done;
-    }
-    fprintf(f, "{\n  \"file\": ");
+    tubedem_file_printf(f, "{\n  \"file\": ");
     json_string(f, file);
-    fprintf(f, ",\n  \"rmse\": ");
+    tubedem_file_printf(f, ",\n  \"rmse\": ");
     json_number(f, sqrt(rss / (double)fd.n_total));
-    fprintf(f, ",\n  \"tests\": [");
+    tubedem_file_printf(f, ",\n  \"tests\": [");
     for (size_t i = 0; i < m->n_tests; i++) {
       double r2, rmse;
       fit_test_stats(&fd, resid, i, 0, &r2, &rmse);
-      fprintf(f, "%s\n    {\"name\": ", i ? "," : "");
+      tubedem_file_printf(f, "%s\n    {\"name\": ", i ? "," : "");
       json_string(f, m->tests[i].name);
-      fprintf(f, ", \"r2\": ");
+      tubedem_file_printf(f, ", \"r2\": ");
       json_number(f, r2);
-      fprintf(f, ", \"rmse\": ");
+      tubedem_file_printf(f, ", \"rmse\": ");
       json_number(f, rmse);
-      fprintf(f, "}");
+      tubedem_file_printf(f, "}");
     }
-    fprintf(f, "\n  ],\n  \"parameters\": {");
+    tubedem_file_printf(f, "\n  ],\n  \"parameters\": {");
     for (int k = 0; k < n; k++) {
-      fprintf(f, "%s\n    ", k ? "," : "");
+      tubedem_file_printf(f, "%s\n    ", k ? "," : "");
       json_string(f, p[k].name);
-      fprintf(f, ": {\"value\": ");
+      tubedem_file_printf(f, ": {\"value\": ");
       json_number(f, value[k]);
-      fprintf(f, ", \"sd\": ");
+      tubedem_file_printf(f, ", \"sd\": ");
       json_number(f, sd[k]);
-      fprintf(f, "}");
+      tubedem_file_printf(f, "}");
     }
-    fprintf(f, "\n  },\n  \"correlation\": [");
+    tubedem_file_printf(f, "\n  },\n  \"correlation\": [");
     for (int a = 0; a < n; a++) {
-      fprintf(f, "%s\n    [", a ? "," : "");
+      tubedem_file_printf(f, "%s\n    [", a ? "," : "");
       for (int b = 0; b < n; b++) {
-        fprintf(f, "%s", b ? ", " : "");
+        tubedem_file_printf(f, "%s", b ? ", " : "");
         json_number(f, corr[a * n + b]);
       }
-      fprintf(f, "]");
+      tubedem_file_printf(f, "]");
     }
-    fprintf(f, "\n  ]\n}\n");
-    fclose(f);
+    tubedem_file_printf(f, "\n  ]\n}\n");
+    if (cli_file_commit("fit", f))
+      goto done;
   }
   rc = 0;
 done:
@@ -228,4 +227,3 @@ done:
   tubedem_measurement_destroy(m);
   return rc;
 }
-

@@ -14,7 +14,6 @@
 #include "cli.h"
 #include "fit.h"
 
-
 static const char *const gen_help =
     "usage: tubedem generate --cause ID -o FILE [OPTIONS]\n"
     "\n"
@@ -60,14 +59,16 @@ static void hidden_effect(tubedem_model *m, int ext, int have_strength, double s
     return;
   m->extensions |= 1u << ext;
   switch (ext) {
-  case TUBEDEM_EXT_RIG_COMPLIANCE: m->ext[ext][0] = 4e-6; break;  /* 4 mm/kN */
+  case TUBEDEM_EXT_RIG_COMPLIANCE: m->ext[ext][0] = 4e-6; break; /* 4 mm/kN */
   case TUBEDEM_EXT_SEATING:
     m->ext[ext][0] = 0.4e-3; /* 0.4 mm of toe, taken up by 3 N */
     m->ext[ext][1] = 3.0;
     break;
   case TUBEDEM_EXT_PLASTIC_HINGE: m->ext[ext][0] = 0.35; break;
   case TUBEDEM_EXT_VISCOELASTIC: m->ext[ext][0] = 0.06; break; /* x1.15 per decade of rate */
-  case TUBEDEM_EXT_PRE_PEAK_YIELD: m->ext[ext][0] = 3.5; break; /* N m; F span / 4 at the peak ~5.3 N m */
+  case TUBEDEM_EXT_PRE_PEAK_YIELD:
+    m->ext[ext][0] = 3.5;
+    break; /* N m; F span / 4 at the peak ~5.3 N m */
   case TUBEDEM_EXT_SUPPORT_FRICTION: m->ext[ext][0] = 1.0; break;
   case TUBEDEM_EXT_PLASTIC_DENTING:
     m->ext[ext][0] = 40.0; /* N */
@@ -105,9 +106,9 @@ int cmd_generate(int argc, char **argv)
       out_path = argv[++i];
     else if (!strcmp(a, "--cause") && more)
       cause = argv[++i];
-    else if (more && (!strcmp(a, "--seed") || !strcmp(a, "--noise") || !strcmp(a, "--travel") ||
-                      !strcmp(a, "--step") || !strcmp(a, "--per-span") ||
-                      !strcmp(a, "--strength"))) {
+    else if (more &&
+             (!strcmp(a, "--seed") || !strcmp(a, "--noise") || !strcmp(a, "--travel") ||
+              !strcmp(a, "--step") || !strcmp(a, "--per-span") || !strcmp(a, "--strength"))) {
       double v;
       if (!cli_number("generate", a, argv[++i], &v))
         return EXIT_USAGE;
@@ -224,8 +225,8 @@ int cmd_generate(int argc, char **argv)
     for (size_t j = 0; j < t->n; j++)
       /* transducer noise, then the machine's resolution */
       mf[j] = round((mf[j] + noise * cli_rng_gauss(&rng_state)) * 100.0) / 100.0;
-    if (tubedem_measurement_add_test(m, t->name, t->span, t->rate, t->n, t->time,
-                                     t->displacement, mf, &err) != TUBEDEM_OK) {
+    if (tubedem_measurement_add_test(m, t->name, t->span, t->rate, t->n, t->time, t->displacement,
+                                     mf, &err) != TUBEDEM_OK) {
       fprintf(stderr, "tubedem generate: %s\n", err.message);
       goto done;
     }

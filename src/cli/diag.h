@@ -41,29 +41,30 @@ typedef struct diag_features {
 
 /* A fitted model form and what it achieves. */
 typedef struct diag_fit {
-  unsigned exts;           /* extensions enabled (bits of tubedem_extension) */
-  int variability;         /* 1: per-test specimen factors */
+  unsigned exts;   /* extensions enabled (bits of tubedem_extension) */
+  int variability; /* 1: per-test specimen factors */
   tubedem_model model;
-  fit_factor *factors;     /* n_tests, or NULL */
+  fit_factor *factors; /* n_tests, or NULL */
   double rss, bic;
-  int k;                   /* free parameters */
-  double *resid;           /* n_total */
-  double heldout_rmse;     /* NaN: not computed or not possible */
-  double *heldout;         /* n_total held-out residuals, or NULL */
+  int k;               /* free parameters */
+  double *resid;       /* n_total */
+  double heldout_rmse; /* NaN: not computed or not possible */
+  double *heldout;     /* n_total held-out residuals, or NULL */
 } diag_fit;
 
 typedef struct diag {
   fit_data *fd;
-  fit_options opt;        /* the baseline's budget */
-  int ext_evals;          /* a candidate's local budget */
-  int ho_evals;           /* a held-out refit's budget (Nelder-Mead evaluations) */
-  int lm_iters;           /* Levenberg-Marquardt steps after a candidate's local run */
-  int screening;          /* 1 while candidates are screened: specimen factors held */
-  int n_groups;           /* held-out groups (0: none possible) */
-  int *group;             /* per test */
-  const char *scheme;     /* how the groups were formed */
-  diag_features *feat;    /* per test */
-  size_t *upto;           /* per test: samples before its drop (its whole length without) */
+  fit_options opt;     /* the baseline's budget */
+  int ext_evals;       /* a candidate's local budget */
+  int ho_evals;        /* a held-out refit's budget (Nelder-Mead evaluations) */
+  int lm_iters;        /* Levenberg-Marquardt steps after a candidate's local run */
+  int screening;       /* 1 while candidates are screened: specimen factors held */
+  int n_groups;        /* held-out groups (0: none possible) */
+  int *group;          /* per test */
+  const char *scheme;  /* how the groups were formed */
+  diag_features *feat; /* per test */
+  double *kb_data;     /* per test: the kb its own initial slope gives (NaN: none) */
+  size_t *upto;        /* per test: samples before its drop (its whole length without) */
 } diag;
 
 /* diag_data.c */
@@ -100,8 +101,8 @@ int diag_heldout_better(const diag *d, const diag_fit *a, const diag_fit *b, dou
 /* diag_select.c */
 typedef struct diag_candidate {
   int ext;
-  const char *skipped;  /* why not tried (NULL: tried) */
-  int round;            /* the round it was last tried in */
+  const char *skipped; /* why not tried (NULL: tried) */
+  int round;           /* the round it was last tried in */
   double dbic, rmse, heldout_rmse, z;
   int passed, named;
   tubedem_model model;
@@ -109,7 +110,7 @@ typedef struct diag_candidate {
 
 typedef struct diag_outcome {
   diag_fit baseline, final;
-  unsigned named;            /* extensions named, in the order of the rounds */
+  unsigned named; /* extensions named, in the order of the rounds */
   int order[TUBEDEM_EXT_COUNT];
   int n_named;
   diag_candidate cand[TUBEDEM_EXT_COUNT];

@@ -10,8 +10,7 @@
 
 #include "diag.h"
 
-const char *const diag_phase_names[PH_COUNT] = {"pre-peak", "peak", "post-buckling",
-                                                "unloading"};
+const char *const diag_phase_names[PH_COUNT] = {"pre-peak", "peak", "post-buckling", "unloading"};
 
 /* A sudden drop of the measured force while loading: within a window of
  * samples (1% of the loading samples, at least 2) the force falls from
@@ -34,8 +33,8 @@ static void find_drop(const fit_data *fd, size_t i, diag_features *f)
       if (t->force[j] > t->force[jm])
         jm = j;
     double fall = t->force[jm] - t->force[k];
-    if (t->force[jm] > 0.3 * ft->peak && fall > 0.15 * t->force[jm] &&
-        fall > 8.0 * fd->noise_sd && fall > best) {
+    if (t->force[jm] > 0.3 * ft->peak && fall > 0.15 * t->force[jm] && fall > 8.0 * fd->noise_sd &&
+        fall > best) {
       /* keep the first sample of this drop, not its deepest point */
       size_t first = jm + 1;
       while (first < k && t->force[jm] - t->force[first] <= 0.15 * t->force[jm])
@@ -102,8 +101,7 @@ void diag_phases_of(const fit_data *fd, size_t i, int *ph)
     ph[k] = k > it ? PH_UNLOAD : k < a ? PH_PRE : k <= b ? PH_PEAK : PH_POST;
 }
 
-void diag_phase_stats(const fit_data *fd, const double *r, const int *ph, size_t n,
-                      phase_stat *out)
+void diag_phase_stats(const fit_data *fd, const double *r, const int *ph, size_t n, phase_stat *out)
 {
   const double sigma = fd->noise_sd;
   /* Under pure noise of deviation sigma and lag-1 correlation rho: the

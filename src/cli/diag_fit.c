@@ -141,6 +141,7 @@ static void start_from_data(diag *d, const fit_param *pb, tubedem_model *m)
     double c = 2.0 / k2[i] - 1.0 / k1[i];
     double rest = 1.0 / d->feat[i].slope - c;
     kb[i] = a > 0 && rest > 0 ? a / rest : rest <= 0 ? pb[0].hi : NAN;
+    d->kb_data[i] = kb[i];
   }
   double kbm = median_finite(kb, nt);
   m->bending.kb = isfinite(kbm) ? fmin(fmax(kbm, pb[0].lo), pb[0].hi) : kb0;
@@ -280,6 +281,28 @@ static void normalise_factors(const fit_data *fd, fit_factor *f, tubedem_model *
   *m = s;
 }
 
+/* Specimen factors read off the data: kb's from each test's own initial
+ * slope against the family's kb; the angles' from the peak, which a
+ * yielding or buckling specimen reaches at a moment of its kb times its
+ * angles, so its factor is the peak's ratio to the median peak over kb's
+ * factor. Clamped to the factors' range. */
+static void factors_from_data(const diag *d, const tubedem_model *m, fit_factor *f)
+{
+  const fit_data *fd = d->fd;
+  const size_t nt = fd->n_tests;
+  double *pk = calloc(nt + 1, sizeof *pk);
+  for (size_t i = 0; i < nt; i++)
+    pk[i] = d->feat[i].peak;
+  double pmed = median_finite(pk, nt);
+  for (size_t i = 0; i < nt; i++) {
+    double k = isfinite(d->kb_data[i]) && d->kb_data[i] > 0 ? d->kb_data[i] / m->bending.kb : 1.0;
+    k = fmin(fmax(k, 0.2), 5.0);
+    double t = pmed > 0 && pk[i] > 0 ? pk[i] / pmed / k : 1.0;
+    f[i] = (fit_factor){k, fmin(fmax(t, 0.2), 5.0)};
+  }
+  free(pk);
+}
+
 /* Specimen factors: each test's two factors alone (its own runs only),
  * then the shared parameters with the factors held, twice over. */
 static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, int rounds,
@@ -306,7 +329,9 @@ static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, int rou
       o.mask = mask;
       o.profile = 0; /* the rig is the family's, held here */
       o.factors = f->factors;
-      o.local_evals = 16;
+      /* from the data's start, Levenberg-Marquardt alone: three steps of
+       * three one-test runs each */
+      o.local_evals = 0;
       o.lm_iters = 3;
       tubedem_model m = f->model;
       char label[96];
@@ -349,8 +374,7 @@ int diag_fit_form(diag *d, const diag_fit *from, unsigned add, int variability, 
     out->variability = 1;
     if (!out->factors) {
       out->factors = malloc(fd->n_tests * sizeof *out->factors);
-      for (size_t i = 0; i < fd->n_tests; i++)
-        out->factors[i] = (fit_factor){1.0, 1.0};
+      factors_from_data(d, &out->model, out->factors);
     }
     fit_factors(d, p, n, out, rounds, what);
   } else {

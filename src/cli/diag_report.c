@@ -120,8 +120,9 @@ static int bounds_hit(const tubedem_model *m, unsigned named, bound_hit *hit)
 
 static void print_params(FILE *f, const tubedem_model *m)
 {
-  fprintf(f, "    kb = %.5g N/m, p_ov = %.4g 1/m^2, theta_b = %.4g deg, b = %.4g, theta_b2 = %.4g "
-             "deg, b2 = %.4g rad\n",
+  fprintf(f,
+          "    kb = %.5g N/m, p_ov = %.4g 1/m^2, theta_b = %.4g deg, b = %.4g, theta_b2 = %.4g "
+          "deg, b2 = %.4g rad\n",
           m->bending.kb, m->bending.p_ov, m->bending.theta_b * RAD2DEG, m->bending.b,
           m->bending.theta_b2 * RAD2DEG, m->bending.b2);
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
@@ -141,7 +142,7 @@ static const char *verdict(const phase_stat *s)
 {
   if (!s->systematic)
     return "noise";
-  return s->bias > 0 ? "systematic: model too low"
+  return s->bias > 0   ? "systematic: model too low"
          : s->bias < 0 ? "systematic: model too high"
                        : "systematic";
 }
@@ -155,11 +156,11 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
   const double sigma = fd->noise_sd;
   const diag_fit *b = &o->baseline, *x = &o->final;
   fprintf(f, "tubedem diagnose %s\n", file);
-  fprintf(f, "  %zu tests, %zu samples; noise %.3g N (%s), correlation %.2f between neighbours, "
-             "%.0f independent samples; resolution %.3g N\n",
+  fprintf(f,
+          "  %zu tests, %zu samples; noise %.3g N (%s), correlation %.2f between neighbours, "
+          "%.0f independent samples; resolution %.3g N\n",
           m->n_tests, N, sigma,
-          fd->noise.from_header ? "noise_N of the header"
-                                : "estimated about a local smoother",
+          fd->noise.from_header ? "noise_N of the header" : "estimated about a local smoother",
           fd->noise.rho, fit_noise_neff(&fd->noise, N), fd->noise.quantum);
   fprintf(f, "\nthe data:\n  %-10s %8s %8s %10s %8s %9s %9s %8s  %s\n", "test", "span_mm", "mm/s",
           "slope_N/mm", "toe_mm", "preload_N", "peak_N", "at_mm", "drop");
@@ -206,9 +207,11 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
               tubedem_extension_name(e), "-", "-", "-", "-", "-");
       continue;
     }
-    fprintf(f, "  %-21s %5d %10.4g %10.1f %11.4g %7.2g  %s\n", tubedem_extension_name(e),
-            c->round, c->rmse, c->dbic, c->heldout_rmse, c->z,
-            c->named ? "NAMED" : c->dbic < -10 && !c->passed ? "held-out: no better" : "");
+    fprintf(f, "  %-21s %5d %10.4g %10.1f %11.4g %7.2g  %s\n", tubedem_extension_name(e), c->round,
+            c->rmse, c->dbic, c->heldout_rmse, c->z,
+            c->named                      ? "NAMED"
+            : c->dbic < -10 && !c->passed ? "held-out: no better"
+                                          : "");
   }
   fprintf(f, "\ncauses:");
   if (!o->n_named && !o->unexplained)
@@ -234,16 +237,18 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
   bound_hit hit[TUBEDEM_EXT_COUNT * TUBEDEM_EXT_MAX_PARAMS];
   int n_hit = bounds_hit(&x->model, o->named, hit);
   for (int h = 0; h < n_hit; h++)
-    fprintf(f, "  note: %s.%s = %.4g is on the %s bound of its range (%.4g ... %.4g): the fit "
-               "wanted to go further, so the extension may stand in for an effect it does not "
-               "describe\n",
+    fprintf(f,
+            "  note: %s.%s = %.4g is on the %s bound of its range (%.4g ... %.4g): the fit "
+            "wanted to go further, so the extension may stand in for an effect it does not "
+            "describe\n",
             tubedem_extension_name(hit[h].e), hit[h].pi.key,
             x->model.ext[hit[h].e][hit[h].k] / hit[h].pi.to_si, hit[h].upper ? "upper" : "lower",
             hit[h].pi.lo / hit[h].pi.to_si, hit[h].pi.hi / hit[h].pi.to_si);
   fprintf(f, "\nextended model:\n");
   print_params(f, &x->model);
-  fprintf(f, "  R^2 %.5f -> %.5f, RMSE %.4g -> %.4g N, held-out RMSE %.4g -> %.4g N, BIC change "
-             "%.1f\n",
+  fprintf(f,
+          "  R^2 %.5f -> %.5f, RMSE %.4g -> %.4g N, held-out RMSE %.4g -> %.4g N, BIC change "
+          "%.1f\n",
           overall_r2(fd, b->rss), overall_r2(fd, x->rss), sqrt(b->rss / (double)N),
           sqrt(x->rss / (double)N), b->heldout_rmse, x->heldout_rmse, x->bic - b->bic);
   fprintf(f, "  %-10s %9s %9s %9s %9s %12s %9s  %s\n", "test", "R^2_base", "RMSE_base", "R^2",
@@ -270,8 +275,9 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
       tb[i] = x->model.bending.theta_b * x->factors[i].t * RAD2DEG;
     }
     spread sk = spread_of(kb, m->n_tests), st = spread_of(tb, m->n_tests);
-    fprintf(f, "  population of %zu specimens: kb median %.4g N/m, mean %.4g, sd %.3g (cv %.2f); "
-               "theta_b median %.4g deg, mean %.4g, sd %.3g (cv %.2f)\n",
+    fprintf(f,
+            "  population of %zu specimens: kb median %.4g N/m, mean %.4g, sd %.3g (cv %.2f); "
+            "theta_b median %.4g deg, mean %.4g, sd %.3g (cv %.2f)\n",
             m->n_tests, sk.median, sk.mean, sk.sd, sk.cv, st.median, st.mean, st.sd, st.cv);
     free(kb);
     free(tb);
@@ -284,19 +290,19 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
 /* JSON                                                                     */
 /* ------------------------------------------------------------------------ */
 
-static void json_model(FILE *f, const tubedem_model *m, const char *indent)
+static void json_model(tubedem_file *f, const tubedem_model *m, const char *indent)
 {
-  fprintf(f, "{\n%s  \"kb_N_m\": ", indent);
+  tubedem_file_printf(f, "{\n%s  \"kb_N_m\": ", indent);
   json_number(f, m->bending.kb);
-  fprintf(f, ",\n%s  \"p_ov_per_m2\": ", indent);
+  tubedem_file_printf(f, ",\n%s  \"p_ov_per_m2\": ", indent);
   json_number(f, m->bending.p_ov);
-  fprintf(f, ",\n%s  \"theta_b_deg\": ", indent);
+  tubedem_file_printf(f, ",\n%s  \"theta_b_deg\": ", indent);
   json_number(f, m->bending.theta_b * RAD2DEG);
-  fprintf(f, ",\n%s  \"b\": ", indent);
+  tubedem_file_printf(f, ",\n%s  \"b\": ", indent);
   json_number(f, m->bending.b);
-  fprintf(f, ",\n%s  \"theta_b2_deg\": ", indent);
+  tubedem_file_printf(f, ",\n%s  \"theta_b2_deg\": ", indent);
   json_number(f, m->bending.theta_b2 * RAD2DEG);
-  fprintf(f, ",\n%s  \"b2_rad\": ", indent);
+  tubedem_file_printf(f, ",\n%s  \"b2_rad\": ", indent);
   json_number(f, m->bending.b2);
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
     if (!(m->extensions & (1u << e)))
@@ -304,40 +310,40 @@ static void json_model(FILE *f, const tubedem_model *m, const char *indent)
     for (int k = 0; k < tubedem_extension_param_count(e); k++) {
       tubedem_extension_param_info pi;
       tubedem_extension_param(e, k, &pi);
-      fprintf(f, ",\n%s  \"%s.%s\": ", indent, tubedem_extension_name(e), pi.key);
+      tubedem_file_printf(f, ",\n%s  \"%s.%s\": ", indent, tubedem_extension_name(e), pi.key);
       json_number(f, m->ext[e][k] / pi.to_si);
     }
   }
-  fprintf(f, "\n%s}", indent);
+  tubedem_file_printf(f, "\n%s}", indent);
 }
 
-static void json_fit(FILE *f, const diag *d, const diag_fit *x)
+static void json_fit(tubedem_file *f, const diag *d, const diag_fit *x)
 {
   const size_t N = d->fd->n_total;
-  fprintf(f, "{\"r2\": ");
+  tubedem_file_printf(f, "{\"r2\": ");
   json_number(f, overall_r2(d->fd, x->rss));
-  fprintf(f, ", \"rmse\": ");
+  tubedem_file_printf(f, ", \"rmse\": ");
   json_number(f, sqrt(x->rss / (double)N));
-  fprintf(f, ", \"heldout_rmse\": ");
+  tubedem_file_printf(f, ", \"heldout_rmse\": ");
   json_number(f, x->heldout_rmse);
-  fprintf(f, ", \"bic\": ");
+  tubedem_file_printf(f, ", \"bic\": ");
   json_number(f, x->bic);
-  fprintf(f, ", \"parameters\": ");
+  tubedem_file_printf(f, ", \"parameters\": ");
   json_model(f, &x->model, "    ");
-  fprintf(f, "}");
+  tubedem_file_printf(f, "}");
 }
 
-static void json_spread(FILE *f, const char *key, spread s)
+static void json_spread(tubedem_file *f, const char *key, spread s)
 {
-  fprintf(f, "\"%s\": {\"median\": ", key);
+  tubedem_file_printf(f, "\"%s\": {\"median\": ", key);
   json_number(f, s.median);
-  fprintf(f, ", \"mean\": ");
+  tubedem_file_printf(f, ", \"mean\": ");
   json_number(f, s.mean);
-  fprintf(f, ", \"sd\": ");
+  tubedem_file_printf(f, ", \"sd\": ");
   json_number(f, s.sd);
-  fprintf(f, ", \"cv\": ");
+  tubedem_file_printf(f, ", \"cv\": ");
   json_number(f, s.cv);
-  fprintf(f, "}");
+  tubedem_file_printf(f, "}");
 }
 
 int diag_json(const char *path, const diag *d, const diag_outcome *o, const char *file)
@@ -345,94 +351,94 @@ int diag_json(const char *path, const diag *d, const diag_outcome *o, const char
   const fit_data *fd = d->fd;
   const tubedem_measurement *m = fd->m;
   const diag_fit *x = &o->final;
-  FILE *f = fopen(path, "w");
-  if (!f) {
-    fprintf(stderr, "tubedem diagnose: cannot write %s\n", path);
+  tubedem_file *f = cli_file_open("diagnose", path);
+  if (!f)
     return -1;
-  }
-  fprintf(f, "{\n  \"file\": ");
+  tubedem_file_printf(f, "{\n  \"file\": ");
   json_string(f, file);
-  fprintf(f, ",\n  \"noise_N\": ");
+  tubedem_file_printf(f, ",\n  \"noise_N\": ");
   json_number(f, fd->noise_sd);
-  fprintf(f, ",\n  \"noise_source\": \"%s\",\n  \"noise\": {\"sigma_N\": ",
-          fd->noise.from_header ? "header" : "estimated");
+  tubedem_file_printf(f, ",\n  \"noise_source\": \"%s\",\n  \"noise\": {\"sigma_N\": ",
+                      fd->noise.from_header ? "header" : "estimated");
   json_number(f, fd->noise_sd);
-  fprintf(f, ", \"correlation\": ");
+  tubedem_file_printf(f, ", \"correlation\": ");
   json_number(f, fd->noise.rho);
-  fprintf(f, ", \"independent_samples\": ");
+  tubedem_file_printf(f, ", \"independent_samples\": ");
   json_number(f, fit_noise_neff(&fd->noise, fd->n_total));
-  fprintf(f, ", \"resolution_N\": ");
+  tubedem_file_printf(f, ", \"resolution_N\": ");
   json_number(f, fd->noise.quantum);
-  fprintf(f, ", \"smoother_window\": %d},\n  \"heldout_scheme\": ", fd->noise.window);
+  tubedem_file_printf(f, ", \"smoother_window\": %d},\n  \"heldout_scheme\": ", fd->noise.window);
   json_string(f, d->scheme);
-  fprintf(f, ",\n  \"causes\": [");
+  tubedem_file_printf(f, ",\n  \"causes\": [");
   if (!o->n_named && !o->unexplained)
-    fprintf(f, "\"none\"");
+    tubedem_file_printf(f, "\"none\"");
   for (int q = 0; q < o->n_named; q++)
-    fprintf(f, "%s\"%s\"", q ? ", " : "", tubedem_extension_name(o->order[q]));
-  fprintf(f, "],\n  \"unexplained\": %s,\n  \"unexplained_where\": [",
-          o->unexplained ? "true" : "false");
+    tubedem_file_printf(f, "%s\"%s\"", q ? ", " : "", tubedem_extension_name(o->order[q]));
+  tubedem_file_printf(f, "],\n  \"unexplained\": %s,\n  \"unexplained_where\": [",
+                      o->unexplained ? "true" : "false");
   int w = 0;
   for (size_t i = 0; i < m->n_tests; i++)
     for (int p = 0; p < PH_COUNT; p++) {
       const phase_stat *s = &o->pf[i][p];
       if (!s->n || !s->systematic)
         continue;
-      fprintf(f, "%s\n    {\"test\": ", w++ ? "," : "");
+      tubedem_file_printf(f, "%s\n    {\"test\": ", w++ ? "," : "");
       json_string(f, m->tests[i].name);
-      fprintf(f, ", \"phase\": \"%s\", \"n\": %zu, \"bias_N\": ", diag_phase_names[p], s->n);
+      tubedem_file_printf(f, ", \"phase\": \"%s\", \"n\": %zu, \"bias_N\": ", diag_phase_names[p],
+                          s->n);
       json_number(f, s->bias);
-      fprintf(f, ", \"rms_N\": ");
+      tubedem_file_printf(f, ", \"rms_N\": ");
       json_number(f, s->rms);
-      fprintf(f, ", \"rms_over_noise\": ");
+      tubedem_file_printf(f, ", \"rms_over_noise\": ");
       json_number(f, s->rms / fd->noise_sd);
-      fprintf(f, "}");
+      tubedem_file_printf(f, "}");
     }
-  fprintf(f, "%s],\n  \"explanations\": {", w ? "\n  " : "");
+  tubedem_file_printf(f, "%s],\n  \"explanations\": {", w ? "\n  " : "");
   if (!o->n_named && !o->unexplained)
-    fprintf(f, "\n    \"none\": \"the residuals are consistent with the noise\"");
+    tubedem_file_printf(f, "\n    \"none\": \"the residuals are consistent with the noise\"");
   for (int q = 0; q < o->n_named; q++) {
     int e = o->order[q];
-    fprintf(f, "%s\n    \"%s\": ", q ? "," : "", tubedem_extension_name(e));
+    tubedem_file_printf(f, "%s\n    \"%s\": ", q ? "," : "", tubedem_extension_name(e));
     json_string(f, tubedem_extension_summary(e));
   }
-  fprintf(f, "\n  },\n  \"at_bound\": [");
+  tubedem_file_printf(f, "\n  },\n  \"at_bound\": [");
   bound_hit hit[TUBEDEM_EXT_COUNT * TUBEDEM_EXT_MAX_PARAMS];
   int n_hit = bounds_hit(&x->model, o->named, hit);
   for (int h = 0; h < n_hit; h++)
-    fprintf(f, "%s\"%s.%s\"", h ? ", " : "", tubedem_extension_name(hit[h].e), hit[h].pi.key);
-  fprintf(f, "],\n  \"baseline\": ");
+    tubedem_file_printf(f, "%s\"%s.%s\"", h ? ", " : "", tubedem_extension_name(hit[h].e),
+                        hit[h].pi.key);
+  tubedem_file_printf(f, "],\n  \"baseline\": ");
   json_fit(f, d, &o->baseline);
-  fprintf(f, ",\n  \"extended\": ");
+  tubedem_file_printf(f, ",\n  \"extended\": ");
   json_fit(f, d, x);
-  fprintf(f, ",\n  \"delta_bic\": ");
+  tubedem_file_printf(f, ",\n  \"delta_bic\": ");
   json_number(f, x->bic - o->baseline.bic);
-  fprintf(f, ",\n  \"candidates\": [");
+  tubedem_file_printf(f, ",\n  \"candidates\": [");
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
     const diag_candidate *c = &o->cand[e];
-    fprintf(f, "%s\n    {\"id\": \"%s\", \"tried\": %s", e ? "," : "", tubedem_extension_name(e),
-            c->skipped || !c->round ? "false" : "true");
+    tubedem_file_printf(f, "%s\n    {\"id\": \"%s\", \"tried\": %s", e ? "," : "",
+                        tubedem_extension_name(e), c->skipped || !c->round ? "false" : "true");
     if (c->skipped) {
-      fprintf(f, ", \"skipped\": ");
+      tubedem_file_printf(f, ", \"skipped\": ");
       json_string(f, c->skipped);
     } else if (c->round) {
-      fprintf(f, ", \"round\": %d, \"rmse\": ", c->round);
+      tubedem_file_printf(f, ", \"round\": %d, \"rmse\": ", c->round);
       json_number(f, c->rmse);
-      fprintf(f, ", \"delta_bic\": ");
+      tubedem_file_printf(f, ", \"delta_bic\": ");
       json_number(f, c->dbic);
-      fprintf(f, ", \"heldout_rmse\": ");
+      tubedem_file_printf(f, ", \"heldout_rmse\": ");
       json_number(f, c->heldout_rmse);
-      fprintf(f, ", \"heldout_z\": ");
+      tubedem_file_printf(f, ", \"heldout_z\": ");
       json_number(f, c->z);
-      fprintf(f, ", \"named\": %s", c->named ? "true" : "false");
+      tubedem_file_printf(f, ", \"named\": %s", c->named ? "true" : "false");
       if (c->dbic < -10) {
-        fprintf(f, ", \"parameters\": ");
+        tubedem_file_printf(f, ", \"parameters\": ");
         json_model(f, &c->model, "      ");
       }
     }
-    fprintf(f, "}");
+    tubedem_file_printf(f, "}");
   }
-  fprintf(f, "\n  ],\n  \"tests\": [");
+  tubedem_file_printf(f, "\n  ],\n  \"tests\": [");
   for (size_t i = 0; i < m->n_tests; i++) {
     const diag_features *ft = &d->feat[i];
     double a2, ar, b2, br, r2j;
@@ -440,63 +446,64 @@ int diag_json(const char *path, const diag *d, const diag_outcome *o, const char
     fit_test_stats(fd, x->resid, i, 0, &b2, &br);
     int out_ = outside(d, o, i, &r2j);
     fit_factor fc = factor_of(x, i);
-    fprintf(f, "%s\n    {\"name\": ", i ? "," : "");
+    tubedem_file_printf(f, "%s\n    {\"name\": ", i ? "," : "");
     json_string(f, m->tests[i].name);
-    fprintf(f, ", \"span_mm\": %.6g, \"rate_mm_s\": %.6g, \"preload_N\": ", m->tests[i].span * 1e3,
-            m->tests[i].rate * 1e3);
+    tubedem_file_printf(f, ", \"span_mm\": %.6g, \"rate_mm_s\": %.6g, \"preload_N\": ",
+                        m->tests[i].span * 1e3, m->tests[i].rate * 1e3);
     json_number(f, fd->tests[i].preload);
-    fprintf(f, ", \"slope_N_per_mm\": ");
+    tubedem_file_printf(f, ", \"slope_N_per_mm\": ");
     json_number(f, ft->slope * 1e-3);
-    fprintf(f, ", \"toe_mm\": ");
+    tubedem_file_printf(f, ", \"toe_mm\": ");
     json_number(f, ft->toe * 1e3);
-    fprintf(f, ", \"peak_N\": ");
+    tubedem_file_printf(f, ", \"peak_N\": ");
     json_number(f, ft->peak);
-    fprintf(f, ",\n     \"drop_mm\": ");
+    tubedem_file_printf(f, ",\n     \"drop_mm\": ");
     json_number(f, ft->drop ? ft->d_drop * 1e3 : NAN);
-    fprintf(f, ", \"fracture_mm\": ");
+    tubedem_file_printf(f, ", \"fracture_mm\": ");
     json_number(f, (o->named & (1u << TUBEDEM_EXT_FRACTURE)) && ft->drop ? ft->d_drop * 1e3 : NAN);
-    fprintf(f, ", \"r2_judged\": ");
+    tubedem_file_printf(f, ", \"r2_judged\": ");
     json_number(f, r2j);
-    fprintf(f, ", \"domain\": \"%s\"", out_ ? "outside" : "inside");
-    fprintf(f, ",\n     \"baseline\": {\"r2\": ");
+    tubedem_file_printf(f, ", \"domain\": \"%s\"", out_ ? "outside" : "inside");
+    tubedem_file_printf(f, ",\n     \"baseline\": {\"r2\": ");
     json_number(f, a2);
-    fprintf(f, ", \"rmse\": ");
+    tubedem_file_printf(f, ", \"rmse\": ");
     json_number(f, ar);
-    fprintf(f, "}, \"extended\": {\"r2\": ");
+    tubedem_file_printf(f, "}, \"extended\": {\"r2\": ");
     json_number(f, b2);
-    fprintf(f, ", \"rmse\": ");
+    tubedem_file_printf(f, ", \"rmse\": ");
     json_number(f, br);
-    fprintf(f, "},\n     \"parameters\": {\"kb_N_m\": ");
+    tubedem_file_printf(f, "},\n     \"parameters\": {\"kb_N_m\": ");
     json_number(f, x->model.bending.kb * fc.k);
-    fprintf(f, ", \"theta_b_deg\": ");
+    tubedem_file_printf(f, ", \"theta_b_deg\": ");
     json_number(f, x->model.bending.theta_b * fc.t * RAD2DEG);
-    fprintf(f, ", \"theta_b2_deg\": ");
+    tubedem_file_printf(f, ", \"theta_b2_deg\": ");
     json_number(f, x->model.bending.theta_b2 * fc.t * RAD2DEG);
-    fprintf(f, ", \"kb_factor\": ");
+    tubedem_file_printf(f, ", \"kb_factor\": ");
     json_number(f, fc.k);
-    fprintf(f, ", \"threshold_factor\": ");
+    tubedem_file_printf(f, ", \"threshold_factor\": ");
     json_number(f, fc.t);
-    fprintf(f, "},\n     \"phases\": [");
+    tubedem_file_printf(f, "},\n     \"phases\": [");
     int k = 0;
     for (int p = 0; p < PH_COUNT; p++) {
       const phase_stat *s = &o->pb[i][p];
       if (!s->n)
         continue;
-      fprintf(f, "%s{\"phase\": \"%s\", \"n\": %zu, \"bias_N\": ", k++ ? ", " : "",
-              diag_phase_names[p], s->n);
+      tubedem_file_printf(f, "%s{\"phase\": \"%s\", \"n\": %zu, \"bias_N\": ", k++ ? ", " : "",
+                          diag_phase_names[p], s->n);
       json_number(f, s->bias);
-      fprintf(f, ", \"rms_N\": ");
+      tubedem_file_printf(f, ", \"rms_N\": ");
       json_number(f, s->rms);
-      fprintf(f, ", \"z_bias\": ");
+      tubedem_file_printf(f, ", \"z_bias\": ");
       json_number(f, s->z_bias);
-      fprintf(f, ", \"z_chi2\": ");
+      tubedem_file_printf(f, ", \"z_chi2\": ");
       json_number(f, s->z_chi);
-      fprintf(f, ", \"systematic\": %s, \"final_systematic\": %s}", s->systematic ? "true" : "false",
-              o->pf[i][p].systematic ? "true" : "false");
+      tubedem_file_printf(f, ", \"systematic\": %s, \"final_systematic\": %s}",
+                          s->systematic ? "true" : "false",
+                          o->pf[i][p].systematic ? "true" : "false");
     }
-    fprintf(f, "]}");
+    tubedem_file_printf(f, "]}");
   }
-  fprintf(f, "\n  ],\n  \"population\": ");
+  tubedem_file_printf(f, "\n  ],\n  \"population\": ");
   if (x->variability) {
     double *kb = malloc(m->n_tests * sizeof *kb), *tb = malloc(m->n_tests * sizeof *tb);
     double *pk = malloc(m->n_tests * sizeof *pk);
@@ -505,29 +512,24 @@ int diag_json(const char *path, const diag *d, const diag_outcome *o, const char
       tb[i] = x->model.bending.theta_b * x->factors[i].t * RAD2DEG;
       pk[i] = d->feat[i].peak;
     }
-    fprintf(f, "{\"n\": %zu, ", m->n_tests);
+    tubedem_file_printf(f, "{\"n\": %zu, ", m->n_tests);
     json_spread(f, "kb_N_m", spread_of(kb, m->n_tests));
-    fprintf(f, ", ");
+    tubedem_file_printf(f, ", ");
     json_spread(f, "theta_b_deg", spread_of(tb, m->n_tests));
-    fprintf(f, ", ");
+    tubedem_file_printf(f, ", ");
     json_spread(f, "peak_N", spread_of(pk, m->n_tests));
-    fprintf(f, ", \"kb_cv_lognormal\": ");
+    tubedem_file_printf(f, ", \"kb_cv_lognormal\": ");
     json_number(f, x->model.ext[TUBEDEM_EXT_SPECIMEN_VARIABILITY][0]);
-    fprintf(f, ", \"threshold_cv_lognormal\": ");
+    tubedem_file_printf(f, ", \"threshold_cv_lognormal\": ");
     json_number(f, x->model.ext[TUBEDEM_EXT_SPECIMEN_VARIABILITY][1]);
-    fprintf(f, "}");
+    tubedem_file_printf(f, "}");
     free(kb);
     free(tb);
     free(pk);
   } else
-    fprintf(f, "null");
-  fprintf(f, "\n}\n");
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad) {
-    fprintf(stderr, "tubedem diagnose: write error on %s\n", path);
-    return -1;
-  }
-  return 0;
+    tubedem_file_printf(f, "null");
+  tubedem_file_printf(f, "\n}\n");
+  return cli_file_commit("diagnose", f);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -551,53 +553,58 @@ int diag_plots(const char *dir, const diag *d, const diag_outcome *o)
   mkdir(dir, 0777);
   char path[4096];
   snprintf(path, sizeof path, "%s/diagnose.dat", dir);
-  FILE *f = fopen(path, "w");
-  if (!f) {
-    fprintf(stderr, "tubedem diagnose: cannot write %s\n", path);
+  tubedem_file *f = cli_file_open("diagnose", path);
+  if (!f)
     return -1;
-  }
   size_t off = 0;
   for (size_t i = 0; i < fd->n_tests; i++) {
     const tubedem_measurement_test *t = fd->tests[i].t;
-    fprintf(f, "# test %s\n", t->name);
+    tubedem_file_printf(f, "# test %s\n", t->name);
     for (size_t k = 0; k < t->n; k++)
-      fprintf(f, "%.6g %.6g %.6g %.6g %.6g %.6g\n", t->displacement[k] * 1e3, t->force[k],
-              t->force[k] - rb[off + k], t->force[k] - re[off + k], rb[off + k], re[off + k]);
-    fprintf(f, "\n\n");
+      tubedem_file_printf(f, "%.6g %.6g %.6g %.6g %.6g %.6g\n", t->displacement[k] * 1e3,
+                          t->force[k], t->force[k] - rb[off + k], t->force[k] - re[off + k],
+                          rb[off + k], re[off + k]);
+    tubedem_file_printf(f, "\n\n");
     off += t->n;
   }
-  if (fclose(f) != 0)
+  if (cli_file_commit("diagnose", f))
     return -1;
   snprintf(path, sizeof path, "%s/diagnose.gp", dir);
-  f = fopen(path, "w");
+  f = cli_file_open("diagnose", path);
   if (!f)
     return -1;
   int nt = (int)fd->n_tests;
   int cols = nt > 1 ? 2 : 1, rows = (nt + cols - 1) / cols;
-  fprintf(f, "set terminal pngcairo size %d,%d font 'sans,10'\n", 600 * cols, 380 * rows);
-  fprintf(f, "set termoption noenhanced\n"); /* test names hold underscores */
-  fprintf(f, "set output '%s/curves.png'\nset multiplot layout %d,%d\n", dir, rows, cols);
-  fprintf(f, "set xlabel 'displacement (mm)'\nset ylabel 'force (N)'\nset key top right\n");
+  tubedem_file_printf(f, "set terminal pngcairo size %d,%d font 'sans,10'\n", 600 * cols,
+                      380 * rows);
+  tubedem_file_printf(f, "set termoption noenhanced\n"); /* test names hold underscores */
+  tubedem_file_printf(f, "set output '%s/curves.png'\nset multiplot layout %d,%d\n", dir, rows,
+                      cols);
+  tubedem_file_printf(
+      f, "set xlabel 'displacement (mm)'\nset ylabel 'force (N)'\nset key top right\n");
   for (int i = 0; i < nt; i++)
-    fprintf(f,
-            "set title '%s: span %.4g mm, %.3g mm/s'\n"
-            "plot '%s/diagnose.dat' index %d using 1:2 with points pt 7 ps 0.3 lc rgb '#888888' "
-            "title 'measured', '' index %d using 1:3 with lines lw 2 lc rgb '#d62728' title "
-            "'baseline', '' index %d using 1:4 with lines lw 2 dt 2 lc rgb '#1f77b4' title '%s'\n",
-            fd->tests[i].t->name, fd->tests[i].t->span * 1e3, fd->tests[i].t->rate * 1e3, dir, i,
-            i, i, label);
-  fprintf(f, "unset multiplot\n");
-  fprintf(f, "set output '%s/residuals.png'\nset multiplot layout %d,%d\n", dir, rows, cols);
-  fprintf(f, "set ylabel 'measured - model (N)'\n");
+    tubedem_file_printf(
+        f,
+        "set title '%s: span %.4g mm, %.3g mm/s'\n"
+        "plot '%s/diagnose.dat' index %d using 1:2 with points pt 7 ps 0.3 lc rgb '#888888' "
+        "title 'measured', '' index %d using 1:3 with lines lw 2 lc rgb '#d62728' title "
+        "'baseline', '' index %d using 1:4 with lines lw 2 dt 2 lc rgb '#1f77b4' title '%s'\n",
+        fd->tests[i].t->name, fd->tests[i].t->span * 1e3, fd->tests[i].t->rate * 1e3, dir, i, i, i,
+        label);
+  tubedem_file_printf(f, "unset multiplot\n");
+  tubedem_file_printf(f, "set output '%s/residuals.png'\nset multiplot layout %d,%d\n", dir, rows,
+                      cols);
+  tubedem_file_printf(f, "set ylabel 'measured - model (N)'\n");
   for (int i = 0; i < nt; i++)
-    fprintf(f,
-            "set title '%s: residuals'\n"
-            "plot '%s/diagnose.dat' index %d using 1:5 with points pt 7 ps 0.3 lc rgb '#d62728' "
-            "title 'baseline', '' index %d using 1:6 with points pt 7 ps 0.3 lc rgb '#1f77b4' "
-            "title '%s', 0 with lines lc rgb 'black' notitle\n",
-            fd->tests[i].t->name, dir, i, i, label);
-  fprintf(f, "unset multiplot\n");
-  if (fclose(f) != 0)
+    tubedem_file_printf(
+        f,
+        "set title '%s: residuals'\n"
+        "plot '%s/diagnose.dat' index %d using 1:5 with points pt 7 ps 0.3 lc rgb '#d62728' "
+        "title 'baseline', '' index %d using 1:6 with points pt 7 ps 0.3 lc rgb '#1f77b4' "
+        "title '%s', 0 with lines lc rgb 'black' notitle\n",
+        fd->tests[i].t->name, dir, i, i, label);
+  tubedem_file_printf(f, "unset multiplot\n");
+  if (cli_file_commit("diagnose", f))
     return -1;
   char cmd[4200];
   snprintf(cmd, sizeof cmd, "gnuplot '%s'", path);

@@ -31,8 +31,7 @@ const char *diag_skip_reason(const diag *d, int e)
   case TUBEDEM_EXT_SPECIMEN_VARIABILITY:
     return diag_replicates(fd) >= 2 ? NULL
                                     : "needs replicates: two or more tests at one span and rate";
-  default:
-    return NULL;
+  default: return NULL;
   }
 }
 
@@ -71,8 +70,8 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
   diag_fit_init(d, &out->final);
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
     out->cand[e].ext = e;
-    out->cand[e].skipped = (allowed & (1u << e)) ? diag_skip_reason(d, e)
-                                                 : "not asked for (--only)";
+    out->cand[e].skipped =
+        (allowed & (1u << e)) ? diag_skip_reason(d, e) : "not asked for (--only)";
     out->cand[e].dbic = out->cand[e].rmse = out->cand[e].heldout_rmse = out->cand[e].z = NAN;
   }
   if (diag_baseline(d, &out->baseline))
@@ -99,8 +98,7 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
       diag_candidate *c = &out->cand[e];
       if (c->skipped || (out->named & (1u << e)))
         continue;
-      cli_progress("tubedem diagnose: round %d, candidate %s\n", round,
-                   tubedem_extension_name(e));
+      cli_progress("tubedem diagnose: round %d, candidate %s\n", round, tubedem_extension_name(e));
       int var = e == TUBEDEM_EXT_SPECIMEN_VARIABILITY;
       if (diag_fit_form(d, &cur, var ? 0 : 1u << e, var, &trial[e], tubedem_extension_name(e)))
         trial[e].bic = INFINITY;

@@ -47,12 +47,12 @@ void fit_specimen(const tubedem_model *family, const fit_factor *f, tubedem_mode
 /* A measured test prepared for simulation. */
 typedef struct fit_test {
   const tubedem_measurement_test *t;
-  tubedem_bend_def def;  /* accelerated quasi-static mode */
-  size_t i_turn;         /* index of the largest displacement: loading up to it */
-  size_t cap;            /* sample buffer size of a run */
-  double preload;        /* N: the force at zero displacement (the machine was zeroed
-                            under it); the model's curve is shifted to start there */
-  double peak;           /* N: largest force of loading */
+  tubedem_bend_def def; /* accelerated quasi-static mode */
+  size_t i_turn;        /* index of the largest displacement: loading up to it */
+  size_t cap;           /* sample buffer size of a run */
+  double preload;       /* N: the force at zero displacement (the machine was zeroed
+                           under it); the model's curve is shifted to start there */
+  double peak;          /* N: largest force of loading */
   size_t i_peak;
 } fit_test;
 
@@ -115,11 +115,11 @@ double fit_value(const fit_param *p, double x);
 
 typedef struct fit_options {
   unsigned seed;
-  int starts;      /* random starts (a Latin hypercube of the box) besides the others */
-  int local_evals; /* evaluations per local run */
-  int n_local;     /* local runs from the best starts */
-  const int *mask; /* tests used (NULL: all) */
-  unsigned profile; /* rig extensions fitted inside each evaluation */
+  int starts;          /* random starts (a Latin hypercube of the box) besides the others */
+  int local_evals;     /* evaluations per local run */
+  int n_local;         /* local runs from the best starts */
+  const int *mask;     /* tests used (NULL: all) */
+  unsigned profile;    /* rig extensions fitted inside each evaluation */
   fit_factor *factors; /* per-test specimen factors (NULL: none); the fit's best are
                           written back */
   const tubedem_model *more_starts; /* further starting models (NULL) */

@@ -293,11 +293,11 @@ static int n_jobs(void)
  * worker processes, into memory shared with them. */
 typedef struct run_set {
   size_t nt;
-  long *owner;   /* the test whose run serves test i, -1 if not used */
-  size_t *roff;  /* offset of test i's run buffers (its cap) */
-  raw_run *runs; /* per owner test */
+  long *owner;           /* the test whose run serves test i, -1 if not used */
+  size_t *roff;          /* offset of test i's run buffers (its cap) */
+  raw_run *runs;         /* per owner test */
   tubedem_model *models; /* per test: its specimen */
-  double *mem;   /* shared: travel and force buffers, then n per test */
+  double *mem;           /* shared: travel and force buffers, then n per test */
   size_t bytes;
   int mapped;
 } run_set;

@@ -261,8 +261,8 @@ static double levenberg_marquardt(objective *o, double *x, double f, int iters)
     if (gain < 1e-4 * f)
       break;
   }
-  cli_progress("  %s: Levenberg-Marquardt ended at RSS %.6g N^2 after %ld evaluations\n",
-               o->what, f, o->calls);
+  cli_progress("  %s: Levenberg-Marquardt ended at RSS %.6g N^2 after %ld evaluations\n", o->what,
+               f, o->calls);
   free(r0);
   free(J);
   return f;
@@ -311,8 +311,8 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
     static const double kb_raise[3] = {1.1, 1.25, 1.5};
     const int n_raise = opt->profile ? 3 : 0;
     const int has_base = p[0].ext == -1; /* the six are among the parameters */
-    int n_starts = 1 + opt->n_more_starts + (has_base ? TUBEDEM_BEND_TABLE2_COUNT : 0) +
-                   n_raise + opt->starts;
+    int n_starts =
+        1 + opt->n_more_starts + (has_base ? TUBEDEM_BEND_TABLE2_COUNT : 0) + n_raise + opt->starts;
     double *xs = malloc((size_t)n_starts * (size_t)n * sizeof *xs);
     double *fs = malloc((size_t)n_starts * sizeof *fs);
     uint64_t rng = 0x7475626564656dull ^ (uint64_t)opt->seed;

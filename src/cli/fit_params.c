@@ -117,7 +117,10 @@ void fit_apply(const fit_param *p, int n, const double *x, const tubedem_model *
       case 1: out->bending.p_ov = v; break;
       case 2: out->bending.theta_b = v; break;
       case 3: out->bending.b = v; break;
-      case 4: dtheta = v; have_dtheta = 1; break;
+      case 4:
+        dtheta = v;
+        have_dtheta = 1;
+        break;
       case 5: out->bending.b2 = v; break;
       default: break;
       }
@@ -146,4 +149,3 @@ void fit_extract(const fit_param *p, int n, const tubedem_model *m, const fit_fa
     x[k] = to_x(&p[k], v);
   }
 }
-

@@ -12,10 +12,10 @@
 #include <tubedem/measurement.h>
 
 typedef struct fit_noise {
-  double sigma;   /* standard deviation of the force noise, N */
-  double rho;     /* lag-1 autocorrelation of the noise, 0 <= rho < 1 */
-  double quantum; /* the force resolution seen in the data, N; 0 when none */
-  int window;     /* samples of the local smoother the estimate settled at */
+  double sigma;    /* standard deviation of the force noise, N */
+  double rho;      /* lag-1 autocorrelation of the noise, 0 <= rho < 1 */
+  double quantum;  /* the force resolution seen in the data, N; 0 when none */
+  int window;      /* samples of the local smoother the estimate settled at */
   int from_header; /* sigma is the header's noise_N */
 } fit_noise;
 
