@@ -39,10 +39,13 @@ static void test_bend_counts(void **state)
   d.max_travel = 1e300;
   expect_invalid(tubedem_bend_sample_count(&d, &n, &err), &err, "sample_travel");
   expect_invalid(tubedem_bend_run(&d, NULL, 0, NULL, NULL, &err), &err, "sample_travel");
-  /* a rate of 1e-300 m/s: more than 2^53 steps */
+  /* a rate of 1e-300 m/s, and one of 1e-9 m/s (3e11 steps of the paper's
+   * dt over 1 mm): more than TUBEDEM_BEND_MAX_STEPS */
   tubedem_bend_def_table2(&d, 0);
   d.max_travel = 1e-3;
   d.rate = 1e-300;
+  expect_invalid(tubedem_bend_run(&d, NULL, 0, NULL, NULL, &err), &err, "rate");
+  d.rate = 1e-9;
   expect_invalid(tubedem_bend_run(&d, NULL, 0, NULL, NULL, &err), &err, "rate");
   assert_true(time(NULL) - t0 < 30);
   /* a real run records no more than the count says */

@@ -28,10 +28,13 @@ extern "C" {
 
 enum { TUBEDEM_BEND_MAX_JOINTS = 64 };
 
-/* The most samples a run may record (the plunger's path over sample_travel):
- * a def asking for more is refused, as is one whose run would take more
- * than 2^53 steps (path / (rate dt), where a double stops counting). */
+/* The most samples a run may record (the plunger's path over sample_travel)
+ * and the most steps it may take (path / (rate dt)): a def asking for more
+ * is refused with the field named (TUBEDEM_E_INVALID). 1e10 steps are
+ * hours at the fastest step; a def beyond is a mistake of units, or wants
+ * the accelerated mode. */
 #define TUBEDEM_BEND_MAX_SAMPLES 1e9
+#define TUBEDEM_BEND_MAX_STEPS 1e10
 
 typedef struct tubedem_bend_sample tubedem_bend_sample; /* below */
 

@@ -292,15 +292,15 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
     scene_free(&sc);
     return s;
   }
-  /* a run of more steps than a double counts exactly never ends in any
-   * useful sense (and its time stops advancing): refused, named */
+  /* a run of more steps than TUBEDEM_BEND_MAX_STEPS never ends in any
+   * useful sense (hours at the fastest steps): refused, named */
   const double steps = bend_path(d) / (d->rate * dt);
-  if (!(steps <= 0x1p53)) {
+  if (!(steps <= TUBEDEM_BEND_MAX_STEPS)) {
     scene_free(&sc);
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "rate = %g m/s with dt = %g s: %g steps over %g m of travel: expected "
-                             "at most 2^53",
-                             d->rate, dt, steps, bend_path(d));
+                             "at most %g (a higher rate, or the accelerated mode)",
+                             d->rate, dt, steps, bend_path(d), (double)TUBEDEM_BEND_MAX_STEPS);
   }
 
   const int nseg = info.n_segments, nj = info.n_joints;
