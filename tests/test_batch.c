@@ -16,8 +16,7 @@
 
 #include "mini_pile.h"
 #include "test_helpers.h"
-#include "laws/section.h"
-#include "laws/section_kernel.h"
+#include "kernels/section_kernel.h"
 #include "tubedem/bend.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
@@ -521,7 +520,7 @@ static void test_section(void **st)
         tubedem_buckling_state rs[N], os[N];
         memset(ro, 0, sizeof ro);
         memset(rs, 0xA5, sizeof rs);
-        tubedem_i_section_evaluate_scalar(&p, &def, f, n, kin, sin_, rs, ro);
+        td_section_evaluate(&p, NULL, &def, f, n, kin, sin_, rs, ro);
         for (int k = 1; k < nv; k++) {
           memset(oo, 0, sizeof oo);
           memset(os, 0xA5, sizeof os);
@@ -539,7 +538,7 @@ static void test_section(void **st)
           memcpy(b, sin_, sizeof b);
           memset(ro, 0, sizeof ro);
           memset(oo, 0, sizeof oo);
-          tubedem_i_section_evaluate_scalar(&p, &def, f, n, kin, a, a, ro);
+          td_section_evaluate(&p, NULL, &def, f, n, kin, a, a, ro);
           v[nv - 1]->section(&p, &def, f, n, kin, b, b, oo);
           assert_memory_equal(a, b, sizeof a);
           assert_memory_equal(ro, oo, sizeof ro);
@@ -624,7 +623,7 @@ static void test_section_finish(void **st)
             tubedem_buckling_state rs[N], os[N];
             memset(ro, 0, sizeof ro);
             memset(rs, 0xA5, sizeof rs);
-            tubedem_i_section_evaluate_scalar(&p, &def, f, n, k2, sin_, rs, ro);
+            td_section_evaluate(&p, NULL, &def, f, n, k2, sin_, rs, ro);
             int rf = v[0]->joint_finish(&def, n, k2, ro);
             assert_int_equal(rf, !(bad && n > at));
             for (int k = 0; k < nv; k++) {
@@ -683,7 +682,7 @@ static void test_section_finish_short_calls(void **st)
         tubedem_joint_output ro[8], oo[8];
         tubedem_buckling_state rs[8], os[8];
         memset(ro, 0, sizeof ro);
-        tubedem_i_section_evaluate_scalar(&p, &def, f, n, &kin[o], &sin_[o], rs, ro);
+        td_section_evaluate(&p, NULL, &def, f, n, &kin[o], &sin_[o], rs, ro);
         const int rf = v[0]->joint_finish(&def, n, &kin[o], ro);
         for (int k = 1; k < nv; k++) {
           memset(oo, 0xA5, sizeof oo);

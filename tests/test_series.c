@@ -1,7 +1,7 @@
 /* ctest-link: static */
 /*
  * The library's own series for the joints' trigonometry (core/mathx.h,
- * core/joint_kin.h) against the C library's long double functions, over
+ * kernels/joint_kin.h) against the C library's long double functions, over
  * each series' whole range: sin and cos of |x| < 0.5, atan(u) / u for
  * u^2 < 0.09 and the J_l^-1 coefficient c(a) = (1 - (a/2) cot(a/2)) / a^2
  * for a^2 < 0.36, each within 2 eps relative (the evaluation's own rounding,
@@ -19,7 +19,7 @@
 
 #include <cmocka.h>
 
-#include "core/joint_kin.h"
+#include "kernels/joint_kin.h"
 #include "core/mathx.h"
 
 enum { NS = 20000 };

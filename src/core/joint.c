@@ -15,10 +15,10 @@
 #include "core/alloc.h"
 #include "core/check.h"
 #include "core/joint_internal.h"
-#include "core/joint_kin.h"
+#include "kernels/joint_kin.h"
 #include "core/mathx.h"
 #include "laws/section.h"
-#include "laws/section_kernel.h"
+#include "kernels/section_kernel.h"
 #include "simd/simd.h"
 #include "tubedem/joint_law.h"
 

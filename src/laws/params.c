@@ -6,7 +6,6 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "laws/section.h"
-#include "laws/section_kernel.h"
 
 #define TD_DEG (TD_PI / 180.0)
 

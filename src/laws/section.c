@@ -19,7 +19,7 @@
  * (bending axis, compressed direction) frame for any N >= 3; that path is
  * exact, isotropic and cheaper than the sum. A flattened section is that
  * closed form less what the chord takes off the springs it cuts
- * (td_flat_moments in section_kernel.h); only the reported spring positions
+ * (td_flat_moments in kernels/section_kernel.h); only the reported spring positions
  * are moved one by one.
  */
 #include <math.h>
@@ -27,30 +27,7 @@
 
 #include "core/mathx.h"
 #include "laws/section.h"
-#include "laws/section_kernel.h"
 #include "simd/simd.h"
-
-/* The scalar form (the batched variants' reference and fallback). */
-void tubedem_i_section_evaluate_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def,
-                                       int features, size_t count, const tubedem_joint_kinematics *kin,
-                                       const void *state_in, void *state_out, tubedem_joint_output *out)
-{
-  tubedem_i_section_evaluate_cs(p, NULL, def, features, count, kin, state_in, state_out, out);
-}
-
-void tubedem_i_section_evaluate_cs(const tubedem_bending_params *p, const double *cs2,
-                                   const tubedem_joint_def *def, int features, size_t count,
-                                   const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
-                                   tubedem_joint_output *out)
-{
-  td_section_consts c;
-  td_section_prepare(p, def, &c);
-  td_pitch pt = td_pitch_start(cs2);
-  const size_t ss = (features & TD_SEC_BUCKLE) ? sizeof(tubedem_buckling_state) : 0;
-  for (size_t i = 0; i < count; i++)
-    td_section_one(p, def, features, &c, &kin[i], ss ? (const char *)state_in + i * ss : NULL,
-                   ss ? (char *)state_out + i * ss : NULL, &out[i], &pt);
-}
 
 void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                          size_t count, const tubedem_joint_kinematics *kin, const void *state_in,

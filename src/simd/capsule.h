@@ -1,5 +1,5 @@
 /*
- * tubedem_geometry_capsule_capsule (contact/geometry.c), margin 0, for TD_W
+ * td_capsule_capsule (kernels/capsule.h), margin 0, for TD_W
  * segment pairs at once; included by the variants' source files after
  * simd/lanes.h. Rendered: two segments of non-zero length, not parallel
  * (sin^2 of their angle above 1e-12), whose closest points are apart by more
@@ -9,6 +9,7 @@
  */
 #include <stdint.h>
 
+#include "kernels/capsule.h"
 #include "tubedem/contact_model.h"
 
 static inline td_vd vclamp01(td_vd x) { return vsel(x < 0.0, vsplat(0.0), vsel(x > 1.0, vsplat(1.0), x)); }
@@ -96,7 +97,7 @@ static void capsule_pairs_one(const double *ends, const double *rad, const uint3
   unsigned redo = capsule_lanes(ea, eb, ra, rb, g) & td_first_lanes();
   for (int l = 0; redo; l++, redo >>= 1)
     if (redo & 1u)
-      tubedem_geometry_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[TD_ROW(l)]);
+      td_capsule_capsule(ea[l], ea[l] + 3, ra[l], eb[l], eb[l] + 3, rb[l], 0.0, &g[TD_ROW(l)]);
 }
 
 /* Batches as kick_drift_batch's. */

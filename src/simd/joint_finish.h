@@ -1,5 +1,5 @@
 /*
- * td_joint_finish_one (core/joint_kin.h) for TD_W joints at once; included
+ * td_joint_finish_one (kernels/joint_kin.h) for TD_W joints at once; included
  * by the variants' source files after simd/lanes.h and simd/section.h. It
  * has no branch but the def's (the same for every lane), so every lane is
  * rendered; it adds onto the outputs, so a tail shorter than TD_W goes to
@@ -7,7 +7,7 @@
  */
 #include <string.h>
 
-#include "core/joint_kin.h"
+#include "kernels/joint_kin.h"
 
 /* td_joint_finish_one's springs of joints 0..TD_W-1 in registers, added
  * onto the forces fa, fb, the torques ta, tb, the twist moment *m2 and the
@@ -188,7 +188,7 @@ static int section_finish_lanes_gen(const tubedem_bending_params *p, const tubed
 }
 
 /* As the scalar kernel: the outputs zeroed, the section
- * (tubedem_i_section_evaluate_scalar), then joint_finish. Batches the
+ * (td_section_evaluate), then joint_finish. Batches the
  * section renders go through section_finish_lanes; the others get the
  * section joint by joint and then joint_finish_lanes; a tail shorter than
  * TD_W goes to the variant's tail or the next narrower one (the state may
@@ -205,7 +205,7 @@ static int section_finish_batch(const tubedem_bending_params *p, const double *c
   if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
     /* the energy by quadrature: not rendered */
     memset(out, 0, count * sizeof *out);
-    tubedem_i_section_evaluate_cs(p, cs2, def, features, count, kin, state_in, state_out, out);
+    td_section_evaluate(p, cs2, def, features, count, kin, state_in, state_out, out);
     return joint_finish_batch(def, count, kin, out);
   }
   const int buckle = (features & TD_SEC_BUCKLE) != 0;

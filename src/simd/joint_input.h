@@ -1,5 +1,5 @@
 /*
- * td_joint_input (world/body_kernels.h) for the TD_W joints between
+ * td_joint_input (kernels/body.h) for the TD_W joints between
  * segments j .. j + TD_W of a tube; included by the variants' source files
  * after simd/kick_drift.h and simd/joint_kin.h. No branch; the output
  * overwrites, so the last batch is moved back over joints already done.

@@ -1,5 +1,5 @@
 /*
- * td_joint_kinematics (core/joint_kin.h) for TD_W joints at once; included
+ * td_joint_kinematics (kernels/joint_kin.h) for TD_W joints at once; included
  * by the variants' source files after simd/lanes.h. Every joint is
  * rendered: the scalar's longer series (to about 0.6 rad) in the lanes when
  * a lane needs them, and a lane bent beyond them takes its atan2 and tan
@@ -7,7 +7,7 @@
  * joint is bent by up to 0.5 rad for most of the curve.)
  * tests/test_batch.c compares bit for bit.
  */
-#include "core/joint_kin.h"
+#include "kernels/joint_kin.h"
 
 _Static_assert(offsetof(tubedem_joint_kinematics, rotvec) % sizeof(double) == 0,
                "joint kinematics: doubles on 8-byte offsets");
@@ -38,7 +38,7 @@ static inline td_vd vatan_ratio_mid(td_vd u2)
   return ((p0 + u4 * p1) + u8 * (p2 + u4 * p3)) + u16 * ((p4 + u4 * p5) + u8 * (p6 + u4 * p7));
 }
 
-/* td_jl_inv_c_mid (core/joint_kin.h) lane by lane */
+/* td_jl_inv_c_mid (kernels/joint_kin.h) lane by lane */
 static inline td_vd vjl_inv_c_mid(td_vd x)
 {
   const td_vd x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;

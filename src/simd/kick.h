@@ -1,5 +1,5 @@
 /*
- * The second half kick, td_body_kick (world/body_kernels.h), in place, and
+ * The second half kick, td_body_kick (kernels/body.h), in place, and
  * the finiteness check of what it leaves, for TD_W bodies at once; included
  * by the variants' source files after simd/kick_drift.h. A kinematic body's
  * lane goes back to the scalar kernel; the kick works in place, so

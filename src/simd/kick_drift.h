@@ -1,12 +1,12 @@
 /*
- * td_body_kick + td_body_drift (world/body_kernels.h) for TD_W bodies at
+ * td_body_kick + td_body_drift (kernels/body.h) for TD_W bodies at
  * once; included by the variants' source files after simd/lanes.h. Not
  * rendered (the lane goes back to the scalar kernel): a kinematic body, a
  * rotation above 0.01 rad in one step (sin and cos), an orientation far
  * from unit (the exact normalisation), NaN. tests/test_batch.c compares the
  * two bit for bit, those cases included.
  */
-#include "world/body_kernels.h"
+#include "kernels/body.h"
 
 _Static_assert(sizeof(tubedem_body_state) == 13 * sizeof(double), "kick_drift: body state of 13 doubles");
 _Static_assert(sizeof(tubedem_body_force) == 6 * sizeof(double), "kick_drift: body force of 6 doubles");

@@ -272,7 +272,7 @@ static inline unsigned vmask_clear(td_vm m)
   return r;
 }
 
-/* td_axis_of (world/body_kernels.h): the body axis of unit quaternions q */
+/* td_axis_of (kernels/body.h): the body axis of unit quaternions q */
 static inline void vaxis(const td_vd *q, td_vd *n)
 {
   n[0] = 2.0 * (q[1] * q[3] + q[0] * q[2]);

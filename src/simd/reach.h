@@ -1,5 +1,5 @@
 /*
- * The element reach test (simd.h's td_element_in_reach) for TD_W segments
+ * The element reach test (kernels/reach.h's td_element_in_reach) for TD_W segments
  * at once, against each element in turn; included by the variants' source
  * files after simd/lanes.h and simd/kick_drift.h. Every lane is rendered
  * (the element kind is the same for all lanes); the result overwrites, so

@@ -1,5 +1,5 @@
 /*
- * tubedem_i_section_evaluate_scalar (laws/section_kernel.h) for TD_W joints
+ * td_section_evaluate (kernels/section_kernel.h) for TD_W joints
  * at once; included by the variants' source files after simd/lanes.h.
  * Rendered: every joint, when the ovalisation energy has its closed form
  * (P <= 1; else the whole call runs in the scalar kernel). Batches of round
@@ -7,7 +7,7 @@
  * one (section_core). A tail shorter than TD_W goes to the next narrower
  * variant. tests/test_batch.c compares bit for bit.
  */
-#include "laws/section_kernel.h"
+#include "kernels/section_kernel.h"
 
 enum { TD_JOS = sizeof(tubedem_joint_output) / sizeof(double),
        TD_BKS = sizeof(tubedem_buckling_state) / sizeof(double) };
@@ -143,7 +143,7 @@ static inline __attribute__((always_inline)) void section_core(const tubedem_ben
     vst(so + TD_BK(dir, 0), TD_BKS, d0);
     vst(so + TD_BK(dir, 1), TD_BKS, d1);
     if (gen && vmask_clear(~flat)) {
-      /* td_flat_moments (laws/section_kernel.h), lane by lane */
+      /* td_flat_moments (kernels/section_kernel.h), lane by lane */
       const int n = def->n_springs;
       if (n % 4 == 0) {
         pitch_need(pt, def);
@@ -328,7 +328,7 @@ static void section_batch(const tubedem_bending_params *p, const tubedem_joint_d
   td_section_prepare(p, def, &sc);
   if ((features & TD_SEC_OVAL) && sc.P > 1.0) {
     /* the energy by quadrature: not rendered */
-    tubedem_i_section_evaluate_scalar(p, def, features, count, kin, state_in, state_out, out);
+    td_section_evaluate(p, NULL, def, features, count, kin, state_in, state_out, out);
     return;
   }
   const int buckle = (features & TD_SEC_BUCKLE) != 0;

@@ -6,10 +6,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "core/joint_kin.h"
-#include "laws/section.h"
+#include "kernels/body.h"
+#include "kernels/capsule.h"
+#include "kernels/contact_law.h"
+#include "kernels/joint_kin.h"
+#include "kernels/reach.h"
+#include "kernels/section_kernel.h"
 #include "simd/simd.h"
-#include "tubedem/host.h"
 
 static void kick_drift_scalar(const tubedem_body_state *s0, const tubedem_body_force *f0,
                               const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n)
@@ -34,9 +37,16 @@ static void capsule_pairs_scalar(const double *ends, const double *r, const uint
 {
   for (size_t i = 0; i < n; i++) {
     uint32_t a = ab[2 * i], b = ab[2 * i + 1];
-    tubedem_geometry_capsule_capsule(&ends[6 * a], &ends[6 * a + 3], r[a], &ends[6 * b],
-                                     &ends[6 * b + 3], r[b], 0.0, &g[i]);
+    td_capsule_capsule(&ends[6 * a], &ends[6 * a + 3], r[a], &ends[6 * b], &ends[6 * b + 3], r[b], 0.0,
+                       &g[i]);
   }
+}
+
+static void section_scalar(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
+                           size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                           void *state_out, tubedem_joint_output *out)
+{
+  td_section_evaluate(p, NULL, def, features, count, kin, state_in, state_out, out);
 }
 
 static int joint_finish_scalar(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
@@ -46,6 +56,13 @@ static int joint_finish_scalar(const tubedem_joint_def *def, size_t n, const tub
   for (size_t i = 0; i < n; i++)
     finite &= td_joint_finish_one(def, &kin[i], &out[i]);
   return finite;
+}
+
+static void contact_linear_scalar(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
+                                  tubedem_contact_output *out)
+{
+  for (size_t i = 0; i < n; i++)
+    td_contact_law_one(p, TD_LAW_LINEAR, &in[i], &out[i]);
 }
 
 static void element_reach_scalar(const double *ec, size_t ne, const tubedem_body_state *seg, size_t n,
@@ -83,7 +100,7 @@ static void segment_setup_scalar(const tubedem_body_state *seg, size_t n, double
   for (size_t i = 0; i < n; i++) {
     v3_scale(f[i].force, g, gmass[i]);
     v3_set(f[i].torque, 0, 0, 0);
-    tubedem_body_segment_ends(&seg[i], half, &ends[6 * i], &ends[6 * i + 3]);
+    td_body_segment_ends(&seg[i], half, &ends[6 * i], &ends[6 * i + 3]);
   }
 }
 
@@ -102,13 +119,13 @@ static int section_finish_scalar(const tubedem_bending_params *p, const double *
 {
   if (count > 0)
     memset(out, 0, count * sizeof *out);
-  tubedem_i_section_evaluate_cs(p, cs2, def, features, count, kin, state_in, state_out, out);
+  td_section_evaluate(p, cs2, def, features, count, kin, state_in, state_out, out);
   return joint_finish_scalar(def, count, kin, out);
 }
 
 const td_simd_ops tubedem_i_simd_scalar = {"scalar", kick_drift_scalar, joint_kinematics_scalar,
-                                           capsule_pairs_scalar, tubedem_i_section_evaluate_scalar,
-                                           joint_finish_scalar, tubedem_i_contact_linear_scalar,
+                                           capsule_pairs_scalar, section_scalar,
+                                           joint_finish_scalar, contact_linear_scalar,
                                            element_reach_scalar, kick_check_scalar,
                                            joint_inputs_scalar, segment_setup_scalar,
                                            kick_check_drift_scalar, section_finish_scalar};

@@ -15,28 +15,10 @@
 
 #include "tubedem/contact_model.h"
 #include "tubedem/joint_law.h"
-#include "world/body_kernels.h"
+#include "kernels/body.h"
+#include "kernels/reach.h"
 
 enum { TD_ISA_SCALAR, TD_ISA_W2, TD_ISA_AVX2, TD_ISA_AVX512, TD_ISA_COUNT };
-
-/* An element as the reach test reads it: TD_ER_SIZE doubles (the world's
- * per-step element cache). AXIS: a plane's unit normal or a cylinder's
- * axis; SPHERE: the bounding radius about POS (cylinders, boxes); KIND one
- * of TD_ER_DEAD (a removed element), _PLANE, _CYLINDER, _SPHERE (anything
- * else: the bounding sphere only). Slots 4 to 9 are the world's own. */
-enum {
-  TD_ER_AXIS = 0,
-  TD_ER_SPHERE = 3,
-  TD_ER_POS = 10,
-  TD_ER_HALF_LENGTH = 13,
-  TD_ER_RADIUS = 14,
-  TD_ER_KIND = 15,
-  TD_ER_SIZE = 16
-};
-#define TD_ER_DEAD (-1.0)
-#define TD_ER_PLANE 0.0
-#define TD_ER_CYLINDER 1.0
-#define TD_ER_SPHERE_ONLY 2.0
 
 typedef struct td_simd_ops {
   const char *name;
@@ -44,24 +26,25 @@ typedef struct td_simd_ops {
    * td_body_drift make of s0[i] with f0[i] and m[i]. s1 must not overlap s0. */
   void (*kick_drift)(const tubedem_body_state *s0, const tubedem_body_force *f0,
                      const td_body_inv *m, double dt, tubedem_body_state *s1, size_t n);
-  /* kin[i] as tubedem_joint_kinematics_compute(&in[i], &kin[i]). */
+  /* kin[i] as td_joint_kinematics(&in[i], &kin[i]) (kernels/joint_kin.h). */
   void (*joint_kinematics)(const tubedem_joint_input *in, size_t n, tubedem_joint_kinematics *kin);
-  /* Capsule pairs: g[i] as tubedem_geometry_capsule_capsule writes it for
+  /* Capsule pairs: g[i] as td_capsule_capsule (kernels/capsule.h) writes it for
    * segments a = ab[2 i], b = ab[2 i + 1] (ends at ends + 6 a and + 6 a + 3,
    * radius r[a]), margin 0. */
   void (*capsule_pairs)(const double *ends, const double *r, const uint32_t *ab, size_t n,
                         tubedem_contact_geometry *g);
-  /* The built-in laws' kernel: as tubedem_i_section_evaluate_scalar
-   * (laws/section.h). */
+  /* The built-in laws' kernel: as td_section_evaluate with cs2 NULL
+   * (kernels/section_kernel.h). */
   void (*section)(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                   size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                   void *state_out, tubedem_joint_output *out);
-  /* After the law: td_joint_finish_one (core/joint_kin.h) for each joint;
+  /* After the law: td_joint_finish_one (kernels/joint_kin.h) for each joint;
    * returns 0 if any output is not finite. */
   int (*joint_finish)(const tubedem_joint_def *def, size_t n, const tubedem_joint_kinematics *kin,
                       tubedem_joint_output *out);
   /* The built-in "linear" contact law's evaluate (contact/laws.c): as
-   * tubedem_i_contact_linear_scalar. in and out must not overlap. */
+   * td_contact_law_one (kernels/contact_law.h) with TD_LAW_LINEAR for each.
+   * in and out must not overlap. */
   void (*contact_linear)(const tubedem_contact_params *p, size_t n, const tubedem_contact_input *in,
                          tubedem_contact_output *out);
   /* Which of elements 0..ne-1 (ne <= 64; ec: TD_ER_SIZE doubles each) can
@@ -78,7 +61,7 @@ typedef struct td_simd_ops {
    * of a tube of n segments (n >= 1). */
   void (*joint_inputs)(const tubedem_body_state *seg, size_t n, double S, tubedem_joint_input *in);
   /* For segments 0..n-1: f[i].force = g gmass[i] (v3_scale), f[i].torque =
-   * 0, and tubedem_body_segment_ends(&seg[i], half, ends + 6 i, ends + 6 i + 3). */
+   * 0, and td_body_segment_ends(&seg[i], half, ends + 6 i, ends + 6 i + 3). */
   void (*segment_setup)(const tubedem_body_state *seg, size_t n, double half, const double *gmass,
                         const double *g, tubedem_body_force *f, double *ends);
   /* kick_check, then kick_drift of what it leaves: s[i] kicked in place (a
@@ -91,49 +74,12 @@ typedef struct td_simd_ops {
   /* A built-in law and the kernel's own springs: out zeroed, then section,
    * then joint_finish (what evaluate_with in core/joint.c does for any
    * law), fused where the section renders a batch; returns as
-   * joint_finish. cs2: td_buckling_phase2_cs of p (laws/section_kernel.h),
+   * joint_finish. cs2: td_buckling_phase2_cs of p (kernels/section_kernel.h),
    * or NULL to have it taken when needed. */
   int (*section_finish)(const tubedem_bending_params *p, const double *cs2, const tubedem_joint_def *def,
                         int features, size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
                         void *state_out, tubedem_joint_output *out);
 } td_simd_ops;
-
-/* The reach test of one element and one segment centred at pos (what
- * element_reach computes for each pair). */
-static inline int td_element_in_reach(const double *ec, const double *pos, double sreach)
-{
-  const double kind = ec[TD_ER_KIND];
-  if (kind == TD_ER_DEAD)
-    return 0;
-  double dc[3];
-  v3_sub(dc, pos, &ec[TD_ER_POS]);
-  if (kind == TD_ER_PLANE)
-    return !(v3_dot(dc, &ec[TD_ER_AXIS]) > sreach);
-  /* bounding spheres: most segment-element pairs are far apart */
-  if (v3_dot(dc, dc) > (ec[TD_ER_SPHERE] + sreach) * (ec[TD_ER_SPHERE] + sreach))
-    return 0;
-  if (kind == TD_ER_CYLINDER) {
-    /* then the distance from the segment's centre to the cylinder's axis
-     * segment: beyond S/2 + r + R no point of the two can touch. It halves
-     * the capsule calls of a bending test (a support's sphere reaches three
-     * segments, its axis one or two). The slack keeps round-off from ever
-     * skipping a call that would have found a contact. */
-    const double *n = &ec[TD_ER_AXIS];
-    double perp[3];
-    double along = v3_dot(dc, n), hl = ec[TD_ER_HALF_LENGTH];
-    along = along < -hl ? -hl : (along > hl ? hl : along);
-    for (int i = 0; i < 3; i++)
-      perp[i] = dc[i] - along * n[i];
-    double reach = (sreach + ec[TD_ER_RADIUS]) * (1.0 + 1e-12);
-    if (v3_dot(perp, perp) > reach * reach)
-      return 0;
-  }
-  return 1;
-}
-
-/* contact/laws.c's linear law, contact by contact */
-void tubedem_i_contact_linear_scalar(const tubedem_contact_params *p, size_t n,
-                                     const tubedem_contact_input *in, tubedem_contact_output *out);
 
 /* The variant in use (read once per process from the CPU and TUBEDEM_ISA;
  * safe to call from any thread). Never NULL. */

@@ -1,6 +1,6 @@
-/* Rigid-body kernels: the integrator's kick and drift (body_kernels.h), and
+/* Rigid-body kernels: the integrator's kick and drift (kernels/body.h), and
  * point velocities. */
-#include "world/body_kernels.h"
+#include "kernels/body.h"
 
 static inline void angular_momentum(const tubedem_body_state *s, const tubedem_body_mass *m, double *L)
 {

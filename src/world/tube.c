@@ -17,7 +17,7 @@
 #include "tubedem/host.h"
 #include "core/joint_internal.h"
 #include "simd/simd.h"
-#include "world/body_kernels.h"
+#include "kernels/body.h"
 
 static int is_builtin(const tubedem_joint_law_type *t)
 {
@@ -196,12 +196,7 @@ tubedem_status tubedem_tube_initial_states(const tubedem_tube_def *d, tubedem_bo
 
 void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double p0[3], double p1[3])
 {
-  double n[3];
-  td_axis_of(s->rot, n);
-  for (int i = 0; i < 3; i++) {
-    p0[i] = s->pos[i] - half * n[i];
-    p1[i] = s->pos[i] + half * n[i];
-  }
+  td_body_segment_ends(s, half, p0, p1);
 }
 
 /* Static versions for tubedem_tube_joint_forces: calls to the interposable

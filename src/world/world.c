@@ -55,7 +55,7 @@
 #include "core/mathx.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
-#include "world/body_kernels.h"
+#include "kernels/body.h"
 #include "world/world_internal.h"
 #include "tubedem/world.h"
 

@@ -1,12 +1,15 @@
 /*
- * A joint's kinematics (tubedem_joint_kinematics_compute), inline: joint.c's
- * public kernel and the batched variants' fallback (simd/) use this one
- * definition, and simd/joint_kin.h renders the same arithmetic lane by lane.
+ * A joint's kinematics (tubedem_joint_kinematics_compute) and what the joint
+ * kernel adds after the law (the def's own springs, the finiteness check),
+ * inline: the public joint kernel (joint/joint.c), the scalar variant of
+ * simd/ and the batched variants' fallback use this one definition, and
+ * simd/joint_kin.h and simd/joint_finish.h render the same
+ * arithmetic lane by lane.
  *
- * Why a rotation-vector formulation: see joint.c.
+ * Why a rotation-vector formulation: see joint/joint.c.
  */
-#ifndef TUBEDEM_CORE_JOINT_KIN_H
-#define TUBEDEM_CORE_JOINT_KIN_H
+#ifndef TUBEDEM_KERNELS_JOINT_KIN_H
+#define TUBEDEM_KERNELS_JOINT_KIN_H
 
 #include "core/mathx.h"
 #include "tubedem/joint_law.h"

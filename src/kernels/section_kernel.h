@@ -1,16 +1,20 @@
 /*
- * One joint of the spring section (the kernel of every built-in law;
- * section.c explains the model), inline: section.c's loop and the batched
- * variants (simd/section.h) use this one definition, the latter for the
- * joints their lanes do not render.
+ * The spring section, the kernel of every built-in joint law (laws/section.c
+ * explains the model), inline: one joint (td_section_one) and the scalar
+ * loop over a call's joints (td_section_evaluate). The laws' scalar path,
+ * the scalar variant of simd/ and the batched variants' fallback for the
+ * joints their lanes do not render all run this one definition.
  */
-#ifndef TUBEDEM_LAWS_SECTION_KERNEL_H
-#define TUBEDEM_LAWS_SECTION_KERNEL_H
+#ifndef TUBEDEM_KERNELS_SECTION_KERNEL_H
+#define TUBEDEM_KERNELS_SECTION_KERNEL_H
 
 #include <math.h>
 
 #include "core/mathx.h"
-#include "laws/section.h"
+#include "tubedem/joint_law.h"
+
+/* What a built-in law adds to the round section of the linear law. */
+enum { TD_SEC_OVAL = 1, TD_SEC_BUCKLE = 2 };
 
 typedef struct sec {
   double axx, axy, ayy; /* A in the body frame */
@@ -58,7 +62,7 @@ static inline double oval_energy_integral(double P, double alpha, double sa, dou
  * of the springs' angular pitch 2 pi / N (a flattened joint), and of Eq.
  * 11's second-phase argument (a joint past theta_b2): one library call per
  * call, not per joint, and none for a call of round sections. A law made
- * by tubedem_joint_law_create keeps the second pair (core/joint.c) and
+ * by tubedem_joint_law_create keeps the second pair (joint/joint.c) and
  * hands it in with ready2 set: after a buckle a bending test's central
  * joint is past theta_b2 at every step. */
 typedef struct td_pitch {
@@ -388,6 +392,23 @@ static inline void td_section_one(const tubedem_bending_params *p, const tubedem
   o->d_max = d_max;
   o->xi = xi;
   o->delta = so->delta;
+}
+
+/* count joints, one after another (what the batched variants of
+ * simd/section.h stand for: their reference and fallback), with
+ * Eq. 11's constants cs2 given (td_buckling_phase2_cs) or NULL. */
+static inline void td_section_evaluate(const tubedem_bending_params *p, const double *cs2,
+                                       const tubedem_joint_def *def, int features, size_t count,
+                                       const tubedem_joint_kinematics *kin, const void *state_in,
+                                       void *state_out, tubedem_joint_output *out)
+{
+  td_section_consts c;
+  td_section_prepare(p, def, &c);
+  td_pitch pt = td_pitch_start(cs2);
+  const size_t ss = (features & TD_SEC_BUCKLE) ? sizeof(tubedem_buckling_state) : 0;
+  for (size_t i = 0; i < count; i++)
+    td_section_one(p, def, features, &c, &kin[i], ss ? (const char *)state_in + i * ss : NULL,
+                   ss ? (char *)state_out + i * ss : NULL, &out[i], &pt);
 }
 
 #endif

@@ -1,7 +1,12 @@
 /*
- * The integrator's kernels, as inline functions: body.c wraps them as the
- * public tubedem_body_kick() and tubedem_body_drift() (host.h), and the
- * world's step inlines the very same functions, so that a body's kick and
+ * The rigid-body kernels, inline: the integrator's kick and drift, a
+ * segment's axis and end points, a joint's input from its two segments, one
+ * body's share of a contact force, the finiteness check. world/body.c and
+ * world/tube.c wrap them as the public kernels of host.h
+ * (tubedem_body_kick(), tubedem_body_drift(), tubedem_body_segment_ends(),
+ * tubedem_tube_joint_input()), the scalar variant of simd/ loops over them,
+ * the batched variants fall back on them, and the world's step inlines the
+ * very same functions, so that a body's kick and
  * drift run on a copy in registers instead of through memory (the public
  * calls work in place on a struct the caller just wrote, and reading it
  * back stalls on store forwarding). One source, so the host's loop and the
@@ -16,8 +21,8 @@
  * time-reversible scheme (Dullweber, Leimkuhler and McLachlan 1997) whose
  * orientation stays a unit quaternion up to round-off.
  */
-#ifndef TUBEDEM_WORLD_BODY_KERNELS_H
-#define TUBEDEM_WORLD_BODY_KERNELS_H
+#ifndef TUBEDEM_KERNELS_BODY_H
+#define TUBEDEM_KERNELS_BODY_H
 
 #include "core/mathx.h"
 #include "tubedem/host.h"
@@ -30,6 +35,18 @@ static inline void td_axis_of(const double *q, double *n)
   n[0] = 2 * (x * z + w * y);
   n[1] = 2 * (y * z - w * x);
   n[2] = 1 - 2 * (x * x + y * y);
+}
+
+/* End points of a segment's axis, centre -/+ half along body z (host.h's
+ * tubedem_body_segment_ends). */
+static inline void td_body_segment_ends(const tubedem_body_state *s, double half, double *p0, double *p1)
+{
+  double n[3];
+  td_axis_of(s->rot, n);
+  for (int i = 0; i < 3; i++) {
+    p0[i] = s->pos[i] - half * n[i];
+    p1[i] = s->pos[i] + half * n[i];
+  }
 }
 
 /* One body's share of a contact force f at point p: sign +1 for body b
