@@ -24,18 +24,22 @@ static void buckling_springs(const void *params, const tubedem_joint_def *def, c
   tubedem_i_section_springs(params, def, TD_SEC_BUCKLE, state, beta, xy);
 }
 
-static const tubedem_joint_law_type buckling_type = {
-    .struct_size = sizeof(tubedem_joint_law_type),
-    .abi_version = TUBEDEM_JOINT_LAW_ABI,
-    .name = "buckling",
-    .params_size = sizeof(tubedem_bending_params),
-    .state_size = sizeof(tubedem_buckling_state),
-    .check = buckling_check,
-    .init_state = tubedem_i_buckling_init_state,
-    .evaluate = buckling_evaluate,
-    .destroy = NULL,
-    .stiffness_bound = buckling_bound,
-    .springs = buckling_springs,
+const td_section_law tubedem_i_law_buckling = {
+    .impl = TD_SECTION_IMPL,
+    .features = TD_SEC_BUCKLE,
+    .type = {
+        .struct_size = sizeof(tubedem_joint_law_type),
+        .abi_version = TUBEDEM_JOINT_LAW_ABI,
+        .name = "buckling",
+        .params_size = sizeof(tubedem_bending_params),
+        .state_size = sizeof(tubedem_buckling_state),
+        .check = buckling_check,
+        .init_state = tubedem_i_buckling_init_state,
+        .evaluate = buckling_evaluate,
+        .destroy = NULL,
+        .stiffness_bound = buckling_bound,
+        .springs = buckling_springs,
+    },
 };
 
-const tubedem_joint_law_type *tubedem_joint_law_type_buckling(void) { return &buckling_type; }
+const tubedem_joint_law_type *tubedem_joint_law_type_buckling(void) { return &tubedem_i_law_buckling.type; }

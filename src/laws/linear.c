@@ -24,18 +24,22 @@ static void linear_springs(const void *params, const tubedem_joint_def *def, con
   tubedem_i_section_springs(params, def, 0, state, beta, xy);
 }
 
-static const tubedem_joint_law_type linear_type = {
-    .struct_size = sizeof(tubedem_joint_law_type),
-    .abi_version = TUBEDEM_JOINT_LAW_ABI,
-    .name = "linear",
-    .params_size = sizeof(tubedem_bending_params),
-    .state_size = 0,
-    .check = linear_check,
-    .init_state = NULL,
-    .evaluate = linear_evaluate,
-    .destroy = NULL,
-    .stiffness_bound = linear_bound,
-    .springs = linear_springs,
+const td_section_law tubedem_i_law_linear = {
+    .impl = TD_SECTION_IMPL,
+    .features = 0,
+    .type = {
+        .struct_size = sizeof(tubedem_joint_law_type),
+        .abi_version = TUBEDEM_JOINT_LAW_ABI,
+        .name = "linear",
+        .params_size = sizeof(tubedem_bending_params),
+        .state_size = 0,
+        .check = linear_check,
+        .init_state = NULL,
+        .evaluate = linear_evaluate,
+        .destroy = NULL,
+        .stiffness_bound = linear_bound,
+        .springs = linear_springs,
+    },
 };
 
-const tubedem_joint_law_type *tubedem_joint_law_type_linear(void) { return &linear_type; }
+const tubedem_joint_law_type *tubedem_joint_law_type_linear(void) { return &tubedem_i_law_linear.type; }

@@ -24,18 +24,22 @@ static void ovalisation_springs(const void *params, const tubedem_joint_def *def
   tubedem_i_section_springs(params, def, TD_SEC_OVAL, state, beta, xy);
 }
 
-static const tubedem_joint_law_type ovalisation_type = {
-    .struct_size = sizeof(tubedem_joint_law_type),
-    .abi_version = TUBEDEM_JOINT_LAW_ABI,
-    .name = "ovalisation",
-    .params_size = sizeof(tubedem_bending_params),
-    .state_size = 0,
-    .check = ovalisation_check,
-    .init_state = NULL,
-    .evaluate = ovalisation_evaluate,
-    .destroy = NULL,
-    .stiffness_bound = ovalisation_bound,
-    .springs = ovalisation_springs,
+const td_section_law tubedem_i_law_ovalisation = {
+    .impl = TD_SECTION_IMPL,
+    .features = TD_SEC_OVAL,
+    .type = {
+        .struct_size = sizeof(tubedem_joint_law_type),
+        .abi_version = TUBEDEM_JOINT_LAW_ABI,
+        .name = "ovalisation",
+        .params_size = sizeof(tubedem_bending_params),
+        .state_size = 0,
+        .check = ovalisation_check,
+        .init_state = NULL,
+        .evaluate = ovalisation_evaluate,
+        .destroy = NULL,
+        .stiffness_bound = ovalisation_bound,
+        .springs = ovalisation_springs,
+    },
 };
 
-const tubedem_joint_law_type *tubedem_joint_law_type_ovalisation(void) { return &ovalisation_type; }
+const tubedem_joint_law_type *tubedem_joint_law_type_ovalisation(void) { return &tubedem_i_law_ovalisation.type; }

@@ -90,17 +90,3 @@ double tubedem_buckling_delta(const tubedem_bending_params *p, const tubedem_joi
     td_buckling_phase2_cs(p, cs);
   return td_buckling_delta_cs(p, def, theta, cs);
 }
-
-const tubedem_joint_law_type *tubedem_joint_law_type_find(const char *name)
-{
-  if (!name)
-    return NULL;
-  const tubedem_joint_law_type *all[] = {tubedem_joint_law_type_linear(),
-                                         tubedem_joint_law_type_ovalisation(),
-                                         tubedem_joint_law_type_buckling(),
-                                         tubedem_joint_law_type_combined()};
-  for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
-    if (strcmp(all[i]->name, name) == 0)
-      return all[i];
-  return NULL;
-}

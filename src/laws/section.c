@@ -36,6 +36,25 @@ void tubedem_i_section_evaluate(const tubedem_bending_params *p, const tubedem_j
   tubedem_i_simd()->section(p, def, features, count, kin, state_in, state_out, out);
 }
 
+int tubedem_i_section_prepare(const td_joint_law_impl *self, const void *params, double *cache)
+{
+  const td_section_law *law = (const td_section_law *)self;
+  if (!(law->features & TD_SEC_BUCKLE))
+    return 0;
+  /* Eq. 11's constants, taken once per law object rather than at every step */
+  td_buckling_phase2_cs(params, cache);
+  return 1;
+}
+
+int tubedem_i_section_evaluate_finish(const td_joint_law_impl *self, const td_simd_ops *simd,
+                                      const void *params, const double *cache, const tubedem_joint_def *def,
+                                      size_t count, const tubedem_joint_kinematics *kin, const void *state_in,
+                                      void *state_out, tubedem_joint_output *out)
+{
+  const td_section_law *law = (const td_section_law *)self;
+  return simd->section_finish(params, cache, def, law->features, count, kin, state_in, state_out, out);
+}
+
 void tubedem_i_section_springs(const tubedem_bending_params *p, const tubedem_joint_def *def, int features,
                         const void *state, const double beta[2], double *xy)
 {

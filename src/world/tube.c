@@ -15,15 +15,10 @@
 #include "core/check.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
-#include "core/joint_internal.h"
-#include "simd/simd.h"
+#include "joint/joint_internal.h"
 #include "kernels/body.h"
-
-static int is_builtin(const tubedem_joint_law_type *t)
-{
-  return t == tubedem_joint_law_type_linear() || t == tubedem_joint_law_type_ovalisation() ||
-         t == tubedem_joint_law_type_buckling() || t == tubedem_joint_law_type_combined();
-}
+#include "simd/simd.h"
+#include "world/world_private.h"
 
 tubedem_status tubedem_tube_def_init(tubedem_tube_def *def, size_t struct_size)
 {
@@ -74,7 +69,7 @@ static tubedem_status check_tube_def(const tubedem_tube_def *d, tubedem_error *e
   TD_TRY(td_check_null(err, "law", d->law));
   if (d->flags & ~(unsigned)(TUBEDEM_TUBE_KB_FROM_EI | TUBEDEM_TUBE_CB_FROM_RATIO))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "flags = 0x%x: unknown bits", d->flags);
-  if (d->flags && !is_builtin(tubedem_joint_law_get_type(d->law)))
+  if (d->flags && !tubedem_i_joint_law_bending(d->law))
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "flags = 0x%x: deriving kb or cb needs a built-in law, not '%s'",
                              d->flags, tubedem_joint_law_name(d->law));
@@ -138,8 +133,8 @@ tubedem_status tubedem_tube_derive(const tubedem_tube_def *d, tubedem_tube_info 
   t.kb = NAN;
   t.cb = NAN;
   t.law = d->law;
-  if (is_builtin(tubedem_joint_law_get_type(d->law))) {
-    const tubedem_bending_params *p = tubedem_joint_law_params(d->law);
+  const tubedem_bending_params *p = tubedem_i_joint_law_bending(d->law);
+  if (p) {
     double half = 0.5 * d->n_springs * r * r;
     t.kb = (d->flags & TUBEDEM_TUBE_KB_FROM_EI) ? E * I / (half * S) : p->kb; /* kb = 2EI/(N r^2 S) */
     /* reduced inertia of the two segments turning about their joint */

@@ -51,12 +51,13 @@
 
 #include "core/alloc.h"
 #include "core/check.h"
-#include "core/joint_internal.h"
+#include "joint/joint_internal.h"
 #include "core/mathx.h"
 #include "tubedem/host.h"
 #include "simd/simd.h"
 #include "kernels/body.h"
 #include "world/world_internal.h"
+#include "world/world_private.h"
 #include "tubedem/world.h"
 
 typedef struct td_tube {

@@ -1,6 +1,11 @@
 /*
- * The joint kernel: kinematics of two disks, the mapping of a generalised
- * moment to torques, the def's own spring-dampers, and the law objects.
+ * The joint kernel (joint_law.h): the joint def, kinematics of two disks,
+ * the mapping of a generalised moment to torques, the def's own
+ * spring-dampers, and the law objects with their evaluation. Which laws
+ * are built in is not known here: a law object is made with the fused
+ * kernel its creator hands over (joint_internal.h), and
+ * tubedem_joint_law_create, which knows the built-in laws, lives with them
+ * (laws/builtin.c).
  *
  * Why a rotation-vector formulation: a law's energy is a function of the
  * relative rotation phi = log(R_a^T R_b). A world rotation d(theta) of body B
@@ -14,11 +19,9 @@
 
 #include "core/alloc.h"
 #include "core/check.h"
-#include "core/joint_internal.h"
-#include "kernels/joint_kin.h"
 #include "core/mathx.h"
-#include "laws/section.h"
-#include "kernels/section_kernel.h"
+#include "joint/joint_internal.h"
+#include "kernels/joint_kin.h"
 #include "simd/simd.h"
 #include "tubedem/joint_law.h"
 
@@ -28,12 +31,13 @@
 
 struct tubedem_joint_law {
   const tubedem_joint_law_type *type;
+  const td_joint_law_impl *impl; /* the law's fused kernel, or NULL */
   tubedem_allocator alloc;
   void *params; /* params_size bytes, 64-byte aligned */
-  /* a built-in law with buckling: Eq. 11's constants of its parameters
-   * (td_buckling_phase2_cs), taken once here rather than at every step */
-  int has_cs2;
-  double cs2[2];
+  /* what impl->prepare took from the parameters once here rather than at
+   * every step (the buckling laws: Eq. 11's constants) */
+  int has_cache;
+  double cache[TD_LAW_CACHE];
 };
 
 tubedem_status tubedem_joint_def_init(tubedem_joint_def *def, size_t struct_size)
@@ -105,21 +109,6 @@ static inline void zero_output(tubedem_joint_output *o)
  * joints per call without the kernel allocating. */
 enum { TD_KIN_BLOCK = 32 };
 
-/* The section features of a built-in law (each in laws/ is the section
- * kernel with its features), or -1 for any other law. */
-static int section_features(const tubedem_joint_law_type *t)
-{
-  if (t == tubedem_joint_law_type_combined())
-    return TD_SEC_OVAL | TD_SEC_BUCKLE;
-  if (t == tubedem_joint_law_type_linear())
-    return 0;
-  if (t == tubedem_joint_law_type_ovalisation())
-    return TD_SEC_OVAL;
-  if (t == tubedem_joint_law_type_buckling())
-    return TD_SEC_BUCKLE;
-  return -1;
-}
-
 /* The law and the kernel's own springs on kinematics already computed
  * (tubedem_joint_evaluate after its kinematics; the world computes those
  * for many tubes at once). */
@@ -127,12 +116,12 @@ static int evaluate_with(const tubedem_joint_law *law, const tubedem_joint_def *
                          const tubedem_joint_kinematics *kin, const void *state_in, void *state_out,
                          tubedem_joint_output *out, const td_simd_ops *simd)
 {
-  /* a built-in law: the same operations, fused with the kernel's springs
-   * (simd/joint_finish.h), so the outputs are stored once */
-  const int features = section_features(law->type);
-  if (features >= 0)
-    return simd->section_finish(law->params, law->has_cs2 ? law->cs2 : NULL, def, features, n, kin, state_in,
-                                state_out, out);
+  /* a law with a fused kernel (the built-in ones: the same operations
+   * fused with the kernel's springs, simd/joint_finish.h), so the outputs
+   * are stored once */
+  if (law->impl)
+    return law->impl->evaluate_finish(law->impl, simd, law->params, law->has_cache ? law->cache : NULL, def, n,
+                                      kin, state_in, state_out, out);
   for (size_t i = 0; i < n; i++)
     zero_output(&out[i]);
   law->type->evaluate(law->params, def, n, kin, state_in, state_out, out);
@@ -174,9 +163,9 @@ tubedem_status tubedem_joint_evaluate(const tubedem_joint_law *law, const tubede
 
 /* ------------------------------------------------------------------------ */
 
-tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, const void *params,
-                                        const tubedem_allocator *alloc, tubedem_joint_law **out,
-                                        tubedem_error *err)
+tubedem_status tubedem_i_joint_law_create(const tubedem_joint_law_type *type, const td_joint_law_impl *impl,
+                                          const void *params, const tubedem_allocator *alloc,
+                                          tubedem_joint_law **out, tubedem_error *err)
 {
   TD_TRY(td_check_null(err, "type", type));
   TD_TRY(td_check_null(err, "out", out));
@@ -208,6 +197,7 @@ tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, cons
   if (!law)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "joint law: out of memory");
   law->type = type;
+  law->impl = impl;
   law->alloc = a;
   if (type->params_size > 0) {
     law->params = tubedem_i_alloc(&a, type->params_size);
@@ -217,12 +207,7 @@ tubedem_status tubedem_joint_law_create(const tubedem_joint_law_type *type, cons
     }
     memcpy(law->params, params, type->params_size);
   }
-  law->has_cs2 = 0;
-  const int features = section_features(type);
-  if (features >= 0 && (features & TD_SEC_BUCKLE)) {
-    td_buckling_phase2_cs(law->params, law->cs2);
-    law->has_cs2 = 1;
-  }
+  law->has_cache = impl && impl->prepare ? impl->prepare(impl, law->params, law->cache) : 0;
   *out = law;
   tubedem_error_clear(err);
   return TUBEDEM_OK;
@@ -245,6 +230,11 @@ const tubedem_joint_law_type *tubedem_joint_law_get_type(const tubedem_joint_law
 }
 
 const void *tubedem_joint_law_params(const tubedem_joint_law *law) { return law ? law->params : NULL; }
+
+const tubedem_bending_params *tubedem_i_joint_law_bending(const tubedem_joint_law *law)
+{
+  return law && law->impl && law->impl->bending_params ? law->params : NULL;
+}
 
 size_t tubedem_joint_law_state_size(const tubedem_joint_law *law)
 {
