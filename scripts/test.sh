@@ -4,6 +4,7 @@
 #   bash scripts/test.sh
 #
 #  1. scripts/deps.sh (installs missing Debian packages)
+#     scripts/check-layers.py (no include points to a higher layer of src/)
 #  2. build/release: Release (-O2 -g), -Werror; ctest, all labels
 #  3. build/asan: Debug, ASan + UBSan, -Werror, no bench; ctest without the
 #     "long" label (the long physics tests run in the optimised build only)
@@ -53,6 +54,9 @@ ctest_total() { ctest_summary "$1" | sed -nE 's/.* out of ([0-9]+).*/\1/p'; }
 
 banner "dependencies"
 bash scripts/deps.sh
+
+banner "layer check (scripts/check-layers.py)"
+python3 scripts/check-layers.py
 
 banner "release build (build/release)"
 cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DTUBEDEM_WERROR=ON
@@ -144,6 +148,7 @@ echo
 echo "==== summary ===="
 echo "release ctest: $(ctest_summary "$tmp/ctest-release.log")"
 echo "asan ctest:    $(ctest_summary "$tmp/ctest-asan.log")"
+echo "layer check:   OK"
 echo "ABI check:     OK"
 echo "examples:      built with find_package and pkg-config; $smoke_ok smoke runs OK"
 echo "test.sh: $passed passed, 0 failed"
