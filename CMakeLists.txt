@@ -146,6 +146,11 @@ endif()
 # a * b + c into an FMA: -ffp-contract=off on the whole library (GCC's
 # default in ISO C mode, not Clang's).
 #
+# The per-ISA units are src/simd/isa/*.c. Their tails (one batch for a
+# count of items below the variant's lanes, simd/tail_lanes.inl) are
+# generated here from the one template src/simd/isa/tail.c.in: variant,
+# items, lanes, the variant below it, the ISA flag and its macro.
+#
 # In an optimised build the variants are compiled at -O3 (the rest of the
 # library stays at -O2, and auto-vectorisation stays off everywhere): their
 # loops over the three components of arrays of vectors are unrolled only
@@ -155,27 +160,35 @@ set(TUBEDEM_SIMD_VECTOR OFF)
 set(TUBEDEM_BATCH_X86 OFF)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SIZEOF_VOID_P EQUAL 8)
   set(TUBEDEM_SIMD_VECTOR ON)
-  set(_tubedem_avx512
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t5.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t6.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx512_t7.c")
-  set_property(SOURCE
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/w2.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2_t3.c"
-      ${_tubedem_avx512}
+  set(_tubedem_isa "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/isa")
+  set(_tubedem_avx2 "${_tubedem_isa}/avx2.c")
+  set(_tubedem_avx512 "${_tubedem_isa}/avx512.c")
+  foreach(_tail "avx2 3 4 w2 -mavx2 __AVX2__"
+                "avx512 5 8 avx2 -mavx512f __AVX512F__"
+                "avx512 6 8 avx2 -mavx512f __AVX512F__"
+                "avx512 7 8 avx2 -mavx512f __AVX512F__")
+    string(REPLACE " " ";" _tail "${_tail}")
+    list(GET _tail 0 TD_TAIL_VARIANT)
+    list(GET _tail 1 TD_TAIL_N)
+    list(GET _tail 2 TD_TAIL_W)
+    list(GET _tail 3 TD_TAIL_NARROWER)
+    list(GET _tail 4 TD_TAIL_FLAG)
+    list(GET _tail 5 TD_TAIL_ISA_MACRO)
+    set(TD_TAIL_UNIT "${TD_TAIL_VARIANT}_t${TD_TAIL_N}")
+    set(_unit "${CMAKE_CURRENT_BINARY_DIR}/src/simd/isa/${TD_TAIL_UNIT}.c")
+    configure_file("${_tubedem_isa}/tail.c.in" "${_unit}" @ONLY)
+    list(APPEND TUBEDEM_LIB_SOURCES "${_unit}")
+    list(APPEND _tubedem_${TD_TAIL_VARIANT} "${_unit}")
+  endforeach()
+  set_property(SOURCE "${_tubedem_isa}/w2.c" ${_tubedem_avx2} ${_tubedem_avx512}
     APPEND PROPERTY COMPILE_OPTIONS
       "$<$<OR:$<CONFIG:Release>,$<CONFIG:RelWithDebInfo>>:-O3>")
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     # the sources check __x86_64__ themselves (a multi-architecture or -m32
     # build compiles them to nothing)
     set(TUBEDEM_BATCH_X86 ON)
-    set_property(SOURCE "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2.c"
-      "${CMAKE_CURRENT_SOURCE_DIR}/src/simd/avx2_t3.c"
-      APPEND PROPERTY COMPILE_OPTIONS "-mavx2")
-    set_property(SOURCE ${_tubedem_avx512}
-      APPEND PROPERTY COMPILE_OPTIONS "-mavx512f")
+    set_property(SOURCE ${_tubedem_avx2} APPEND PROPERTY COMPILE_OPTIONS "-mavx2")
+    set_property(SOURCE ${_tubedem_avx512} APPEND PROPERTY COMPILE_OPTIONS "-mavx512f")
   endif()
 endif()
 

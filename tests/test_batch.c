@@ -110,7 +110,7 @@ static int same_contacts(const tubedem_contact_output *a, const tubedem_contact_
 
 /*
  * The kernels called on heap copies of exactly the rows they may touch, so
- * that a read or write past the count (a tail's repeated lanes, simd/tail.h)
+ * that a read or write past the count (a tail's repeated lanes, simd/tail_lanes.inl)
  * is an overflow the sanitizer build reports: the tests below check writes
  * past the count with fill bytes, but a read there lands in the test's own
  * larger arrays. Outputs are copied back.

@@ -108,7 +108,7 @@ static tubedem_status linear_check(const void *params, tubedem_error *err)
 static void linear_evaluate(const void *params, size_t count, const tubedem_contact_input *in,
                             tubedem_contact_output *out)
 {
-  /* several contacts per vector register (simd/contact.h, the same bits) */
+  /* several contacts per vector register (simd/contact_lanes.inl, the same bits) */
   if (count > 1)
     tubedem_i_simd()->contact_linear(params, count, in, out);
   else

@@ -117,7 +117,7 @@ static int evaluate_with(const tubedem_joint_law *law, const tubedem_joint_def *
                          tubedem_joint_output *out, const td_simd_ops *simd)
 {
   /* a law with a fused kernel (the built-in ones: the same operations
-   * fused with the kernel's springs, simd/joint_finish.h), so the outputs
+   * fused with the kernel's springs, simd/joint_finish_lanes.inl), so the outputs
    * are stored once */
   if (law->impl)
     return law->impl->evaluate_finish(law->impl, simd, law->params, law->has_cache ? law->cache : NULL, def, n,

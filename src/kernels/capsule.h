@@ -2,7 +2,7 @@
  * Capsule-capsule contact geometry (tubedem_geometry_capsule_capsule,
  * contact/geometry.c, whose header comment states the conventions), inline:
  * the public function, the scalar variant of simd/ and the capsule batch's
- * fallback (simd/capsule.h) run this one definition.
+ * fallback (simd/capsule_lanes.inl) run this one definition.
  */
 #ifndef TUBEDEM_KERNELS_CAPSULE_H
 #define TUBEDEM_KERNELS_CAPSULE_H

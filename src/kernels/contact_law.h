@@ -2,7 +2,7 @@
  * The built-in contact laws' kernel ("linear" and "hertz": three springs in
  * series, a dashpot, Werner-Haff friction; contact/laws.c explains the
  * model), inline: the laws' evaluate (contact/laws.c), the scalar variant
- * of simd/ and its reference for simd/contact.h use this one definition.
+ * of simd/ and its reference for simd/contact_lanes.inl use this one definition.
  */
 #ifndef TUBEDEM_KERNELS_CONTACT_LAW_H
 #define TUBEDEM_KERNELS_CONTACT_LAW_H

@@ -3,7 +3,7 @@
  * kernel adds after the law (the def's own springs, the finiteness check),
  * inline: the public joint kernel (joint/joint.c), the scalar variant of
  * simd/ and the batched variants' fallback use this one definition, and
- * simd/joint_kin.h and simd/joint_finish.h render the same
+ * simd/joint_kin_lanes.inl and simd/joint_finish_lanes.inl render the same
  * arithmetic lane by lane.
  *
  * Why a rotation-vector formulation: see joint/joint.c.

@@ -2,7 +2,7 @@
  * The element reach test, inline: which machine elements a segment can
  * touch this force evaluation, from a per-step cache of each element
  * (TD_ER_SIZE doubles, the world's per-step element cache). The scalar
- * variant of simd/ loops over td_element_in_reach; simd/reach.h renders
+ * variant of simd/ loops over td_element_in_reach; simd/reach_lanes.inl renders
  * it lane by lane.
  */
 #ifndef TUBEDEM_KERNELS_REACH_H

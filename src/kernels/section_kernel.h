@@ -395,7 +395,7 @@ static inline void td_section_one(const tubedem_bending_params *p, const tubedem
 }
 
 /* count joints, one after another (what the batched variants of
- * simd/section.h stand for: their reference and fallback), with
+ * simd/section_lanes.inl stand for: their reference and fallback), with
  * Eq. 11's constants cs2 given (td_buckling_phase2_cs) or NULL. */
 static inline void td_section_evaluate(const tubedem_bending_params *p, const double *cs2,
                                        const tubedem_joint_def *def, int features, size_t count,

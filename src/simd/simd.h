@@ -1,11 +1,46 @@
 /*
  * Batched kernels: the step's hottest per-item kernels, several items per
  * vector register, in one variant per instruction set. Every variant gives
- * the same bits as the scalar kernel it batches (simd/lanes.h says how), so
+ * the same bits as the scalar kernel it batches (lanes.inl says how), so
  * which one runs changes the speed only: the CPU's widest, unless the
  * environment variable TUBEDEM_ISA names another ("scalar", "w2", "avx2",
  * "avx512"; for benchmarks and tests; a name this build or CPU lacks is
  * ignored). Internal.
+ *
+ * The variants (isa/ holds the units; CMakeLists.txt generates the tail
+ * units from isa/tail.c.in):
+ *
+ *   variant  lanes  unit          built with   its tails (items)        below it
+ *   scalar   1      scalar.c      -            -                        -
+ *   w2       2      isa/w2.c      (baseline)   -                        scalar
+ *   avx2     4      isa/avx2.c    -mavx2       avx2_t3 (3)              w2
+ *   avx512   8      isa/avx512.c  -mavx512f    avx512_t5 .. _t7 (5-7)   avx2
+ *
+ * The operations (td_simd_ops below), the scalar kernel each stands for
+ * (kernels/), its lane template, and what each variant does with it: L a
+ * loop over the scalar kernel, B batches of its lanes, t its tails batch
+ * it too (else they hand it to the variant below). A call with fewer items
+ * than the variant's lanes goes to its tail for that count where it has
+ * one ("tail"), else to the variant below ("below").
+ *
+ *   operation         scalar kernel               lane template           sc w2 avx2 avx512 short call
+ *   kick_drift        td_body_kick, td_body_drift kick_drift_lanes.inl    L  B  B t  B t    tail
+ *   kick_check        td_body_kick, _finite       kick_lanes.inl          L  B  B t  B t    tail (the rest)
+ *   kick_check_drift  the two above               kick_lanes.inl          L  B  B t  B t    tail
+ *   segment_setup     td_body_segment_ends        segment_lanes.inl       L  B  B t  B t    tail
+ *   joint_inputs      td_joint_input              joint_input_lanes.inl   L  B  B t  B t    tail
+ *   joint_kinematics  td_joint_kinematics         joint_kin_lanes.inl     L  B  B t  B t    tail
+ *   section           td_section_evaluate         section_lanes.inl       L  B  B    B      below
+ *   joint_finish      td_joint_finish_one         joint_finish_lanes.inl  L  B  B    B      below
+ *   section_finish    section, then joint_finish  joint_finish_lanes.inl  L  B  B t  B t    tail
+ *   capsule_pairs     td_capsule_capsule          capsule_lanes.inl       L  B  B t  B t    tail
+ *   contact_linear    td_contact_law_one          contact_lanes.inl       L  B  B t  B t    tail
+ *   element_reach     td_element_in_reach         reach_lanes.inl         L  B  B    B      below
+ *
+ * batches.inl includes lanes.inl (the lane primitives) and every template
+ * for a unit, and fills its table; tail_lanes.inl does the same for a
+ * tail. tests/test_batch.c compares every variant and tail against the
+ * scalar one, bit for bit, for every count up to 8.
  */
 #ifndef TUBEDEM_SIMD_H
 #define TUBEDEM_SIMD_H
@@ -93,9 +128,8 @@ void tubedem_i_simd_set(const td_simd_ops *ops);
  * the tests and benchmarks. */
 const td_simd_ops *tubedem_i_simd_variant(int level);
 
-/* The variants' tables (simd.c, w2.c, avx2.c, avx512.c). Each hands a call
- * with fewer items than its lanes to its tail for that count where it has
- * one (simd/tail.h), else to the next narrower variant. */
+/* The variants' tables (scalar.c, isa/w2.c, isa/avx2.c, isa/avx512.c), as
+ * in the table at the top. */
 extern const td_simd_ops tubedem_i_simd_scalar;
 #if defined(TD_SIMD_VECTOR)
 extern const td_simd_ops tubedem_i_simd_w2;
@@ -103,13 +137,13 @@ extern const td_simd_ops tubedem_i_simd_w2;
 #if defined(TD_BATCH_X86) && defined(__x86_64__)
 extern const td_simd_ops tubedem_i_simd_avx2;
 extern const td_simd_ops tubedem_i_simd_avx512;
-/* The wide variant's tails, for exactly 5, 6 and 7 items (avx512_t5.c to
- * avx512_t7.c, simd/tail.h, lanes.h's TD_TAIL_N): what avx512 hands those
- * counts to. Only the entries the batches hand on are batched there; the
- * rest forward to avx2. */
+/* The wide variant's tails, for exactly 5, 6 and 7 items (tail_lanes.inl
+ * with lanes.inl's TD_TAIL_N, generated from isa/tail.c.in): what avx512
+ * hands those counts to. Only the entries the batches hand on are batched
+ * there; the rest forward to avx2. */
 extern const td_simd_ops tubedem_i_simd_avx512_t5, tubedem_i_simd_avx512_t6, tubedem_i_simd_avx512_t7;
 extern const td_simd_ops *const tubedem_i_simd_avx512_tail[3];
-/* the same for avx2 and 3 items (avx2_t3.c) */
+/* the same for avx2 and 3 items */
 extern const td_simd_ops tubedem_i_simd_avx2_t3;
 #endif
 

@@ -236,7 +236,7 @@ tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n
   if (n < 2)
     return TUBEDEM_OK;
   size_t nj = n - 1;
-  /* td_joint_input of each adjacent pair, batched (simd/joint_input.h) */
+  /* td_joint_input of each adjacent pair, batched (simd/joint_input_lanes.inl) */
   tubedem_i_simd()->joint_inputs(seg, n, info->segment_length, work_in);
   tubedem_status s =
       tubedem_joint_evaluate(info->law, &info->joint, nj, work_in, state_in, state_out, work_out);

@@ -1177,7 +1177,7 @@ static void build_pairs_part(tubedem_world *w, int t, int nt)
       }
       tl->cand[b] = v;
     }
-    /* the capsule test, batched (simd/capsule.h: the overlap's bits are
+    /* the capsule test, batched (simd/capsule_lanes.inl: the overlap's bits are
      * tubedem_geometry_capsule_capsule's, so the same pairs pass) */
     enum { CHUNK = 32 };
     uint32_t ab[2 * CHUNK];
@@ -1407,7 +1407,7 @@ static inline size_t td_ctz64(uint64_t m)
  * Segment-element pairs that passed the reach test, up to TD_ECHUNK at a
  * time, in the order their contacts are recorded. A cylinder's geometry is
  * a capsule pair's, so those of a chunk go to the batched capsule kernel in
- * one call (simd/capsule.h: the same bits as
+ * one call (simd/capsule_lanes.inl: the same bits as
  * tubedem_geometry_capsule_capsule) before the pairs are taken in order: in
  * a bending test the three scalar calls per step had cost about 9% of it
  * (perf). Planes and boxes keep their scalar calls.
@@ -1578,7 +1578,7 @@ static tubedem_status element_contact(tubedem_world *w, td_tl *tl, size_t k, siz
 
 /* The element contacts found for a tube: the contact law for each run of
  * contacts with one model in a single call (several per vector register:
- * simd/contact.h), then, in the order found, each one's forces and record. */
+ * simd/contact_lanes.inl), then, in the order found, each one's forces and record. */
 static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl)
 {
   const size_t n = tl->n_ep;
@@ -1685,7 +1685,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
   tubedem_status joint_status = TUBEDEM_OK, elem_status = TUBEDEM_OK;
   /* Tubes in chunks of up to TD_JCHUNK joints: each tube's setup and joint
    * inputs, then the kinematics of the whole chunk in one batched call
-   * (simd/joint_kin.h: full vector registers, where a 6-joint tube alone
+   * (simd/joint_kin_lanes.inl: full vector registers, where a 6-joint tube alone
    * fills one and a half), then each tube's joints and their scatter: the
    * pieces of host.h's tubedem_tube_joint_forces, in its order for each
    * tube. A chunk's inputs and kinematics (about 100 kB) stay in cache. */
@@ -1711,7 +1711,7 @@ static void own_forces_part(tubedem_world *w, int t, int nt)
       const td_tube *tb = &w->tubes[ti];
       if (!(tb->generation & 1u))
         continue;
-      /* gravity, no torque yet, the axis ends (batched: simd/segment.h) */
+      /* gravity, no torque yet, the axis ends (batched: simd/segment_lanes.inl) */
       simd->segment_setup(&seg[tb->seg0], tb->nseg, 0.5 * tb->info.segment_length,
                              &w->gmass[tb->seg0], g, &f[tb->seg0], &w->ends[6 * tb->seg0]);
       if (tb->njoint > 0) {
@@ -1762,7 +1762,7 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
   share(w->n_pairs, t, nt, &lo, &hi);
   /* In chunks: the geometry of every pair, then one contact-law call for
    * the chunk's touching pairs, so that both run several pairs per vector
-   * register (simd/capsule.h, simd/contact.h: the same bits as one by
+   * register (simd/capsule_lanes.inl, simd/contact_lanes.inl: the same bits as one by
    * one), then the records in pair order. */
   enum { CHUNK = 64 };
   tubedem_contact_geometry gc[CHUNK];
@@ -1880,7 +1880,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
   }
   if (kick && hi > lo && w->ahead_make) {
     /* the kick and the next step's kick and drift, one load of each body
-     * (simd/kick.h), in blocks whose new states are still in cache for
+     * (simd/kick_lanes.inl), in blocks whose new states are still in cache for
      * their displacement measure */
     const double dt = w->def.dt;
     double moved = 0.0;
@@ -1894,7 +1894,7 @@ static void finish_part(tubedem_world *w, int t, int nt)
     }
     tl->ahead_moved = moved;
   } else if (kick && hi > lo) {
-    /* batched (simd/kick.h); each body's kick reads only its own row, now
+    /* batched (simd/kick_lanes.inl); each body's kick reads only its own row, now
      * complete */
     size_t bad = tubedem_i_simd()->kick_check(&s1[lo], &f[lo], &w->minv[lo], hi - lo);
     if (bad < hi - lo)

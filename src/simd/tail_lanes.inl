@@ -1,36 +1,26 @@
 /*
- * A variant's tail: one batch of TD_W lanes for exactly TD_TAIL_N items,
- * included by avx512_t5.c to avx512_t7.c (8 lanes, 5 to 7 items) and
- * avx2_t3.c (4 lanes, 3 items), which define TD_W, TD_TAIL_N, TD_NARROWER
- * (what takes the other counts: the variant below) and TD_TAIL_NAME (the
- * table's name). Lanes TD_TAIL_N.. repeat the last row (simd/lanes.h,
- * TD_ROW): the same bits, stored again. Only rows 0..TD_TAIL_N - 1 are
- * read or written. For a bending test's tube (7 segments, 6 joints) each
- * batched pass of the step is then one batch of eight where AVX2 took a
- * batch of four and a moved-back one, or one of four and one of two; so for
- * each tube of a pile of seven-segment tubes in the passes taken tube by
- * tube; and its three element contacts one batch of four where SSE2 took
- * two of two. tests/test_batch.c compares every count against the scalar
- * kernels.
+ * A variant's tail: one batch of TD_W lanes for exactly TD_TAIL_N items.
+ * Every tail unit is this file compiled with its own TD_W, TD_TAIL_N,
+ * TD_NARROWER (what takes the other counts: the variant below),
+ * TD_TAIL_NAME (the table's name) and TD_TAIL_VARIANT (the variant's name),
+ * set by isa/tail.c.in, from which CMakeLists.txt generates avx2_t3 (4
+ * lanes, 3 items) and avx512_t5 to _t7 (8 lanes, 5 to 7 items). Lanes
+ * TD_TAIL_N.. repeat the last row (lanes.inl, TD_ROW): the same bits,
+ * stored again. Only rows 0..TD_TAIL_N - 1 are read or written. For a
+ * bending test's tube (7 segments, 6 joints) each batched pass of the step
+ * is then one batch of eight where AVX2 took a batch of four and a
+ * moved-back one, or one of four and one of two; so for each tube of a
+ * pile of seven-segment tubes in the passes taken tube by tube; and its
+ * three element contacts one batch of four where SSE2 took two of two.
+ * tests/test_batch.c compares every count against the scalar kernels.
  *
- * The batch functions of the headers below are not used here: they loop
- * by TD_W and move their last batch back, which needs TD_W rows.
+ * The batch functions of the templates are not used here: they loop by
+ * TD_W and move their last batch back, which needs TD_W rows.
  */
-#include "simd/simd.h"
-#include "simd/lanes.h"
-
 /* their batch functions (and those they call) are left unused */
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
-#include "simd/capsule.h"
-#include "simd/contact.h"
-#include "simd/joint_kin.h"
-#include "simd/kick_drift.h"
-#include "simd/kick.h"
-#include "simd/section.h"
-#include "simd/segment.h"
-#include "simd/joint_finish.h"
-#include "simd/joint_input.h"
+#include "simd/batches.inl"
 #pragma GCC diagnostic pop
 
 /* the rows of the lanes set in `lanes` */
@@ -184,6 +174,17 @@ static void element_reach_fwd(const double *ec, size_t ne, const tubedem_body_st
 }
 
 const td_simd_ops TD_TAIL_NAME = {
-    TD_TAIL_VARIANT,    kick_drift_tail,     joint_kin_tail,    capsule_pairs_tail, section_fwd,
-    joint_finish_fwd,   contact_linear_tail, element_reach_fwd, kick_check_tail,    joint_inputs_tail,
-    segment_setup_tail, kick_check_drift_tail, section_finish_tail};
+    .name = TD_TAIL_VARIANT,
+    .kick_drift = kick_drift_tail,
+    .joint_kinematics = joint_kin_tail,
+    .capsule_pairs = capsule_pairs_tail,
+    .section = section_fwd,
+    .joint_finish = joint_finish_fwd,
+    .contact_linear = contact_linear_tail,
+    .element_reach = element_reach_fwd,
+    .kick_check = kick_check_tail,
+    .joint_inputs = joint_inputs_tail,
+    .segment_setup = segment_setup_tail,
+    .kick_check_drift = kick_check_drift_tail,
+    .section_finish = section_finish_tail,
+};

@@ -1,7 +1,7 @@
 /*
- * The element reach test (kernels/reach.h's td_element_in_reach) for TD_W segments
- * at once, against each element in turn; included by the variants' source
- * files after simd/lanes.h and simd/kick_drift.h. Every lane is rendered
+ * Lane template (batches.inl, after kick_drift_lanes.inl): the element
+ * reach test (kernels/reach.h's td_element_in_reach) for TD_W segments at
+ * once, against each element in turn. Every lane is rendered
  * (the element kind is the same for all lanes); the result overwrites, so
  * the last batch is moved back over segments already done.
  * tests/test_batch.c compares bit for bit.

@@ -1,7 +1,7 @@
 /*
- * td_joint_input (kernels/body.h) for the TD_W joints between
- * segments j .. j + TD_W of a tube; included by the variants' source files
- * after simd/kick_drift.h and simd/joint_kin.h. No branch; the output
+ * Lane template (batches.inl, after kick_drift_lanes.inl and
+ * joint_kin_lanes.inl): td_joint_input (kernels/body.h) for the TD_W joints
+ * between segments j .. j + TD_W of a tube. No branch; the output
  * overwrites, so the last batch is moved back over joints already done.
  * tests/test_batch.c compares bit for bit.
  */

@@ -1,6 +1,6 @@
 /*
- * td_body_kick + td_body_drift (kernels/body.h) for TD_W bodies at
- * once; included by the variants' source files after simd/lanes.h. Not
+ * Lane template (batches.inl): td_body_kick + td_body_drift
+ * (kernels/body.h), the step's first half, for TD_W bodies at once. Not
  * rendered (the lane goes back to the scalar kernel): a kinematic body, a
  * rotation above 0.01 rad in one step (sin and cos), an orientation far
  * from unit (the exact normalisation), NaN. tests/test_batch.c compares the

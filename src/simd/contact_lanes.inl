@@ -1,7 +1,7 @@
 /*
- * The built-in "linear" contact law (kernels/contact_law.h's
- * td_contact_law_one with TD_LAW_LINEAR) for TD_W contacts at once; included by the variants'
- * source files after simd/lanes.h. Its branches are all per-contact
+ * Lane template (batches.inl): the built-in "linear" contact law
+ * (kernels/contact_law.h's td_contact_law_one with TD_LAW_LINEAR) for TD_W
+ * contacts at once. Its branches are all per-contact
  * selections, so every lane is rendered; it overwrites its outputs, so the
  * last batch is moved back over contacts already done (the same bits
  * again). tests/test_batch.c compares bit for bit.

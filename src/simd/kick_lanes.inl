@@ -1,12 +1,12 @@
 /*
- * The second half kick, td_body_kick (kernels/body.h), in place, and
- * the finiteness check of what it leaves, for TD_W bodies at once; included
- * by the variants' source files after simd/kick_drift.h. A kinematic body's
- * lane goes back to the scalar kernel; the kick works in place, so
- * kick_check's tail shorter than TD_W goes to the variant's tail or the
- * next narrower one (kick_check_drift's is one batch moved back, see there). Then the two fused:
- * the kick and check, and the next step's kick and drift from the values
- * the kick leaves (kick_check_drift: world.c's drift done ahead).
+ * Lane template (batches.inl, after kick_drift_lanes.inl): the second half
+ * kick, td_body_kick (kernels/body.h), in place, and the finiteness check of
+ * what it leaves, for TD_W bodies at once. A kinematic body's lane goes back
+ * to the scalar kernel; the kick works in place, so kick_check's tail
+ * shorter than TD_W goes to the variant's tail or the next narrower one
+ * (kick_check_drift's is one batch moved back, see there). Then the two
+ * fused: the kick and check, and the next step's kick and drift from the
+ * values the kick leaves (kick_check_drift: the world's drift done ahead).
  * tests/test_batch.c compares bit for bit.
  */
 
@@ -73,7 +73,7 @@ static size_t kick_check_batch(tubedem_body_state *s, const tubedem_body_force *
 /*
  * kick_check_lanes, then the next step's kick_drift_lanes from the values
  * it leaves, still in registers: the body is loaded once for the two
- * (world.c's drift done ahead). *bad as kick_check_lanes returns; returns
+ * (the world's drift done ahead). *bad as kick_check_lanes returns; returns
  * the lanes whose drift the scalar kernel must redo from s (kinematic ones
  * among them: they are left unkicked, as kick_check_lanes leaves them).
  * The lanes set in `done` were kicked by an earlier call: they are left as

@@ -1,7 +1,7 @@
 /*
- * td_section_evaluate (kernels/section_kernel.h) for TD_W joints
- * at once; included by the variants' source files after simd/lanes.h.
- * Rendered: every joint, when the ovalisation energy has its closed form
+ * Lane template (batches.inl): td_section_evaluate
+ * (kernels/section_kernel.h), the built-in laws' kernel, for TD_W joints at
+ * once. Rendered: every joint, when the ovalisation energy has its closed form
  * (P <= 1; else the whole call runs in the scalar kernel). Batches of round
  * joints bent by under 0.2 rad take the short path, the others the general
  * one (section_core). A tail shorter than TD_W goes to the next narrower
@@ -53,7 +53,7 @@ static inline void vsincos_mid(td_vd x, td_vd *s, td_vd *c)
  * ta[3], tb[3], the moment m[2] and the energy (as the scalar kernel adds
  * onto its output), and set[5] = alpha, theta, d_max, xi, delta. For
  * section_lanes, and for the law and the kernel's own springs fused
- * (simd/joint_finish.h).
+ * (simd/joint_finish_lanes.inl).
  *
  * gen 0: every joint round and bent by under 0.2 rad (section_renders).
  * gen 1: any joint but the energy by quadrature (P > 1, which the callers

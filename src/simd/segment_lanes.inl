@@ -1,8 +1,8 @@
 /*
- * A force evaluation's start for TD_W segments of a tube at once: gravity
- * as the force, no torque, and the axis end points (kernels/body.h's
- * td_body_segment_ends); included by the variants' source files after
- * simd/kick_drift.h. No branch; the outputs overwrite, so the last batch is
+ * Lane template (batches.inl, after kick_drift_lanes.inl): a force
+ * evaluation's start for TD_W segments of a tube at once: gravity as the
+ * force, no torque, and the axis end points (kernels/body.h's
+ * td_body_segment_ends). No branch; the outputs overwrite, so the last batch is
  * moved back over segments already done. tests/test_batch.c compares bit
  * for bit.
  */

@@ -1,7 +1,7 @@
 /*
- * td_joint_finish_one (kernels/joint_kin.h) for TD_W joints at once; included
- * by the variants' source files after simd/lanes.h and simd/section.h. It
- * has no branch but the def's (the same for every lane), so every lane is
+ * Lane template (batches.inl, after section_lanes.inl): td_joint_finish_one
+ * (kernels/joint_kin.h) for TD_W joints at once, and fused with the section
+ * before it (section_finish). It has no branch but the def's (the same for every lane), so every lane is
  * rendered; it adds onto the outputs, so a tail shorter than TD_W goes to
  * the next narrower variant. tests/test_batch.c compares bit for bit.
  */

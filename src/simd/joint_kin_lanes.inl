@@ -1,6 +1,6 @@
 /*
- * td_joint_kinematics (kernels/joint_kin.h) for TD_W joints at once; included
- * by the variants' source files after simd/lanes.h. Every joint is
+ * Lane template (batches.inl): td_joint_kinematics (kernels/joint_kin.h)
+ * for TD_W joints at once. Every joint is
  * rendered: the scalar's longer series (to about 0.6 rad) in the lanes when
  * a lane needs them, and a lane bent beyond them takes its atan2 and tan
  * one lane at a time. (After the buckle of a bending test the central

@@ -1,21 +1,23 @@
 /*
  * Vector lanes for the batched kernels (GCC/Clang vector extensions): TD_W
- * doubles per register, one item (body, joint, pair) per lane. Included by
- * each variant's source file (w2.c, avx2.c, avx512.c) after it defines TD_W.
+ * doubles per register, one item (body, joint, pair) per lane. Included
+ * through batches.inl by each per-ISA unit (isa/) after it defines TD_W.
  *
  * The rule every batched kernel keeps: each lane does the same IEEE
  * operations, in the same order, as the scalar kernel it stands for, so the
- * bits are the same on every variant and every CPU. Hence no FMA (the
- * library is compiled in ISO C mode, where GCC does not contract a * b + c,
- * and the variants are built with -mno-fma), and branches become selections
+ * bits are the same on every variant and every CPU. Hence no FMA: the
+ * whole library is compiled with -ffp-contract=off (CMakeLists.txt), so no
+ * compiler fuses a * b + c, although -mavx512f brings FMA instructions with
+ * it (GCC would not contract in ISO C mode anyway, Clang would); and
+ * branches become selections
  * between values both sides compute. A lane on a rare branch the batch does
  * not render is handed back to the scalar kernel. (Which NaN comes out of
  * an operation on NaNs depends on the operands' order in the instruction,
  * which the compiler picks: a NaN is a NaN in every variant, but its bits
  * may differ. A NaN fails the step, so nothing depends on them.)
  */
-#ifndef TUBEDEM_SIMD_LANES_H
-#define TUBEDEM_SIMD_LANES_H
+#ifndef TUBEDEM_SIMD_LANES_INL
+#define TUBEDEM_SIMD_LANES_INL
 
 #include <math.h>
 #include <stddef.h>
@@ -25,7 +27,7 @@
 #endif
 
 #ifndef TD_W
-#error "define TD_W (2, 4 or 8) before including simd/lanes.h"
+#error "define TD_W (2, 4 or 8) before including simd/lanes.inl"
 #endif
 
 /* TD_EACH(X) is X(0) X(1) ... X(TD_W - 1): per-lane code with constant
@@ -43,8 +45,8 @@
 #endif
 
 /*
- * TD_TAIL_N: how many rows the lanes cover. A variant (avx2.c, avx512.c)
- * keeps it TD_W, so lane l is row l. Its tails (simd/tail.h: 3 items of
+ * TD_TAIL_N: how many rows the lanes cover. A variant (isa/avx2.c, isa/avx512.c)
+ * keeps it TD_W, so lane l is row l. Its tails (tail_lanes.inl: 3 items of
  * four lanes, 5 to 7 of eight) are built with TD_TAIL_N = n: lanes n.. repeat
  * the last row, by the same operations on the same inputs, so to the same
  * bits, and store it again with the same value. One batch of eight then
@@ -66,7 +68,8 @@
 
 /* The table a batch function hands a call of n < TD_W items to: the next
  * narrower variant's (TD_NARROWER, set by the including file), unless the
- * file sets TD_TAIL_OR_NARROWER itself (avx2.c, avx512.c: their tails). */
+ * file sets TD_TAIL_OR_NARROWER itself (isa/avx2.c, isa/avx512.c: their
+ * tails). */
 #ifndef TD_TAIL_OR_NARROWER
 #define TD_TAIL_OR_NARROWER(n) (&TD_NARROWER)
 #endif

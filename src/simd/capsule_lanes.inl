@@ -1,7 +1,6 @@
 /*
- * td_capsule_capsule (kernels/capsule.h), margin 0, for TD_W
- * segment pairs at once; included by the variants' source files after
- * simd/lanes.h. Rendered: two segments of non-zero length, not parallel
+ * Lane template (batches.inl): td_capsule_capsule (kernels/capsule.h),
+ * margin 0, for TD_W segment pairs at once. Rendered: two segments of non-zero length, not parallel
  * (sin^2 of their angle above 1e-12), whose closest points are apart by more
  * than rounding. Anything else (point segments, parallel axes, touching
  * axes, NaN) goes back to the scalar function. tests/test_batch.c compares
