@@ -9,7 +9,7 @@
 
 #include "tubedem/world.h"
 
-/* Whether steps drift the next step ahead (world.c, step_once; default 1).
+/* Whether steps drift the next step ahead (step.c; default 1).
  * Off, every step drifts at its start: tests compare the two bit for bit. */
 void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on);
 /* Keep each tube's element reach masks between steps (on, the default) or

@@ -1,6 +1,7 @@
 /*
- * A tube's derived properties and its joint assembly: the pieces of the
- * world's step that a host calls too.
+ * A tube's def and what it derives (host.h, world.h): defaults and checks
+ * of tubedem_tube_def, the masses, inertias, joint def and denting springs
+ * (tubedem_tube_derive), and the straight initial states.
  *
  * Which length enters Eqs. 15 and 17 (model.md Sec. 5, "decide"): the
  * segment's. The axial springs of the n - 1 joints act in series, so each
@@ -17,8 +18,6 @@
 #include "tubedem/host.h"
 #include "joint/joint_internal.h"
 #include "kernels/body.h"
-#include "simd/simd.h"
-#include "world/world_private.h"
 
 tubedem_status tubedem_tube_def_init(tubedem_tube_def *def, size_t struct_size)
 {
@@ -187,108 +186,4 @@ tubedem_status tubedem_tube_initial_states(const tubedem_tube_def *d, tubedem_bo
     memcpy(st[i].rot, q, sizeof q);
   }
   return TUBEDEM_OK;
-}
-
-void tubedem_body_segment_ends(const tubedem_body_state *s, double half, double p0[3], double p1[3])
-{
-  td_body_segment_ends(s, half, p0, p1);
-}
-
-/* Static versions for tubedem_tube_joint_forces: calls to the interposable
- * public symbols could not be inlined. */
-void tubedem_tube_joint_input(const tubedem_body_state *a, const tubedem_body_state *b, double S,
-                              tubedem_joint_input *in)
-{
-  td_joint_input(a, b, S, in);
-}
-
-static inline void joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
-                                 const tubedem_body_state *b, const tubedem_joint_output *o,
-                                 tubedem_body_force *fa, tubedem_body_force *fb)
-{
-  double r[3], t[3];
-  v3_axpy(fa->force, 1.0, o->force_a);
-  v3_sub(r, in->pos_a, a->pos);
-  v3_cross(t, r, o->force_a);
-  v3_add(t, t, o->torque_a);
-  v3_axpy(fa->torque, 1.0, t);
-  v3_axpy(fb->force, 1.0, o->force_b);
-  v3_sub(r, in->pos_b, b->pos);
-  v3_cross(t, r, o->force_b);
-  v3_add(t, t, o->torque_b);
-  v3_axpy(fb->torque, 1.0, t);
-}
-
-void tubedem_tube_joint_scatter(const tubedem_joint_input *in, const tubedem_body_state *a,
-                                const tubedem_body_state *b, const tubedem_joint_output *o,
-                                tubedem_body_force *fa, tubedem_body_force *fb)
-{
-  joint_scatter(in, a, b, o, fa, fb);
-}
-
-tubedem_status tubedem_tube_joint_forces(const tubedem_tube_info *info, size_t n,
-                                         const tubedem_body_state *seg, const void *state_in,
-                                         void *state_out, tubedem_joint_input *work_in,
-                                         tubedem_joint_output *work_out, tubedem_body_force *forces)
-{
-  if (!info || !seg || !forces || (n > 1 && (!work_in || !work_out)))
-    return TUBEDEM_E_INVALID;
-  if (n < 2)
-    return TUBEDEM_OK;
-  size_t nj = n - 1;
-  /* td_joint_input of each adjacent pair, batched (simd/joint_input_lanes.inl) */
-  tubedem_i_simd()->joint_inputs(seg, n, info->segment_length, work_in);
-  tubedem_status s =
-      tubedem_joint_evaluate(info->law, &info->joint, nj, work_in, state_in, state_out, work_out);
-  if (s != TUBEDEM_OK && s != TUBEDEM_E_NUMERIC)
-    return s;
-  for (size_t j = 0; j < nj; j++)
-    joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j], &forces[j + 1]);
-  return s;
-}
-
-tubedem_status tubedem_i_tube_joint_forces_kin(const tubedem_tube_info *info, size_t n,
-                                               const tubedem_body_state *seg, const void *state_in,
-                                               void *state_out, const tubedem_joint_input *work_in,
-                                               const tubedem_joint_kinematics *kin,
-                                               tubedem_joint_output *work_out, tubedem_body_force *forces)
-{
-  if (n < 2)
-    return TUBEDEM_OK;
-  size_t nj = n - 1;
-  tubedem_status s = tubedem_i_joint_evaluate_kin(info->law, &info->joint, nj, kin, state_in, state_out, work_out);
-  for (size_t j = 0; j < nj; j++)
-    joint_scatter(&work_in[j], &seg[j], &seg[j + 1], &work_out[j], &forces[j], &forces[j + 1]);
-  return s;
-}
-
-void tubedem_contact_input_make(const tubedem_contact_geometry *g, const tubedem_body_state *a,
-                                double radius_a, double mass_a, double k_dent_a, double c_dent_a,
-                                const tubedem_body_state *b, double radius_b, double mass_b,
-                                double k_dent_b, double c_dent_b, tubedem_contact_input *in)
-{
-  double va[3], vb[3];
-  v3_copy(in->point, g->point);
-  v3_copy(in->normal, g->normal);
-  in->overlap = g->overlap;
-  tubedem_body_point_velocity(a, g->point, va);
-  tubedem_body_point_velocity(b, g->point, vb);
-  v3_sub(in->rel_vel, vb, va);
-  in->radius_a = radius_a;
-  in->radius_b = radius_b;
-  in->k_dent_a = k_dent_a;
-  in->k_dent_b = k_dent_b;
-  in->c_dent_a = c_dent_a;
-  in->c_dent_b = c_dent_b;
-  in->mass_a = mass_a;
-  in->mass_b = mass_b;
-}
-
-void tubedem_contact_scatter(const tubedem_contact_input *in, const tubedem_contact_output *o,
-                             const tubedem_body_state *a, const tubedem_body_state *b,
-                             tubedem_body_force *fa, tubedem_body_force *fb)
-{
-  td_contact_scatter_one(in->point, o->force, 1.0, b, fb);
-  if (fa && a)
-    td_contact_scatter_one(in->point, o->force, -1.0, a, fa);
 }
