@@ -97,7 +97,7 @@ static double in_turn(tubedem_bulk **bs, int k, int threads, long steps, const u
 {
   tubedem_error err;
   for (int i = 0; i < k; i++) {
-    tubedem_world *w = tubedem_bulk_world(bs[i]);
+    tubedem_world *w = tubedem_bulk_get_world(bs[i]);
     tubedem_world_set_threads(w, threads);
     if (tubedem_world_load_state(w, state, size, &err) != TUBEDEM_OK) {
       fprintf(stderr, "bulk_speed: --cold: %s\n", err.message);
@@ -107,7 +107,7 @@ static double in_turn(tubedem_bulk **bs, int k, int threads, long steps, const u
   double t0 = now();
   for (long s = 0; s < steps; s++)
     for (int i = 0; i < k; i++) {
-      tubedem_world *w = tubedem_bulk_world(bs[i]);
+      tubedem_world *w = tubedem_bulk_get_world(bs[i]);
       if (tubedem_world_step(w, 1) != TUBEDEM_OK) {
         fprintf(stderr, "bulk_speed: --cold: %s\n", tubedem_world_last_error(w));
         return NAN;
@@ -148,7 +148,7 @@ static int cold_runs(const tubedem_bulk_def *def0, int k, const int *tl, int ntl
         goto done;
       ratio[r] = cold[r] / warm[r];
     }
-    int used = tubedem_world_threads(tubedem_bulk_world(bs[0]));
+    int used = tubedem_world_get_threads(tubedem_bulk_get_world(bs[0]));
     printf("ms_per_step_warm_threads_%d,%.4f,ms\n", used, median(warm, runs));
     printf("ms_per_step_cold_%d_worlds_threads_%d,%.4f,ms\n", k, used, median(cold, runs));
     printf("cold_over_warm_threads_%d,%.3f,(median of the runs' ratios)\n", used, median(ratio, runs));
@@ -177,7 +177,7 @@ static tubedem_bulk *scene(const tubedem_bulk_def *def, double deposit, const ch
     fprintf(stderr, "bulk_speed: %s\n", err.message);
     return NULL;
   }
-  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_world *w = tubedem_bulk_get_world(b);
   tubedem_bulk_info info;
   tubedem_bulk_get_info(b, &info);
   printf("%sdt,%.6g,s\n%scritical_dt,%.6g,s\n%sbox_side,%.6g,m\n", pfx, info.dt, pfx,
@@ -190,17 +190,17 @@ static tubedem_bulk *scene(const tubedem_bulk_def *def, double deposit, const ch
       return NULL;
     }
     fprintf(stderr, "bulk_speed: settled state from %s (t = %g s)\n", state_file,
-            tubedem_world_time(w));
+            tubedem_world_get_time(w));
     return b;
   }
   double t0 = now();
   uint64_t chunk = 2000;
-  while (info.phase == TUBEDEM_BULK_SETTLING && !(deposit > 0 && tubedem_world_time(w) >= deposit)) {
+  while (info.phase == TUBEDEM_BULK_SETTLING && !(deposit > 0 && tubedem_world_get_time(w) >= deposit)) {
     uint64_t done = 0, want = chunk;
     if (deposit > 0) {
       /* stop on the first step at or after the deposition time, so that
        * every N stops at the same simulated time */
-      double left = ceil((deposit - tubedem_world_time(w)) / tubedem_world_dt(w));
+      double left = ceil((deposit - tubedem_world_get_time(w)) / tubedem_world_get_dt(w));
       if (left < (double)want)
         want = left < 1 ? 1 : (uint64_t)left;
     }
@@ -213,13 +213,13 @@ static tubedem_bulk *scene(const tubedem_bulk_def *def, double deposit, const ch
     tubedem_bulk_get_info(b, &info);
     double el = now() - t0;
     fprintf(stderr, "\rsettling: t = %.4f s, %.0f steps/s, max speed %.3g m/s   ",
-            tubedem_world_time(w), (double)tubedem_world_step_count(w) / el, info.max_speed);
+            tubedem_world_get_time(w), (double)tubedem_world_get_step_count(w) / el, info.max_speed);
   }
   fprintf(stderr, "\n");
   printf("%ssettle_time,%.6g,s\n%ssettled_by_speed,%d,\n%ssettle_wall,%.3f,s\n%spile_height,%.6g,m\n",
-         pfx, deposit > 0 ? tubedem_world_time(w) : info.settle_time, pfx,
+         pfx, deposit > 0 ? tubedem_world_get_time(w) : info.settle_time, pfx,
          deposit > 0 ? 0 : info.settled, pfx, now() - t0, pfx,
-         deposit > 0 ? tubedem_world_top(w) : info.pile_height);
+         deposit > 0 ? tubedem_world_get_max_z(w) : info.pile_height);
   fflush(stdout);
   if (state_file && tubedem_checkpoint_save(w, state_file, &err) != TUBEDEM_OK) {
     fprintf(stderr, "bulk_speed: %s\n", err.message);
@@ -234,7 +234,7 @@ static tubedem_bulk *scene(const tubedem_bulk_def *def, double deposit, const ch
 static unsigned char *state_blob(const tubedem_world *w, size_t *size)
 {
   *size = 0;
-  tubedem_world_state_size(w, size);
+  tubedem_world_get_state_size(w, size);
   unsigned char *p = malloc(*size);
   if (!p) {
     fprintf(stderr, "bulk_speed: out of memory for a state (%zu bytes)\n", *size);
@@ -484,7 +484,7 @@ int main(int argc, char **argv)
   tubedem_bulk *b = scene(&def, deposit, state_file, "");
   if (!b)
     return 1;
-  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_world *w = tubedem_bulk_get_world(b);
   if (vs && !states_apart(state_file, vs_state))
     return 2;
   tubedem_bulk_def vdef = def;
@@ -492,7 +492,7 @@ int main(int argc, char **argv)
   tubedem_bulk *vb = vs ? scene(&vdef, deposit, vs_state, "vs_") : NULL;
   if (vs && !vb)
     return 1;
-  tubedem_world *vw = vb ? tubedem_bulk_world(vb) : NULL;
+  tubedem_world *vw = vb ? tubedem_bulk_get_world(vb) : NULL;
   size_t size = 0, vsize = 0;
   unsigned char *settled = state_blob(w, &size), *vsettled = vw ? state_blob(vw, &vsize) : NULL;
   double *ms = malloc(sizeof(double) * (size_t)runs), *vms = malloc(sizeof(double) * (size_t)runs),
@@ -533,10 +533,10 @@ int main(int argc, char **argv)
     if (same < 0)
       return 1;
     identical = identical && same;
-    int used = tubedem_world_threads(w);
+    int used = tubedem_world_get_threads(w);
     double lo, hi, med = median_lo_hi(ms, runs, &lo, &hi);
     printf("ms_per_step_threads_%d,%.4f,ms (min %.4f max %.4f)\n", used, med, lo, hi);
-    printf("sim_s_per_wall_s_threads_%d,%.4g,s/s\n", used, tubedem_world_dt(w) / (1e-3 * med));
+    printf("sim_s_per_wall_s_threads_%d,%.4g,s/s\n", used, tubedem_world_get_dt(w) / (1e-3 * med));
     if (vw) {
       double vlo, vhi, vmed = median_lo_hi(vms, runs, &vlo, &vhi), rlo, rhi;
       double rmed = median_lo_hi(ratio, runs, &rlo, &rhi);

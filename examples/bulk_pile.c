@@ -141,7 +141,7 @@ int main(int argc, char **argv)
     fprintf(stderr, "bulk_pile: %s\n", err.message);
     return 1;
   }
-  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_world *w = tubedem_bulk_get_world(b);
   char path[4096];
   snprintf(path, sizeof path, "%s/pile.tdck", out);
   if (restart && tubedem_bulk_checkpoint_load(b, restart, &err) != TUBEDEM_OK) {
@@ -156,11 +156,11 @@ int main(int argc, char **argv)
   printf("bulk pile: %d tubes, box %.3f m, %d layers, top %.4f m; dt %.4g s (%.2f of the critical "
          "%.4g s); %d thread(s); %.0f bytes per tube\n",
          def.n_tubes, info.box_side, info.layers, info.initial_top, info.dt,
-         info.dt / info.critical_dt, info.critical_dt, tubedem_world_threads(w),
+         info.dt / info.critical_dt, info.critical_dt, tubedem_world_get_threads(w),
          (double)stats.bytes / def.n_tubes);
   if (restart)
-    printf("restarted from %s at t = %.6g s (step %llu, %s)\n", restart, tubedem_world_time(w),
-           (unsigned long long)tubedem_world_step_count(w), phase_name(info.phase));
+    printf("restarted from %s at t = %.6g s (step %llu, %s)\n", restart, tubedem_world_get_time(w),
+           (unsigned long long)tubedem_world_get_step_count(w), phase_name(info.phase));
 
   tubedem_vtk_series *series = NULL;
   if (vtk_every > 0) {
@@ -171,8 +171,8 @@ int main(int argc, char **argv)
       return 1;
     }
   }
-  const double t_wall0 = now(), t_sim0 = tubedem_world_time(w);
-  const uint64_t steps0 = tubedem_world_step_count(w);
+  const double t_wall0 = now(), t_sim0 = tubedem_world_get_time(w);
+  const uint64_t steps0 = tubedem_world_get_step_count(w);
   double last_print = t_wall0;
   int last_phase = info.phase;
   /* advance in chunks that end on the output intervals */
@@ -191,7 +191,7 @@ int main(int argc, char **argv)
       break;
     }
     tubedem_bulk_get_info(b, &info);
-    uint64_t steps = tubedem_world_step_count(w);
+    uint64_t steps = tubedem_world_get_step_count(w);
     if (series && (steps % (uint64_t)vtk_every == 0 || info.phase == TUBEDEM_BULK_DONE) &&
         tubedem_vtk_series_write(series, w, &err) != TUBEDEM_OK) {
       fprintf(stderr, "\nbulk_pile: %s\n", err.message);
@@ -217,12 +217,12 @@ int main(int argc, char **argv)
     if (!quiet && (t - last_print >= 1.0 || info.phase == TUBEDEM_BULK_DONE)) {
       last_print = t;
       double rate = (double)(steps - steps0) / (t - t_wall0);
-      double dt = tubedem_world_dt(w), left;
+      double dt = tubedem_world_get_dt(w), left;
       const char *bound = "";
       if (info.phase == TUBEDEM_BULK_SETTLING) {
         /* at worst the whole settling time, then the compression from the
          * placed top (the settled pile is lower) */
-        double remaining = (def.settle_time_max - tubedem_world_time(w)) +
+        double remaining = (def.settle_time_max - tubedem_world_get_time(w)) +
                            (info.initial_top * (1 - def.compress_ratio)) / def.plate_speed;
         left = remaining / dt / rate;
         bound = "<= ";
@@ -232,7 +232,7 @@ int main(int argc, char **argv)
       char eta[32];
       fmt_time(left, eta, sizeof eta);
       fprintf(stderr, "\rt = %.4f s  %-11s  %6.0f steps/s  %.3g sim s/s  plate %.4f m  ETA %s%s   ",
-              tubedem_world_time(w), phase_name(info.phase), rate, rate * dt,
+              tubedem_world_get_time(w), phase_name(info.phase), rate, rate * dt,
               info.plate_height, bound, eta);
     }
   }
@@ -240,7 +240,7 @@ int main(int argc, char **argv)
     fputc('\n', stderr);
   tubedem_vtk_series_close(series);
   double wall = now() - t_wall0;
-  uint64_t steps = tubedem_world_step_count(w) - steps0;
+  uint64_t steps = tubedem_world_get_step_count(w) - steps0;
 
   size_t n = info.n_samples;
   tubedem_bulk_sample *x = malloc((n ? n : 1) * sizeof *x);
@@ -266,7 +266,7 @@ int main(int argc, char **argv)
   tubedem_world_get_stats(w, &stats);
   printf("%llu steps in %.1f s wall: %.3f ms per step, %.3g simulated s per wall s\n",
          (unsigned long long)steps, wall, steps ? 1e3 * wall / (double)steps : 0.0,
-         wall > 0 ? (tubedem_world_time(w) - t_sim0) / wall : 0.0);
+         wall > 0 ? (tubedem_world_get_time(w) - t_sim0) / wall : 0.0);
   if (isfinite(info.pile_height))
     printf("%s at t = %.4f s; pile height %.4f m; plate at %.4f m; %zu samples, largest force "
            "%.4g N at %.2f mm\n",

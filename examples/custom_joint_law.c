@@ -175,7 +175,7 @@ int main(void)
   }
 
   printf("law '%s': m = (k1 + k3 alpha^2) beta, k1 = %g N m/rad, k3 = %g N m/rad^3\n",
-         tubedem_joint_law_name(law), params.k1, params.k3);
+         tubedem_joint_law_get_name(law), params.k1, params.k3);
   printf("%10s %12s %14s %14s %12s\n", "alpha_deg", "theta_deg", "moment_Nm", "linear_Nm",
          "energy_J");
   const double deg = 3.14159265358979323846 / 180.0;

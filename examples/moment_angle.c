@@ -153,13 +153,13 @@ static int run_law(int index, const tubedem_joint_def *def, const tubedem_bendin
   }
   /* state storage for any of the built-ins (the buckling state is largest) */
   tubedem_buckling_state state;
-  if (tubedem_joint_law_state_size(law) > sizeof state ||
+  if (tubedem_joint_law_get_state_size(law) > sizeof state ||
       tubedem_joint_law_init_states(law, def, 1, &state) != TUBEDEM_OK) {
     fprintf(stderr, "moment_angle: law '%s': cannot initialise its state\n", law_names[index]);
     tubedem_joint_law_destroy(law);
     return 1;
   }
-  void *st = tubedem_joint_law_state_size(law) ? &state : NULL;
+  void *st = tubedem_joint_law_get_state_size(law) ? &state : NULL;
   pk->moment = 0;
   pk->theta_deg = 0;
   for (int step = 0; step <= 2 * STEPS_UP; step++) {

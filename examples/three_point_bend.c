@@ -345,7 +345,7 @@ int main(int argc, char **argv)
     plot(csv, png, label, res.peak_force, res.peak_travel);
   }
   if (vtk.series) {
-    printf("wrote %s.pvd with %zu frames\n", out, tubedem_vtk_series_count(vtk.series));
+    printf("wrote %s.pvd with %zu frames\n", out, tubedem_vtk_series_get_count(vtk.series));
     tubedem_vtk_series_close(vtk.series);
   }
   free(samples);

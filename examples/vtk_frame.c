@@ -105,7 +105,7 @@ int main(int argc, char **argv)
     tubedem_tube_set_segments(w, ids[1], s, 7);
   }
   double crit;
-  tubedem_world_critical_dt(w, &crit);
+  tubedem_world_get_critical_dt(w, &crit);
   tubedem_world_set_dt(w, 0.8 * crit);
   char path[1024];
   snprintf(path, sizeof path, "%s/series.pvd", dir);
@@ -124,7 +124,7 @@ int main(int argc, char **argv)
     return fail("frame", err.message);
 
   /* what the frame must hold */
-  printf("{\"time\": %.17g, \"tubes\": [", tubedem_world_time(w));
+  printf("{\"time\": %.17g, \"tubes\": [", tubedem_world_get_time(w));
   for (int k = 0; k < 2; k++) {
     tubedem_tube_info info;
     tubedem_tube_get_info(w, ids[k], &info);
@@ -147,7 +147,7 @@ int main(int argc, char **argv)
       printf("%s%.17g", j ? ", " : "", jo[j].delta);
     printf("]}");
   }
-  size_t nc = tubedem_world_contact_count(w);
+  size_t nc = tubedem_world_get_contact_count(w);
   tubedem_contact_record *rec = malloc((nc ? nc : 1) * sizeof *rec);
   tubedem_world_get_contacts(w, rec, nc);
   printf("], \"contacts\": [");

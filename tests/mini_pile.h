@@ -109,7 +109,7 @@ static inline void mini_pile_make(mini_pile *p, int threads, double skin)
   }
   TH_ASSERT_OK(tubedem_tube_set_segments(p->world, id, s, 7));
   double crit;
-  TH_ASSERT_OK(tubedem_world_critical_dt(p->world, &crit));
+  TH_ASSERT_OK(tubedem_world_get_critical_dt(p->world, &crit));
   TH_ASSERT_OK(tubedem_world_set_dt(p->world, 0.8 * crit));
 }
 
@@ -123,7 +123,7 @@ static inline void mini_pile_free(mini_pile *p)
 /* The world's state blob (malloc'ed; *size its length). */
 static inline unsigned char *mini_pile_state(const tubedem_world *w, size_t *size)
 {
-  TH_ASSERT_OK(tubedem_world_state_size(w, size));
+  TH_ASSERT_OK(tubedem_world_get_state_size(w, size));
   unsigned char *b = malloc(*size);
   assert_non_null(b);
   size_t written = 0;
@@ -135,7 +135,7 @@ static inline unsigned char *mini_pile_state(const tubedem_world *w, size_t *siz
 /* Contacts of the last step between two segments (not elements). */
 static inline size_t mini_pile_tube_contacts(const tubedem_world *w)
 {
-  size_t n = tubedem_world_contact_count(w), c = 0;
+  size_t n = tubedem_world_get_contact_count(w), c = 0;
   tubedem_contact_record *r = malloc((n ? n : 1) * sizeof *r);
   assert_non_null(r);
   TH_ASSERT_OK(tubedem_world_get_contacts(w, r, n));

@@ -244,7 +244,7 @@ static void test_energy_conservation(void **st)
     th_arc_states(s, 7, td.length / 7, 0.02);
     TH_ASSERT_OK(tubedem_tube_set_segments(w, id, s, 7));
     double crit;
-    TH_ASSERT_OK(tubedem_world_critical_dt(w, &crit));
+    TH_ASSERT_OK(tubedem_world_get_critical_dt(w, &crit));
     assert_true(1e-6 < 0.9 * crit);
     TH_ASSERT_OK(tubedem_world_set_dt(w, 1e-6));
     TH_ASSERT_OK(tubedem_world_step(w, 1));
@@ -261,7 +261,7 @@ static void test_energy_conservation(void **st)
     for (int j = 0; j < 6; j++)
       TH_ASSERT_NEAR(jo[j].delta, 0.0, 0.0);
     print_message("%s: E0 = %.6e J, largest relative change over 1e5 steps %.2e\n",
-                  tubedem_joint_law_name(law), E0, worst);
+                  tubedem_joint_law_get_name(law), E0, worst);
     TH_ASSERT_LE(worst, 1e-4);
     assert_true(e0.elastic > 0.5 * E0); /* the energy was in the springs at release */
     tubedem_world_destroy(w);

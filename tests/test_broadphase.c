@@ -108,7 +108,7 @@ static void run_case(int self_contact, uint64_t seed)
         self_pairs += same;
       }
     }
-  size_t nc = tubedem_world_contact_count(w);
+  size_t nc = tubedem_world_get_contact_count(w);
   tubedem_contact_record *rec = malloc((nc ? nc : 1) * sizeof *rec);
   assert_non_null(rec);
   TH_ASSERT_OK(tubedem_world_get_contacts(w, rec, nc));

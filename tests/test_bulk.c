@@ -99,7 +99,7 @@ static void test_placement(void **st)
                 info.layers, info.initial_top, info.dt, info.critical_dt);
   TH_ASSERT_REL(info.dt, 0.8 * info.critical_dt, 1e-15);
   size_t n;
-  tube_rec *t = collect(tubedem_bulk_world(b), &n);
+  tube_rec *t = collect(tubedem_bulk_get_world(b), &n);
   assert_int_equal(n, 300);
   double lmin = 1, lmax = 0, dmin = 1, dmax = 0;
   for (size_t i = 0; i < n; i++) {
@@ -143,9 +143,9 @@ static void test_placement(void **st)
   d.seed = 99;
   TH_ASSERT_OK(tubedem_bulk_create(&d, &b3, &err));
   size_t n1, n2, n3;
-  unsigned char *s1 = mini_pile_state(tubedem_bulk_world(b), &n1);
-  unsigned char *s2 = mini_pile_state(tubedem_bulk_world(b2), &n2);
-  unsigned char *s3 = mini_pile_state(tubedem_bulk_world(b3), &n3);
+  unsigned char *s1 = mini_pile_state(tubedem_bulk_get_world(b), &n1);
+  unsigned char *s2 = mini_pile_state(tubedem_bulk_get_world(b2), &n2);
+  unsigned char *s3 = mini_pile_state(tubedem_bulk_get_world(b3), &n3);
   assert_int_equal(n1, n2);
   assert_memory_equal(s1, s2, n1);
   assert_true(n1 != n3 || memcmp(s1, s3, n1) != 0);
@@ -212,24 +212,24 @@ static void test_bad_arguments(void **st)
   tubedem_bulk_info info;
   assert_int_equal(tubedem_bulk_get_info(NULL, &info), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_bulk_get_samples(NULL, NULL, 0), TUBEDEM_E_INVALID);
-  assert_null(tubedem_bulk_world(NULL));
+  assert_null(tubedem_bulk_get_world(NULL));
   tubedem_error err;
   assert_int_equal(tubedem_bulk_checkpoint_save(NULL, "x", &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_bulk_checkpoint_load(NULL, "x", &err), TUBEDEM_E_INVALID);
-  assert_true(isnan(tubedem_world_top(NULL)));
-  assert_true(isnan(tubedem_world_max_speed(NULL)));
+  assert_true(isnan(tubedem_world_get_max_z(NULL)));
+  assert_true(isnan(tubedem_world_get_max_speed(NULL)));
   tubedem_world_stats ws;
   assert_int_equal(tubedem_world_get_stats(NULL, &ws), TUBEDEM_E_INVALID);
-  assert_int_equal(tubedem_world_threads(NULL), 0);
+  assert_int_equal(tubedem_world_get_threads(NULL), 0);
   size_t n;
-  assert_int_equal(tubedem_world_state_size(NULL, &n), TUBEDEM_E_INVALID);
+  assert_int_equal(tubedem_world_get_state_size(NULL, &n), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_world_load_state(NULL, "", 0, &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_vtk_write_frame(NULL, "x.vtp", &err), TUBEDEM_E_INVALID);
   tubedem_vtk_series *vs = NULL;
   assert_int_equal(tubedem_vtk_series_open("frames.txt", &vs, &err), TUBEDEM_E_INVALID);
   assert_null(vs);
   assert_int_equal(tubedem_vtk_series_write(NULL, NULL, &err), TUBEDEM_E_INVALID);
-  assert_int_equal(tubedem_vtk_series_count(NULL), 0);
+  assert_int_equal(tubedem_vtk_series_get_count(NULL), 0);
   tubedem_vtk_series_close(NULL);
 
   /* an empty world: top -INFINITY, speed 0, a frame without tubes, a state
@@ -238,14 +238,14 @@ static void test_bad_arguments(void **st)
   TH_ASSERT_OK(tubedem_world_def_init(&wd, sizeof wd));
   tubedem_world *w = NULL;
   TH_ASSERT_OK(tubedem_world_create(&wd, &w, &err));
-  assert_true(tubedem_world_top(w) == -INFINITY);
-  assert_true(tubedem_world_max_speed(w) == 0);
+  assert_true(tubedem_world_get_max_z(w) == -INFINITY);
+  assert_true(tubedem_world_get_max_speed(w) == 0);
   char path[256];
   snprintf(path, sizeof path, "test_bulk_%ld_empty.vtp", (long)getpid());
   TH_ASSERT_OK(tubedem_vtk_write_frame(w, path, &err));
   remove(path);
   assert_int_equal(tubedem_vtk_write_frame(w, "/nonexistent-dir/x.vtp", &err), TUBEDEM_E_IO);
-  TH_ASSERT_OK(tubedem_world_state_size(w, &n));
+  TH_ASSERT_OK(tubedem_world_get_state_size(w, &n));
   unsigned char buf[4096];
   assert_true(n <= sizeof buf);
   assert_int_equal(tubedem_world_save_state(w, buf, n - 1, NULL), TUBEDEM_E_INVALID);

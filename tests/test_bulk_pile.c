@@ -22,7 +22,7 @@ static void test_full_run(void **st)
   tubedem_error err;
   if (tubedem_bulk_create(&d, &b, &err) != TUBEDEM_OK)
     fail_msg("%s", err.message);
-  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_world *w = tubedem_bulk_get_world(b);
   tubedem_status s = tubedem_bulk_advance(b, 2000000, NULL);
   if (s != TUBEDEM_OK)
     fail_msg("advance: %s", tubedem_world_last_error(w));
@@ -32,7 +32,7 @@ static void test_full_run(void **st)
                 "%.4f m, %zu samples, %llu steps\n",
                 info.settled, info.settle_time, info.rms_speed, info.pile_height, info.initial_top,
                 info.plate_height, info.n_samples,
-                (unsigned long long)tubedem_world_step_count(w));
+                (unsigned long long)tubedem_world_get_step_count(w));
   assert_int_equal(info.phase, TUBEDEM_BULK_DONE);
   assert_int_equal(info.settled, 1);
   assert_true(info.settle_time < d.settle_time_max);

@@ -46,7 +46,7 @@ static void test_restart_is_bit_identical(void **st)
   if (tubedem_checkpoint_save(a.world, path, &err) != TUBEDEM_OK)
     fail_msg("save: %s", err.message);
   double delta_saved = max_delta(&a);
-  size_t contacts_saved = tubedem_world_contact_count(a.world);
+  size_t contacts_saved = tubedem_world_get_contact_count(a.world);
   print_message("at the checkpoint: largest delta %.3g mm, %zu contacts\n", 1e3 * delta_saved,
                 contacts_saved);
   assert_true(delta_saved > 0);  /* plastic memory is part of what is restored */
@@ -60,15 +60,15 @@ static void test_restart_is_bit_identical(void **st)
   mini_pile_make(&b, 2, 0.0);
   if (tubedem_checkpoint_load(b.world, path, &err) != TUBEDEM_OK)
     fail_msg("load: %s", err.message);
-  assert_int_equal(tubedem_world_step_count(b.world), FIRST);
+  assert_int_equal(tubedem_world_get_step_count(b.world), FIRST);
   TH_ASSERT_OK(tubedem_world_step(b.world, SECOND));
   size_t nb;
   unsigned char *sb = mini_pile_state(b.world, &nb);
   assert_int_equal(na, nb);
   assert_memory_equal(sa, sb, na);
-  assert_true(tubedem_world_time(a.world) == tubedem_world_time(b.world));
+  assert_true(tubedem_world_get_time(a.world) == tubedem_world_get_time(b.world));
   /* the contact lists of the last step agree too (read-back, not state) */
-  assert_int_equal(tubedem_world_contact_count(a.world), tubedem_world_contact_count(b.world));
+  assert_int_equal(tubedem_world_get_contact_count(a.world), tubedem_world_get_contact_count(b.world));
   free(sa);
   free(sb);
   mini_pile_free(&a);
@@ -172,7 +172,7 @@ static void test_damaged_files_refused(void **st)
 
   /* and the good one still loads */
   TH_ASSERT_OK(tubedem_checkpoint_load(b.world, good, &err));
-  assert_int_equal(tubedem_world_step_count(b.world), 200);
+  assert_int_equal(tubedem_world_get_step_count(b.world), 200);
   assert_int_equal(tubedem_checkpoint_load(NULL, good, &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_checkpoint_save(a.world, NULL, &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_checkpoint_save(a.world, "/nonexistent-dir/x.tdck", &err), TUBEDEM_E_IO);
@@ -308,8 +308,8 @@ static void test_bulk_scene_restart(void **st)
   TH_ASSERT_OK(tubedem_bulk_get_samples(b, xb, ib.n_samples));
   assert_memory_equal(xa, xb, ia.n_samples * sizeof *xa);
   size_t na, nb;
-  unsigned char *sa = mini_pile_state(tubedem_bulk_world(a), &na);
-  unsigned char *sb = mini_pile_state(tubedem_bulk_world(b), &nb);
+  unsigned char *sa = mini_pile_state(tubedem_bulk_get_world(a), &na);
+  unsigned char *sb = mini_pile_state(tubedem_bulk_get_world(b), &nb);
   assert_int_equal(na, nb);
   assert_memory_equal(sa, sb, na);
   /* a scene of another seed refuses it, unchanged */
@@ -317,10 +317,10 @@ static void test_bulk_scene_restart(void **st)
   d.seed = 2;
   TH_ASSERT_OK(tubedem_bulk_create(&d, &c, &err));
   size_t nc0, nc1;
-  unsigned char *c0 = mini_pile_state(tubedem_bulk_world(c), &nc0);
+  unsigned char *c0 = mini_pile_state(tubedem_bulk_get_world(c), &nc0);
   assert_int_equal(tubedem_bulk_checkpoint_load(c, path, &err), TUBEDEM_E_PARSE);
   assert_non_null(strstr(err.message, "seed"));
-  unsigned char *c1 = mini_pile_state(tubedem_bulk_world(c), &nc1);
+  unsigned char *c1 = mini_pile_state(tubedem_bulk_get_world(c), &nc1);
   assert_memory_equal(c0, c1, nc0);
   free(c0);
   free(c1);

@@ -103,12 +103,12 @@ static void test_type_find(void **state)
   assert_ptr_equal(tubedem_contact_model_get_type(m), hz);
   /* params are copied: changing the caller's block afterwards changes nothing */
   p.friction = 0.9;
-  const tubedem_contact_params *q = tubedem_contact_model_params(m);
+  const tubedem_contact_params *q = tubedem_contact_model_get_params(m);
   assert_true(q->friction == 0.4);
   tubedem_contact_model_destroy(m);
   tubedem_contact_model_destroy(NULL);
   assert_null(tubedem_contact_model_get_type(NULL));
-  assert_null(tubedem_contact_model_params(NULL));
+  assert_null(tubedem_contact_model_get_params(NULL));
 }
 
 /* Linear law: the three springs in series, F = k_series d. */
@@ -670,7 +670,7 @@ static void test_user_law(void **state)
   t.destroy = NULL;
   up.force = 1.0;
   TH_ASSERT_OK(tubedem_contact_model_create(&t, &up, NULL, &m, NULL));
-  user_params *stored = (user_params *)tubedem_contact_model_params(m);
+  user_params *stored = (user_params *)tubedem_contact_model_get_params(m);
   stored->force = INFINITY; /* bypasses check: the kernel must still notice */
   assert_int_equal(tubedem_contact_evaluate(m, 1, &in, &o), TUBEDEM_E_NUMERIC);
   tubedem_contact_model_destroy(m);

@@ -75,7 +75,7 @@ static void test_same_bits_through_changes(void **st)
   assert_true(mini_pile_tube_contacts(p.a.world) > 0);
 
   /* a new dt */
-  double dt = tubedem_world_dt(p.a.world);
+  double dt = tubedem_world_get_dt(p.a.world);
   both_ok(&p, tubedem_world_set_dt(p.a.world, 0.9 * dt), tubedem_world_set_dt(p.b.world, 0.9 * dt));
   step_both(&p, 100);
   assert_same(&p, "a new dt");
@@ -117,8 +117,8 @@ static void test_same_bits_through_changes(void **st)
     TH_ASSERT_OK(tubedem_tube_get_segments(c.world, c.tubes[2], s, 7));
     s[3].vel[0] += 0.02;
     TH_ASSERT_OK(tubedem_tube_set_segments(c.world, c.tubes[2], s, 7));
-    TH_ASSERT_OK(tubedem_world_set_dt(c.world, tubedem_world_dt(p.a.world)));
-    uint64_t n = tubedem_world_step_count(p.a.world);
+    TH_ASSERT_OK(tubedem_world_set_dt(c.world, tubedem_world_get_dt(p.a.world)));
+    uint64_t n = tubedem_world_get_step_count(p.a.world);
     if (tubedem_world_step(c.world, n) != TUBEDEM_OK)
       fail_msg("the other world: %s", tubedem_world_last_error(c.world));
     unsigned char *other = mini_pile_state(c.world, &size);
@@ -127,7 +127,7 @@ static void test_same_bits_through_changes(void **st)
       if (tubedem_world_load_state(w ? p.b.world : p.a.world, other, size, &err) != TUBEDEM_OK)
         fail_msg("load_state: %s", err.message);
     }
-    assert_int_equal(tubedem_world_step_count(p.a.world), n);
+    assert_int_equal(tubedem_world_get_step_count(p.a.world), n);
     free(other);
     mini_pile_free(&c);
   }
@@ -171,7 +171,7 @@ static void test_same_bits_through_changes(void **st)
   for (int w = 0; w < 2; w++) {
     tubedem_world *x = w ? p.b.world : p.a.world;
     double crit;
-    TH_ASSERT_OK(tubedem_world_critical_dt(x, &crit));
+    TH_ASSERT_OK(tubedem_world_get_critical_dt(x, &crit));
     TH_ASSERT_OK(tubedem_world_set_dt(x, 0.8 * crit));
   }
   step_both(&p, 200);

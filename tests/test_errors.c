@@ -62,7 +62,7 @@ static void expect_def_fails(const tubedem_joint_law *law, const tubedem_joint_d
   tubedem_status s = tubedem_joint_law_check_def(law, def, &err);
   if (s != TUBEDEM_E_INVALID)
     fail_msg("check_def(%s) returned %d, expected E_INVALID; message '%s'",
-             tubedem_joint_law_name(law), (int)s, err.message);
+             tubedem_joint_law_get_name(law), (int)s, err.message);
   assert_int_equal(err.status, TUBEDEM_E_INVALID);
   assert_memory_equal(&copy, def, sizeof copy);
   if (s1 && !strstr(err.message, s1))
@@ -423,9 +423,9 @@ static void test_bad_kernel_calls(void **unused)
 
   /* getters on NULL */
   assert_null(tubedem_joint_law_get_type(NULL));
-  assert_null(tubedem_joint_law_params(NULL));
-  assert_null(tubedem_joint_law_name(NULL));
-  assert_int_equal(tubedem_joint_law_state_size(NULL), 0);
+  assert_null(tubedem_joint_law_get_params(NULL));
+  assert_null(tubedem_joint_law_get_name(NULL));
+  assert_int_equal(tubedem_joint_law_get_state_size(NULL), 0);
   tubedem_joint_law_destroy(lin);
   tubedem_joint_law_destroy(buck);
 }
@@ -513,7 +513,7 @@ static void test_allocator_balance(void **unused)
     a.user_data = NULL;
     double kb = p.kb;
     p.kb = -1;
-    const tubedem_bending_params *lp = tubedem_joint_law_params(law);
+    const tubedem_bending_params *lp = tubedem_joint_law_get_params(law);
     assert_true(lp->kb == kb);
     p.kb = kb;
     /* the law works from our memory */

@@ -128,7 +128,7 @@ static fixture fixture_make(const law_case *c, int variant)
   tubedem_error err;
   if (tubedem_joint_law_check_def(f.law, &f.def, &err) != TUBEDEM_OK)
     fail_msg("%s: def refused: %s", c->label, err.message);
-  f.ss = tubedem_joint_law_state_size(f.law);
+  f.ss = tubedem_joint_law_get_state_size(f.law);
   assert_true(f.ss <= 256);
   return f;
 }

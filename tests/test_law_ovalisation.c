@@ -169,7 +169,7 @@ static void test_unload_returns_to_circle(void **unused)
   const int n = def.n_springs;
   const double r = def.outer_radius;
   tubedem_joint_law *law = make_law(tubedem_joint_law_type_ovalisation(), P_OV);
-  assert_int_equal(tubedem_joint_law_state_size(law), 0); /* no memory to keep */
+  assert_int_equal(tubedem_joint_law_get_state_size(law), 0); /* no memory to keep */
   const double zero[2] = {0, 0};
   double before[40], after[40];
   TH_ASSERT_OK(tubedem_joint_law_springs(law, &def, NULL, zero, before));

@@ -77,7 +77,7 @@ static void test_read_fields(void **state)
   assert_double_equal(m->tests[0].force[2], 1.10, 1e-15);
   assert_double_equal(m->tests[0].displacement[3], 0.015e-3, 1e-18); /* unloading kept */
   assert_non_null(m->tests[0].time);
-  assert_double_equal(tubedem_measurement_tube_length(m, 1), 0.3 + 0.032, 1e-15);
+  assert_double_equal(tubedem_measurement_get_tube_length(m, 1), 0.3 + 0.032, 1e-15);
   tubedem_measurement_destroy(m);
 }
 

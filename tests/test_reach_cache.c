@@ -185,7 +185,7 @@ static tubedem_world *lone_tube(mini_pile *m, double z0, double vx, tubedem_elem
   ed->contact = m->contact;
   TH_ASSERT_OK(tubedem_world_add_element(m->world, ed, el));
   double crit;
-  TH_ASSERT_OK(tubedem_world_critical_dt(m->world, &crit));
+  TH_ASSERT_OK(tubedem_world_get_critical_dt(m->world, &crit));
   TH_ASSERT_OK(tubedem_world_set_dt(m->world, 0.8 * crit));
   tubedem_i_world_set_reach_cache(m->world, keep);
   return m->world;
@@ -234,7 +234,7 @@ static void test_approach(void **st)
       touched += f[0] != 0.0 || f[2] != 0.0;
     }
     if (touched == 0)
-      fail_msg("no touch in %d steps of %g s", 100 * k, tubedem_world_dt(b.world));
+      fail_msg("no touch in %d steps of %g s", 100 * k, tubedem_world_get_dt(b.world));
     pair p = {a, b};
     assert_same(&p, kind == 0 ? "a rod coming to a tube at rest" : "a tube flying into a wall");
     mini_pile_free(&a);
@@ -274,7 +274,7 @@ static void run_pair(tubedem_element_def *ed, double vx, int steps, const char *
     touched += f[0] != 0.0 || f[1] != 0.0 || f[2] != 0.0;
   }
   if (touched == 0)
-    fail_msg("%s: no touch (dt %g)", what, tubedem_world_dt(b.world));
+    fail_msg("%s: no touch (dt %g)", what, tubedem_world_get_dt(b.world));
   pair p = {a, b};
   assert_same(&p, what);
   mini_pile_free(&a);
@@ -326,7 +326,7 @@ static void add_tube_both(pair *p, double len, double D, double y, tubedem_tube_
     td.velocity[2] = -0.5;
     TH_ASSERT_OK(tubedem_world_add_tube(m->world, &td, w ? ib : ia));
     double crit;
-    TH_ASSERT_OK(tubedem_world_critical_dt(m->world, &crit));
+    TH_ASSERT_OK(tubedem_world_get_critical_dt(m->world, &crit));
     TH_ASSERT_OK(tubedem_world_set_dt(m->world, 0.8 * crit));
   }
 }

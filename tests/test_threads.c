@@ -24,7 +24,7 @@ static unsigned char *run(int threads, double skin, size_t *size, size_t *tube_c
   tubedem_world_stats st;
   TH_ASSERT_OK(tubedem_world_get_stats(p.world, &st));
   *builds = st.pair_builds;
-  *threads_used = tubedem_world_threads(p.world);
+  *threads_used = tubedem_world_get_threads(p.world);
   mini_pile_free(&p);
   return b;
 }
@@ -91,9 +91,9 @@ static void test_threads_argument(void **st)
   wd.contact_skin = 0;
   TH_ASSERT_OK(tubedem_world_create(&wd, &w, &err));
   assert_int_equal(tubedem_world_set_threads(w, -2), TUBEDEM_E_INVALID);
-  assert_int_equal(tubedem_world_threads(w), 1); /* unchanged */
+  assert_int_equal(tubedem_world_get_threads(w), 1); /* unchanged */
   TH_ASSERT_OK(tubedem_world_set_threads(w, 0));
-  assert_true(tubedem_world_threads(w) >= 1);
+  assert_true(tubedem_world_get_threads(w) >= 1);
   assert_int_equal(tubedem_world_set_threads(NULL, 1), TUBEDEM_E_INVALID);
   tubedem_world_destroy(w);
 }

@@ -152,12 +152,12 @@ static void test_callbacks_and_lock(void **st)
   TH_ASSERT_OK(tubedem_world_set_callbacks(w, &cb));
   assert_int_equal(tubedem_world_step(w, 10), TUBEDEM_E_CALLBACK);
   /* a pre-step stop: two steps were done, the third not */
-  assert_int_equal(tubedem_world_step_count(w), 2);
-  TH_ASSERT_NEAR(tubedem_world_time(w), 2e-6, 1e-20);
+  assert_int_equal(tubedem_world_get_step_count(w), 2);
+  TH_ASSERT_NEAR(tubedem_world_get_time(w), 2e-6, 1e-20);
   assert_non_null(strstr(tubedem_world_last_error(w), "pre-step"));
   TH_ASSERT_OK(tubedem_world_set_callbacks(w, NULL));
   TH_ASSERT_OK(tubedem_world_step(w, 3));
-  assert_int_equal(tubedem_world_step_count(w), 5);
+  assert_int_equal(tubedem_world_get_step_count(w), 5);
   tubedem_world_destroy(w);
   tubedem_joint_law_destroy(law);
 }
@@ -172,7 +172,7 @@ static void test_unstable_step_refused(void **st)
   TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id));
   bend_tube(w, id, 0.1);
   double crit;
-  TH_ASSERT_OK(tubedem_world_critical_dt(w, &crit));
+  TH_ASSERT_OK(tubedem_world_get_critical_dt(w, &crit));
   assert_true(crit > 1e-7 && crit < 1e-4);
   tubedem_body_state before[7], after[7];
   TH_ASSERT_OK(tubedem_tube_get_segments(w, id, before, 7));
@@ -180,7 +180,7 @@ static void test_unstable_step_refused(void **st)
   assert_non_null(strstr(tubedem_world_last_error(w), "dt = 0.001"));
   TH_ASSERT_OK(tubedem_tube_get_segments(w, id, after, 7));
   assert_memory_equal(before, after, sizeof before);
-  assert_int_equal(tubedem_world_step_count(w), 0);
+  assert_int_equal(tubedem_world_get_step_count(w), 0);
   tubedem_world_destroy(w);
   tubedem_joint_law_destroy(law);
 }
@@ -202,7 +202,7 @@ static void test_critical_dt_is_safe(void **st)
   TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id));
   bend_tube(w, id, 0.2);
   double crit;
-  TH_ASSERT_OK(tubedem_world_critical_dt(w, &crit));
+  TH_ASSERT_OK(tubedem_world_get_critical_dt(w, &crit));
   TH_ASSERT_OK(tubedem_world_set_dt(w, 0.95 * crit));
   TH_ASSERT_OK(tubedem_world_step(w, 20000));
   tubedem_world_energy e;
@@ -258,9 +258,9 @@ static void test_rest_on_plane(void **st)
   double weight = 7 * info.gravity_mass * 9.81;
   /* the plane is pushed down (-z) by the weight */
   TH_ASSERT_REL(-f[2], weight, 1e-6);
-  assert_true(tubedem_world_contact_count(w) >= 7);
+  assert_true(tubedem_world_get_contact_count(w) >= 7);
   tubedem_contact_record rec[64];
-  size_t nc = tubedem_world_contact_count(w);
+  size_t nc = tubedem_world_get_contact_count(w);
   TH_ASSERT_OK(tubedem_world_get_contacts(w, rec, nc));
   for (size_t i = 0; i < nc; i++) {
     assert_int_equal(rec[i].body_a, -1);
@@ -304,7 +304,7 @@ static void test_host_matches_world(void **st)
   TH_ASSERT_OK(tubedem_tube_set_segments(w, id, seg, N));
   TH_ASSERT_OK(tubedem_tube_get_segments(w, id, seg, N));
 
-  size_t ss = tubedem_joint_law_state_size(info.law);
+  size_t ss = tubedem_joint_law_get_state_size(info.law);
   unsigned char state[(N - 1) * 64];
   assert_true(ss * (N - 1) <= sizeof state);
   TH_ASSERT_OK(tubedem_joint_law_init_states(info.law, &info.joint, N - 1, state));
@@ -410,7 +410,7 @@ static void test_host_matches_world_contacts(void **st)
     assert_int_equal(info[t].n_segments, N);
     TH_ASSERT_OK(tubedem_tube_get_segments(w, id[t], &seg[t * N], N));
   }
-  size_t ss = tubedem_joint_law_state_size(info[0].law);
+  size_t ss = tubedem_joint_law_get_state_size(info[0].law);
   unsigned char state[T][(N - 1) * 64];
   assert_true(ss * (N - 1) <= sizeof state[0]);
   for (int t = 0; t < T; t++)

@@ -4,6 +4,16 @@
  * Everything public in tubedem is prefixed tubedem_ / TUBEDEM_. Units are SI
  * throughout the API: metres, kilograms, seconds, newtons, radians.
  *
+ * Names: a function that reads a property of an object (a world, a tube, an
+ * element, a law, a model, a scene, a series, a measurement) is
+ * tubedem_<object>_get_<property>, whether it returns the value or copies it
+ * out and returns a status; the one that changes it is
+ * tubedem_<object>_set_<property>. Look-ups in the library's own tables
+ * (tubedem_status_string, tubedem_*_type_find, tubedem_extension_*,
+ * tubedem_bend_table2_label) and computations (tubedem_*_evaluate,
+ * tubedem_*_stiffness_bound, tubedem_buckling_delta) are named for what
+ * they do.
+ *
  * Thread rules: no function in tubedem touches global mutable state. Objects
  * (a world, a joint law, a contact model) may be used from one thread at a
  * time; distinct objects may be used from distinct threads concurrently. The

@@ -67,7 +67,7 @@ typedef struct tubedem_bulk_def {
                                with the tubes' denting springs (Eq. 17). Default 1e6 */
   double contact_damping_ratio; /* normal dashpot, >= 0. Default 0.3 */
   double box_side;        /* m, >= 0; 0: 0.35 * sqrt(N / 100). Default 0 */
-  double dt;              /* s, >= 0; 0: dt_fraction of tubedem_world_critical_dt. Default 0 */
+  double dt;              /* s, >= 0; 0: dt_fraction of tubedem_world_get_critical_dt. Default 0 */
   double dt_fraction;     /* 0 < f <= 0.9 (the world refuses above its margin 0.9).
                              Default 0.8 */
   int threads;            /* the world's threads (world.h), >= 0. Default 1 */
@@ -120,7 +120,7 @@ typedef struct tubedem_bulk_info {
   double settle_time;   /* world time at which the pile was judged settled, s (NaN before) */
   int settled;          /* 1: by settle_speed, 0: by settle_time_max (or not yet) */
   double max_speed;     /* fastest segment at the last settling check, m/s
-                           (tubedem_world_max_speed) */
+                           (tubedem_world_get_max_speed) */
   double rms_speed;     /* sqrt(2 KE / M) at the last settling check, m/s */
   size_t n_samples;
   double fraction_done; /* estimate, 0..1: settling counts as the first part by time over
@@ -141,7 +141,7 @@ TUBEDEM_API void tubedem_bulk_destroy(tubedem_bulk *bulk);
 /* The scene's world (owned by the scene; valid until tubedem_bulk_destroy).
  * Read it freely between calls; changing it yourself voids the scene's
  * bookkeeping. */
-TUBEDEM_API tubedem_world *tubedem_bulk_world(tubedem_bulk *bulk);
+TUBEDEM_API tubedem_world *tubedem_bulk_get_world(tubedem_bulk *bulk);
 
 /*
  * Advance the scene by at most max_steps steps, through phase changes; stops

@@ -96,7 +96,7 @@ typedef struct tubedem_contact_params {
                              Below a slip of mu Fn / gamma_t the friction is viscous, above
                              it Coulomb's. An explicit step needs dt < 2 m_eff / gamma_t (m_eff
                              about a quarter of a segment's mass at its end), which
-                             tubedem_world_critical_dt() counts: the default keeps the paper's
+                             tubedem_world_get_critical_dt() counts: the default keeps the paper's
                              dt = 1e-6 s stable for its copper tubes */
   int denting;            /* 1: the bodies' k_dent act in series with the normal law. Default 1 */
 } tubedem_contact_params;
@@ -116,7 +116,7 @@ TUBEDEM_API tubedem_status tubedem_contact_model_create(const tubedem_contact_la
 TUBEDEM_API void tubedem_contact_model_destroy(tubedem_contact_model *model);
 TUBEDEM_API const tubedem_contact_law_type *tubedem_contact_model_get_type(
     const tubedem_contact_model *model);
-TUBEDEM_API const void *tubedem_contact_model_params(const tubedem_contact_model *model);
+TUBEDEM_API const void *tubedem_contact_model_get_params(const tubedem_contact_model *model);
 
 /* THE CONTACT KERNEL: the world's step and host-driven stepping both call it.
  * out[i] is overwritten. TUBEDEM_E_NUMERIC if a force is not finite. */

@@ -294,9 +294,9 @@ TUBEDEM_API void tubedem_joint_law_destroy(tubedem_joint_law *law);
 
 TUBEDEM_API const tubedem_joint_law_type *tubedem_joint_law_get_type(const tubedem_joint_law *law);
 /* The library's copy of the parameters (params_size bytes), read-only. */
-TUBEDEM_API const void *tubedem_joint_law_params(const tubedem_joint_law *law);
-TUBEDEM_API size_t tubedem_joint_law_state_size(const tubedem_joint_law *law);
-TUBEDEM_API const char *tubedem_joint_law_name(const tubedem_joint_law *law);
+TUBEDEM_API const void *tubedem_joint_law_get_params(const tubedem_joint_law *law);
+TUBEDEM_API size_t tubedem_joint_law_get_state_size(const tubedem_joint_law *law);
+TUBEDEM_API const char *tubedem_joint_law_get_name(const tubedem_joint_law *law);
 
 /* Check a joint def against the law (a spring count it cannot use, ...). */
 TUBEDEM_API tubedem_status tubedem_joint_law_check_def(const tubedem_joint_law *law,

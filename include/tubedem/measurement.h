@@ -128,7 +128,7 @@ TUBEDEM_API tubedem_status tubedem_measurement_set_material(tubedem_measurement 
                                                             const char *material);
 
 /* The tube length of test i: the header's tube_length_mm, else span + 2 D. */
-TUBEDEM_API double tubedem_measurement_tube_length(const tubedem_measurement *m, size_t i);
+TUBEDEM_API double tubedem_measurement_get_tube_length(const tubedem_measurement *m, size_t i);
 
 #ifdef __cplusplus
 }

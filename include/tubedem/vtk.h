@@ -55,7 +55,7 @@ TUBEDEM_API tubedem_status tubedem_vtk_series_open(const char *pvd_path, tubedem
 TUBEDEM_API tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *series,
                                                     const tubedem_world *world, tubedem_error *err);
 /* Frames written so far. */
-TUBEDEM_API size_t tubedem_vtk_series_count(const tubedem_vtk_series *series);
+TUBEDEM_API size_t tubedem_vtk_series_get_count(const tubedem_vtk_series *series);
 /* Free the series (the files stay). NULL is a no-op. */
 TUBEDEM_API void tubedem_vtk_series_close(tubedem_vtk_series *series);
 

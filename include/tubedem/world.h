@@ -301,18 +301,18 @@ TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
 
 /* Advance n_steps steps of the world's dt. Stops at the first failing step,
  * which leaves the world as it was before that step; the steps before it
- * stay done (read tubedem_world_step_count()). */
+ * stay done (read tubedem_world_get_step_count()). */
 TUBEDEM_API tubedem_status tubedem_world_step(tubedem_world *world, uint64_t n_steps);
 
 TUBEDEM_API tubedem_status tubedem_world_set_dt(tubedem_world *world, double dt);
 
 /* Change the worker thread count (as world def `threads`); results do not
- * change. tubedem_world_threads() is the count in use (1 without OpenMP). */
+ * change. tubedem_world_get_threads() is the count in use (1 without OpenMP). */
 TUBEDEM_API tubedem_status tubedem_world_set_threads(tubedem_world *world, int threads);
-TUBEDEM_API int tubedem_world_threads(const tubedem_world *world);
-TUBEDEM_API double tubedem_world_dt(const tubedem_world *world);
-TUBEDEM_API double tubedem_world_time(const tubedem_world *world);
-TUBEDEM_API uint64_t tubedem_world_step_count(const tubedem_world *world);
+TUBEDEM_API int tubedem_world_get_threads(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_dt(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_time(const tubedem_world *world);
+TUBEDEM_API uint64_t tubedem_world_get_step_count(const tubedem_world *world);
 
 /*
  * An estimate of the largest stable time step of what is in the world: the
@@ -323,7 +323,7 @@ TUBEDEM_API uint64_t tubedem_world_step_count(const tubedem_world *world);
  * TUBEDEM_E_UNSUPPORTED if a law offers no stiffness bound. An empty world
  * gives INFINITY.
  */
-TUBEDEM_API tubedem_status tubedem_world_critical_dt(const tubedem_world *world, double *dt);
+TUBEDEM_API tubedem_status tubedem_world_get_critical_dt(const tubedem_world *world, double *dt);
 
 /* Energies, J: kinetic (as integrated), elastic (joints and contacts, as the
  * laws report), gravitational potential (relative to z = 0). */
@@ -344,19 +344,20 @@ typedef struct tubedem_contact_record {
   double force[3];  /* on B */
   double overlap;
 } tubedem_contact_record;
-TUBEDEM_API size_t tubedem_world_contact_count(const tubedem_world *world);
+TUBEDEM_API size_t tubedem_world_get_contact_count(const tubedem_world *world);
 TUBEDEM_API tubedem_status tubedem_world_get_contacts(const tubedem_world *world,
                                                       tubedem_contact_record *out, size_t n);
 
-/* The highest point of any tube (a segment's centre plus the vertical reach
- * of its half axis plus its radius), m; -INFINITY for a world without tubes,
- * NaN for NULL. */
-TUBEDEM_API double tubedem_world_top(const tubedem_world *world);
+/* The largest z of any tube's surface, m: over the segments, the centre's
+ * z plus the vertical reach of the half axis plus the radius (the height of
+ * a pile, for z up). Elements do not count. -INFINITY for a world without
+ * tubes, NaN for NULL. */
+TUBEDEM_API double tubedem_world_get_max_z(const tubedem_world *world);
 
 /* The fastest segment: max of |v| + |omega_perp| S/2 + |omega_axial| r (a
  * bound of the speed of its material points), m/s; 0 without tubes, NaN for
  * NULL. */
-TUBEDEM_API double tubedem_world_max_speed(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_max_speed(const tubedem_world *world);
 
 /* Counters for benchmarks and tuning. */
 typedef struct tubedem_world_stats {
@@ -385,7 +386,7 @@ TUBEDEM_API tubedem_status tubedem_world_get_stats(const tubedem_world *world,
  * and a restored world steps bit-identically to the one that was saved.
  * checkpoint.h puts this blob in a versioned, checksummed file.
  *
- * tubedem_world_state_size: bytes the blob takes now.
+ * tubedem_world_get_state_size: bytes the blob takes now.
  * tubedem_world_save_state: write it into buf (size >= that), *written
  *   (may be NULL) its length. TUBEDEM_E_INVALID if buf is too small.
  * tubedem_world_load_state: check everything (sizes, tube and element
@@ -394,7 +395,7 @@ TUBEDEM_API tubedem_status tubedem_world_get_stats(const tubedem_world *world,
  *   unchanged and err / tubedem_world_last_error() say what differed
  *   (TUBEDEM_E_PARSE), or TUBEDEM_E_LOCKED from a callback.
  */
-TUBEDEM_API tubedem_status tubedem_world_state_size(const tubedem_world *world, size_t *size);
+TUBEDEM_API tubedem_status tubedem_world_get_state_size(const tubedem_world *world, size_t *size);
 TUBEDEM_API tubedem_status tubedem_world_save_state(const tubedem_world *world, void *buf,
                                                     size_t size, size_t *written);
 TUBEDEM_API tubedem_status tubedem_world_load_state(tubedem_world *world, const void *buf,

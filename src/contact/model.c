@@ -99,7 +99,7 @@ const tubedem_contact_law_type *tubedem_contact_model_get_type(const tubedem_con
   return model ? model->type : NULL;
 }
 
-const void *tubedem_contact_model_params(const tubedem_contact_model *model)
+const void *tubedem_contact_model_get_params(const tubedem_contact_model *model)
 {
   return model ? model->params : NULL;
 }

@@ -39,7 +39,7 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
   def->tube.youngs_modulus = m->youngs_modulus;
   def->tube.poisson = m->poisson;
   def->tube.mass_per_length = m->mass_per_length;
-  def->tube.length = tubedem_measurement_tube_length(m, test);
+  def->tube.length = tubedem_measurement_get_tube_length(m, test);
   def->support_radius = m->support_radius;
   def->plunger_radius = m->plunger_radius;
   def->friction_support = m->friction_support;

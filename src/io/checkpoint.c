@@ -45,7 +45,7 @@ tubedem_status tubedem_checkpoint_save_with(const tubedem_world *world, const ch
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "checkpoint: user is NULL with user_size %zu",
                              user_size);
   size_t ws = 0;
-  tubedem_world_state_size(world, &ws);
+  tubedem_world_get_state_size(world, &ws);
   if (ws > SIZE_MAX - CK_HEADER - CK_TRAILER - user_size)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "checkpoint: state too large");
   size_t total = CK_HEADER + ws + user_size + CK_TRAILER;

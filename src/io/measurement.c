@@ -110,7 +110,7 @@ tubedem_status tubedem_measurement_set_material(tubedem_measurement *m, const ch
   return TUBEDEM_OK;
 }
 
-double tubedem_measurement_tube_length(const tubedem_measurement *m, size_t i)
+double tubedem_measurement_get_tube_length(const tubedem_measurement *m, size_t i)
 {
   if (!m || i >= m->n_tests)
     return NAN;

@@ -99,7 +99,7 @@ static tubedem_status frame_gather(const tubedem_world *w, frame *f)
   free(jo);
   if (s != TUBEDEM_OK)
     return s;
-  f->n_contacts = tubedem_world_contact_count(w);
+  f->n_contacts = tubedem_world_get_contact_count(w);
   f->contacts = malloc((f->n_contacts ? f->n_contacts : 1) * sizeof *f->contacts);
   if (!f->contacts)
     return TUBEDEM_E_NOMEM;
@@ -310,7 +310,7 @@ tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *s, const tubedem_wor
   free(path);
   if (st != TUBEDEM_OK)
     return st;
-  s->times[s->n++] = tubedem_world_time(w);
+  s->times[s->n++] = tubedem_world_get_time(w);
   st = write_pvd(s, err);
   if (st != TUBEDEM_OK) {
     s->n--; /* the frame stays on disk but is not listed */
@@ -320,7 +320,7 @@ tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *s, const tubedem_wor
   return TUBEDEM_OK;
 }
 
-size_t tubedem_vtk_series_count(const tubedem_vtk_series *s) { return s ? s->n : 0; }
+size_t tubedem_vtk_series_get_count(const tubedem_vtk_series *s) { return s ? s->n : 0; }
 
 void tubedem_vtk_series_close(tubedem_vtk_series *s)
 {

@@ -229,19 +229,19 @@ const tubedem_joint_law_type *tubedem_joint_law_get_type(const tubedem_joint_law
   return law ? law->type : NULL;
 }
 
-const void *tubedem_joint_law_params(const tubedem_joint_law *law) { return law ? law->params : NULL; }
+const void *tubedem_joint_law_get_params(const tubedem_joint_law *law) { return law ? law->params : NULL; }
 
 const tubedem_bending_params *tubedem_i_joint_law_bending(const tubedem_joint_law *law)
 {
   return law && law->impl && law->impl->bending_params ? law->params : NULL;
 }
 
-size_t tubedem_joint_law_state_size(const tubedem_joint_law *law)
+size_t tubedem_joint_law_get_state_size(const tubedem_joint_law *law)
 {
   return law ? law->type->state_size : 0;
 }
 
-const char *tubedem_joint_law_name(const tubedem_joint_law *law) { return law ? law->type->name : NULL; }
+const char *tubedem_joint_law_get_name(const tubedem_joint_law *law) { return law ? law->type->name : NULL; }
 
 tubedem_status tubedem_joint_law_check_def(const tubedem_joint_law *law, const tubedem_joint_def *def,
                                            tubedem_error *err)

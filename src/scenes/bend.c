@@ -250,7 +250,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
   double dt = d->dt;
   if (dt == 0) {
     double crit;
-    s = tubedem_world_critical_dt(sc.world, &crit);
+    s = tubedem_world_get_critical_dt(sc.world, &crit);
     if (s != TUBEDEM_OK) {
       scene_free(&sc);
       return tubedem_error_set(err, s, "bend: the joint law offers no stiffness bound; give dt");
@@ -326,7 +326,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       tubedem_tube_get_segments(sc.world, sc.tube, seg, (size_t)nseg);
       tubedem_world_energy en;
       tubedem_world_get_energy(sc.world, &en);
-      tubedem_bend_sample sm = {tubedem_world_time(sc.world), travel, last_force,
+      tubedem_bend_sample sm = {tubedem_world_get_time(sc.world), travel, last_force,
                                 z0 - mid_height(seg, nseg, info.segment_length), en.kinetic, work};
       if (n < cap)
         samples[n] = sm;
@@ -349,7 +349,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       /* the speed the plunger would have without the servo, times the
        * servo's factor: 0 while the tube is in motion, then the start's
        * half cosine again */
-      double tnow = tubedem_world_time(sc.world) + dt;
+      double tnow = tubedem_world_get_time(sc.world) + dt;
       tubedem_tube_get_segments(sc.world, sc.tube, seg, (size_t)nseg);
       double ke = 0;
       for (int k = 0; k < nseg; k++)
@@ -379,7 +379,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       const double v[3] = {0, 0, (loading ? -1.0 : 1.0) * d->rate * nominal * f};
       tubedem_element_set_velocity(sc.world, sc.el_plunger, v, NULL);
     } else if (loading) {
-      double tnow = tubedem_world_time(sc.world) + dt;
+      double tnow = tubedem_world_get_time(sc.world) + dt;
       if (tnow < ramp_time + dt) {
         double f = tnow < ramp_time ? 0.5 * (1.0 - cos(TD_PI * tnow / ramp_time)) : 1.0;
         const double v[3] = {0, 0, f * down[2]};
@@ -425,7 +425,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
         res.alpha_max[j] = jc[j].alpha;
     if (loading && travel >= d->max_travel - 1e-12) {
       loading = 0;
-      t_turn = tubedem_world_time(sc.world);
+      t_turn = tubedem_world_get_time(sc.world);
       if (unload >= 0 && d->unload_ramp > 0) {
         const double still[3] = {0, 0, 0};
         tubedem_element_set_velocity(sc.world, sc.el_plunger, still, NULL);
@@ -437,7 +437,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
       /* linear rise of the speed over unload_ramp of travel: it takes
        * 2 ramp / rate of time */
       double up_time = 2.0 * d->unload_ramp / d->rate;
-      double frac = (tubedem_world_time(sc.world) - t_turn) / up_time;
+      double frac = (tubedem_world_get_time(sc.world) - t_turn) / up_time;
       double v[3] = {0, 0, d->rate * (frac < 1 ? frac : 1)};
       tubedem_element_set_velocity(sc.world, sc.el_plunger, v, NULL);
     }
@@ -465,7 +465,7 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
         max_ratio = ratio;
     }
   res.max_kinetic_ratio = max_ratio;
-  res.steps = tubedem_world_step_count(sc.world);
+  res.steps = tubedem_world_get_step_count(sc.world);
   tubedem_tube_get_joints(sc.world, sc.tube, jo, (size_t)nj);
   for (int j = 0; j < nj; j++)
     res.delta[j] = jo[j].delta;

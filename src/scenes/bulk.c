@@ -427,7 +427,7 @@ tubedem_status tubedem_bulk_create(const tubedem_bulk_def *def, tubedem_bulk **o
       s = world_fail(b->world, s, err, "adding the plate");
   }
   if (s == TUBEDEM_OK) {
-    s = tubedem_world_critical_dt(b->world, &b->critical_dt);
+    s = tubedem_world_get_critical_dt(b->world, &b->critical_dt);
     if (s != TUBEDEM_OK)
       s = tubedem_error_set(err, s, "bulk: critical time step: %s", tubedem_status_string(s));
   }
@@ -462,14 +462,14 @@ void tubedem_bulk_destroy(tubedem_bulk *b)
   tubedem_i_free(&a, b, sizeof *b);
 }
 
-tubedem_world *tubedem_bulk_world(tubedem_bulk *b) { return b ? b->world : NULL; }
+tubedem_world *tubedem_bulk_get_world(tubedem_bulk *b) { return b ? b->world : NULL; }
 
 /* Settled: place the plate above the pile and start it moving. */
 static tubedem_status start_compression(tubedem_bulk *b)
 {
   const tubedem_bulk_def *d = &b->def;
-  b->pile_height = tubedem_world_top(b->world);
-  b->settle_time = tubedem_world_time(b->world);
+  b->pile_height = tubedem_world_get_max_z(b->world);
+  b->settle_time = tubedem_world_get_time(b->world);
   b->plate_z0 = b->pile_height + d->plate_gap;
   b->plate_target = d->compress_ratio * b->pile_height;
   const double pos[3] = {0.5 * b->box_side, 0.5 * b->box_side, b->plate_z0};
@@ -479,7 +479,7 @@ static tubedem_status start_compression(tubedem_bulk *b)
     s = tubedem_element_set_velocity(b->world, b->plate, vel, NULL);
   if (s != TUBEDEM_OK)
     return s;
-  double step_travel = d->plate_speed * tubedem_world_dt(b->world);
+  double step_travel = d->plate_speed * tubedem_world_get_dt(b->world);
   double sps = ceil(d->sample_travel / step_travel);
   b->steps_per_sample = sps < 1 ? 1 : (uint64_t)sps;
   b->force_sum = 0;
@@ -506,7 +506,7 @@ static tubedem_status record_sample(tubedem_bulk *b)
     b->cap_samples = nc;
   }
   tubedem_bulk_sample *x = &b->samples[b->n_samples++];
-  x->time = tubedem_world_time(b->world);
+  x->time = tubedem_world_get_time(b->world);
   x->height = ps.pos[2];
   x->travel = b->plate_z0 - ps.pos[2];
   x->force = b->force_steps ? b->force_sum / (double)b->force_steps : 0.0;
@@ -560,7 +560,7 @@ tubedem_status tubedem_bulk_advance(tubedem_bulk *b, uint64_t max_steps, uint64_
   tubedem_status s = TUBEDEM_OK;
   while (done < max_steps && b->phase != TUBEDEM_BULK_DONE && s == TUBEDEM_OK) {
     uint64_t chunk;
-    uint64_t now = tubedem_world_step_count(b->world);
+    uint64_t now = tubedem_world_get_step_count(b->world);
     if (b->phase == TUBEDEM_BULK_SETTLING) {
       /* checks at fixed multiples of the step count, so that a run split
        * into any advance() calls checks at the same steps */
@@ -573,15 +573,15 @@ tubedem_status tubedem_bulk_advance(tubedem_bulk *b, uint64_t max_steps, uint64_
       chunk = max_steps - done;
     uint64_t before = now;
     s = tubedem_world_step(b->world, chunk);
-    done += tubedem_world_step_count(b->world) - before;
+    done += tubedem_world_get_step_count(b->world) - before;
     if (s != TUBEDEM_OK)
       break;
-    now = tubedem_world_step_count(b->world);
+    now = tubedem_world_get_step_count(b->world);
     if (b->phase == TUBEDEM_BULK_SETTLING) {
       if (now % (uint64_t)d->check_interval != 0)
         continue;
-      double t = tubedem_world_time(b->world);
-      b->max_speed = tubedem_world_max_speed(b->world);
+      double t = tubedem_world_get_time(b->world);
+      b->max_speed = tubedem_world_get_max_speed(b->world);
       tubedem_world_energy en;
       tubedem_world_get_energy(b->world, &en);
       b->rms_speed = sqrt(2.0 * en.kinetic / b->total_mass);
@@ -611,7 +611,7 @@ tubedem_status tubedem_bulk_get_info(const tubedem_bulk *b, tubedem_bulk_info *i
   info->box_side = b->box_side;
   info->initial_top = b->initial_top;
   info->layers = b->layers;
-  info->dt = tubedem_world_dt(b->world);
+  info->dt = tubedem_world_get_dt(b->world);
   info->critical_dt = b->critical_dt;
   info->pile_height = b->pile_height;
   info->plate_target = b->plate_target;
@@ -627,7 +627,7 @@ tubedem_status tubedem_bulk_get_info(const tubedem_bulk *b, tubedem_bulk_info *i
   /* settling is weighted as if it took as long (in steps) as the whole
    * compression would, which is near what the default scene does */
   if (b->phase == TUBEDEM_BULK_SETTLING) {
-    double f = tubedem_world_time(b->world) / b->def.settle_time_max;
+    double f = tubedem_world_get_time(b->world) / b->def.settle_time_max;
     info->fraction_done = 0.5 * (f < 1 ? f : 1);
   } else if (b->phase == TUBEDEM_BULK_COMPRESSING) {
     double f = (b->plate_z0 - info->plate_height) / (b->plate_z0 - b->plate_target);

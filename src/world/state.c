@@ -118,7 +118,7 @@ static void write_state(const tubedem_world *w, td_writer *wr)
   put(wr, w->contacts[0], w->n_contacts[0] * sizeof *w->contacts[0]);
 }
 
-tubedem_status tubedem_world_state_size(const tubedem_world *w, size_t *size)
+tubedem_status tubedem_world_get_state_size(const tubedem_world *w, size_t *size)
 {
   if (!w || !size)
     return TUBEDEM_E_INVALID;
@@ -134,7 +134,7 @@ tubedem_status tubedem_world_save_state(const tubedem_world *w, void *buf, size_
   if (!w || !buf)
     return TUBEDEM_E_INVALID;
   size_t need;
-  tubedem_world_state_size(w, &need);
+  tubedem_world_get_state_size(w, &need);
   if (size < need)
     return TUBEDEM_E_INVALID;
   td_writer wr = {buf, 0};

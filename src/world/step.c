@@ -124,16 +124,16 @@ tubedem_status tubedem_world_set_dt(tubedem_world *w, double dt)
   return TUBEDEM_OK;
 }
 
-double tubedem_world_dt(const tubedem_world *w) { return w ? w->def.dt : NAN; }
-double tubedem_world_time(const tubedem_world *w) { return w ? w->time : NAN; }
-uint64_t tubedem_world_step_count(const tubedem_world *w) { return w ? w->steps : 0; }
+double tubedem_world_get_dt(const tubedem_world *w) { return w ? w->def.dt : NAN; }
+double tubedem_world_get_time(const tubedem_world *w) { return w ? w->time : NAN; }
+uint64_t tubedem_world_get_step_count(const tubedem_world *w) { return w ? w->steps : 0; }
 
 static tubedem_status stability_check(tubedem_world *w)
 {
   if (w->def.stability == TUBEDEM_STABILITY_IGNORE)
     return TUBEDEM_OK;
   double crit;
-  tubedem_status s = tubedem_world_critical_dt(w, &crit);
+  tubedem_status s = tubedem_world_get_critical_dt(w, &crit);
   if (s != TUBEDEM_OK) {
     if (w->def.stability == TUBEDEM_STABILITY_WARN)
       return TUBEDEM_OK;

@@ -1,5 +1,5 @@
 /*
- * The critical time step (tubedem_world_critical_dt): an estimate of the
+ * The critical time step (tubedem_world_get_critical_dt): an estimate of the
  * largest stable explicit step of what is in the world, from Gershgorin
  * bounds of every segment's stiffness over its mass and inertia, for its
  * joints and the stiffest contacts it may see; cached until the world
@@ -117,7 +117,7 @@ static tubedem_status compute_critical_dt(const tubedem_world *w, double *out)
   return TUBEDEM_OK;
 }
 
-tubedem_status tubedem_world_critical_dt(const tubedem_world *w, double *dt)
+tubedem_status tubedem_world_get_critical_dt(const tubedem_world *w, double *dt)
 {
   if (!w || !dt)
     return TUBEDEM_E_INVALID;

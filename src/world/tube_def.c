@@ -71,7 +71,7 @@ static tubedem_status check_tube_def(const tubedem_tube_def *d, tubedem_error *e
   if (d->flags && !tubedem_i_joint_law_bending(d->law))
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
                              "flags = 0x%x: deriving kb or cb needs a built-in law, not '%s'",
-                             d->flags, tubedem_joint_law_name(d->law));
+                             d->flags, tubedem_joint_law_get_name(d->law));
   TD_TRY(td_check_nonneg(err, "damping_ratio", d->damping_ratio, ""));
   TD_TRY(td_check_nonneg(err, "k_trans", d->k_trans, "N/m"));
   TD_TRY(td_check_nonneg(err, "k_twist", d->k_twist, "N m/rad"));

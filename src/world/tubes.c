@@ -108,9 +108,9 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
     if (!isfinite(info.kb))
       return tubedem_i_world_error(w, TUBEDEM_E_INVALID,
                          "tube flags = %u: deriving kb or cb needs a built-in law, not '%s'",
-                         def->flags, tubedem_joint_law_name(def->law));
+                         def->flags, tubedem_joint_law_get_name(def->law));
     tubedem_bending_params p;
-    memcpy(&p, tubedem_joint_law_params(def->law), sizeof p);
+    memcpy(&p, tubedem_joint_law_get_params(def->law), sizeof p);
     p.kb = info.kb;
     p.cb = info.cb;
     if (tubedem_joint_law_create(tubedem_joint_law_get_type(def->law), &p, &w->alloc, &own, &e) !=
@@ -123,7 +123,7 @@ tubedem_status tubedem_world_add_tube(tubedem_world *w, const tubedem_tube_def *
     return tubedem_i_world_from_err(w, &e);
   }
   size_t ns = (size_t)info.n_segments, nj = (size_t)info.n_joints;
-  size_t ss = tubedem_joint_law_state_size(info.law);
+  size_t ss = tubedem_joint_law_get_state_size(info.law);
   size_t sb = align16(ss * nj);
   size_t slot = w->n_tubes;
   for (size_t i = 0; i < w->n_tubes; i++)

@@ -247,7 +247,7 @@ tubedem_status tubedem_world_get_energy(const tubedem_world *w, tubedem_world_en
   return TUBEDEM_OK;
 }
 
-size_t tubedem_world_contact_count(const tubedem_world *w) { return w ? w->n_contacts[0] : 0; }
+size_t tubedem_world_get_contact_count(const tubedem_world *w) { return w ? w->n_contacts[0] : 0; }
 
 tubedem_status tubedem_world_get_contacts(const tubedem_world *w, tubedem_contact_record *out, size_t n)
 {
@@ -290,7 +290,7 @@ tubedem_status tubedem_world_set_threads(tubedem_world *w, int threads)
   return TUBEDEM_OK;
 }
 
-int tubedem_world_threads(const tubedem_world *w) { return w ? w->nthreads : 0; }
+int tubedem_world_get_threads(const tubedem_world *w) { return w ? w->nthreads : 0; }
 
 void tubedem_i_world_set_drift_ahead(tubedem_world *w, int on)
 {
@@ -306,7 +306,7 @@ void tubedem_i_world_set_reach_cache(tubedem_world *w, int on)
 
 uint64_t tubedem_i_world_steps_ahead(const tubedem_world *w) { return w->ahead.n; }
 
-double tubedem_world_top(const tubedem_world *w)
+double tubedem_world_get_max_z(const tubedem_world *w)
 {
   double top = -INFINITY;
   if (!w)
@@ -323,7 +323,7 @@ double tubedem_world_top(const tubedem_world *w)
   return top;
 }
 
-double tubedem_world_max_speed(const tubedem_world *w)
+double tubedem_world_get_max_speed(const tubedem_world *w)
 {
   double vmax = 0;
   if (!w)
