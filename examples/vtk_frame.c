@@ -151,11 +151,15 @@ int main(int argc, char **argv)
   tubedem_contact_record *rec = malloc((nc ? nc : 1) * sizeof *rec);
   tubedem_world_get_contacts(w, rec, nc);
   printf("], \"contacts\": [");
-  for (size_t c = 0; c < nc; c++)
-    printf("%s{\"a\": %d, \"b\": %d, \"point\": [%.17g, %.17g, %.17g], \"force\": [%.17g, %.17g, "
+  /* "a", "b": the bodies as the frame's body_a, body_b arrays give them
+   * (vtk.h): a segment's index, or -1 - an element's slot */
+  for (size_t c = 0; c < nc; c++) {
+    long a = rec[c].a.kind == TUBEDEM_BODY_ELEMENT ? -1 - (long)rec[c].a.index : (long)rec[c].a.index;
+    printf("%s{\"a\": %ld, \"b\": %ld, \"point\": [%.17g, %.17g, %.17g], \"force\": [%.17g, %.17g, "
            "%.17g]}",
-           c ? ", " : "", rec[c].body_a, rec[c].body_b, rec[c].point[0], rec[c].point[1],
-           rec[c].point[2], rec[c].force[0], rec[c].force[1], rec[c].force[2]);
+           c ? ", " : "", a, (long)rec[c].b.index, rec[c].point[0], rec[c].point[1], rec[c].point[2],
+           rec[c].force[0], rec[c].force[1], rec[c].force[2]);
+  }
   printf("]}\n");
   free(rec);
   tubedem_world_destroy(w);

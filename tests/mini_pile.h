@@ -140,7 +140,7 @@ static inline size_t mini_pile_tube_contacts(const tubedem_world *w)
   assert_non_null(r);
   TH_ASSERT_OK(tubedem_world_get_contacts(w, r, n));
   for (size_t i = 0; i < n; i++)
-    c += r[i].body_a >= 0;
+    c += r[i].a.kind == TUBEDEM_BODY_SEGMENT;
   free(r);
   return c;
 }

@@ -115,9 +115,12 @@ static void run_case(int self_contact, uint64_t seed)
   int32_t(*found)[2] = malloc((nc ? nc : 1) * sizeof *found);
   assert_non_null(found);
   for (size_t i = 0; i < nc; i++) {
-    assert_true(rec[i].body_a >= 0); /* no elements in this world */
-    found[i][0] = rec[i].body_a < rec[i].body_b ? rec[i].body_a : rec[i].body_b;
-    found[i][1] = rec[i].body_a < rec[i].body_b ? rec[i].body_b : rec[i].body_a;
+    /* no elements in this world; a tube-tube pair comes as a < b */
+    assert_int_equal(rec[i].a.kind, TUBEDEM_BODY_SEGMENT);
+    assert_int_equal(rec[i].b.kind, TUBEDEM_BODY_SEGMENT);
+    assert_true(rec[i].a.index < rec[i].b.index);
+    found[i][0] = (int32_t)rec[i].a.index;
+    found[i][1] = (int32_t)rec[i].b.index;
   }
   qsort(brute, nb, sizeof *brute, cmp_pair);
   qsort(found, nc, sizeof *found, cmp_pair);

@@ -263,7 +263,10 @@ static void test_rest_on_plane(void **st)
   size_t nc = tubedem_world_get_contact_count(w);
   TH_ASSERT_OK(tubedem_world_get_contacts(w, rec, nc));
   for (size_t i = 0; i < nc; i++) {
-    assert_int_equal(rec[i].body_a, -1);
+    assert_int_equal(rec[i].a.kind, TUBEDEM_BODY_ELEMENT); /* the plane */
+    assert_int_equal(rec[i].a.index, el.index);
+    assert_int_equal(rec[i].b.kind, TUBEDEM_BODY_SEGMENT);
+    assert_true(rec[i].b.index < (uint32_t)info.n_segments);
     assert_true(rec[i].overlap > 0);
   }
   tubedem_world_destroy(w);

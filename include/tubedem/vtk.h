@@ -14,8 +14,9 @@
  *     ends and contact points), "force" (N, 3 components; the contact force
  *     on body B at contact points, 0 elsewhere);
  *   - cell data: "tube" (the tube's index in the listing, -1 for contacts)
- *     and "body_a", "body_b" (the contact's bodies as in
- *     tubedem_contact_record, -1 for tube lines).
+ *     and "body_a", "body_b" (the contact's bodies, tubedem_contact_record's
+ *     a and b: a segment's index, or -1 - the slot of an element; -1 for
+ *     tube lines).
  * Numbers are written with 12 significant digits (Float64 arrays).
  *
  * Errors: TUBEDEM_E_INVALID for NULL arguments, TUBEDEM_E_IO when a file

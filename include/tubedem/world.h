@@ -335,13 +335,28 @@ typedef struct tubedem_world_energy {
 TUBEDEM_API tubedem_status tubedem_world_get_energy(const tubedem_world *world,
                                                     tubedem_world_energy *energy);
 
-/* Contacts of the last step, for output and inspection. */
+/* What a body of a contact is. */
+typedef enum tubedem_body_kind {
+  TUBEDEM_BODY_SEGMENT = 0, /* a tube's segment */
+  TUBEDEM_BODY_ELEMENT = 1  /* a machine element */
+} tubedem_body_kind;
+
+/* A body of a contact: its kind and index. A segment's index is world-wide
+ * (tube after tube in tubedem_world_get_tubes order, each tube's segments
+ * in order); an element's is its slot, tubedem_element_id.index. */
+typedef struct tubedem_body_ref {
+  int32_t kind;   /* tubedem_body_kind */
+  uint32_t index;
+} tubedem_body_ref;
+
+/* Contacts of the last step, for output and inspection. Tube-tube
+ * contacts come with a.index < b.index. */
 typedef struct tubedem_contact_record {
-  int32_t body_a;   /* world-wide segment index, or -1 - element index for an element */
-  int32_t body_b;   /* segment index */
+  tubedem_body_ref a; /* a segment or an element */
+  tubedem_body_ref b; /* a segment */
   double point[3];
   double normal[3];
-  double force[3];  /* on B */
+  double force[3];    /* on B */
   double overlap;
 } tubedem_contact_record;
 TUBEDEM_API size_t tubedem_world_get_contact_count(const tubedem_world *world);

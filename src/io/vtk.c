@@ -118,6 +118,12 @@ static void write_scalars(FILE *o, const char *name, const double *tube_vals, si
   fputs("        </DataArray>\n", o);
 }
 
+/* A contact's body in the body_a / body_b arrays: a segment's index, or
+ * -1 - the slot of an element (vtk.h). */
+static long vtk_body(const tubedem_body_ref *r)
+{
+  return r->kind == TUBEDEM_BODY_ELEMENT ? -1 - (long)r->index : (long)r->index;
+}
 static int write_frame_file(const frame *f, FILE *o)
 {
   const size_t np = f->n_tube_pts + f->n_contacts;
@@ -164,13 +170,13 @@ static int write_frame_file(const frame *f, FILE *o)
   fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_a\" format=\"ascii\">\n",
         o);
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%ld\n", (long)f->contacts[i].body_a);
+    fprintf(o, "%ld\n", vtk_body(&f->contacts[i].a));
   for (size_t i = 0; i < f->n_tubes; i++)
     fputs("-1\n", o);
   fputs("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"body_b\" format=\"ascii\">\n",
         o);
   for (size_t i = 0; i < f->n_contacts; i++)
-    fprintf(o, "%ld\n", (long)f->contacts[i].body_b);
+    fprintf(o, "%ld\n", vtk_body(&f->contacts[i].b));
   for (size_t i = 0; i < f->n_tubes; i++)
     fputs("-1\n", o);
   fputs("        </DataArray>\n      </CellData>\n", o);

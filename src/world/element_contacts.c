@@ -253,8 +253,10 @@ static tubedem_status element_contacts_flush(tubedem_world *w, td_tl *tl)
     h->elem = ei;
     v3_copy(h->fe, fe.force);
     v3_copy(h->fe + 3, fe.torque);
-    h->c.rec.body_a = -1 - (int32_t)ei;
-    h->c.rec.body_b = (int32_t)k;
+    h->c.rec.a.kind = TUBEDEM_BODY_ELEMENT;
+    h->c.rec.a.index = ei;
+    h->c.rec.b.kind = TUBEDEM_BODY_SEGMENT;
+    h->c.rec.b.index = k;
     v3_copy(h->c.rec.point, in->point);
     v3_copy(h->c.rec.normal, in->normal);
     v3_copy(h->c.rec.force, out->force);

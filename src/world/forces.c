@@ -166,8 +166,10 @@ static void pair_contacts_part(tubedem_world *w, int t, int nt)
       v3_copy(slot->force, out[h].force);
       slot->on = 1;
       td_contact *c = &tl->pc[tl->n_pc++];
-      c->rec.body_a = (int32_t)w->bp.pairs[p].a;
-      c->rec.body_b = (int32_t)w->bp.pairs[p].b;
+      c->rec.a.kind = TUBEDEM_BODY_SEGMENT;
+      c->rec.a.index = w->bp.pairs[p].a;
+      c->rec.b.kind = TUBEDEM_BODY_SEGMENT;
+      c->rec.b.index = w->bp.pairs[p].b;
       v3_copy(c->rec.point, in[h].point);
       v3_copy(c->rec.normal, in[h].normal);
       v3_copy(c->rec.force, out[h].force);

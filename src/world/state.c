@@ -16,6 +16,13 @@
 #define TD_STATE_LAYOUT 1u
 static const char td_state_magic[8] = {'T', 'D', 'W', 'S', 'T', 'A', 'T', 'E'};
 
+/* A contact in the blob, as layout 1 has it: body a as a signed segment
+ * index, or -1 - the element's slot; body b's segment index; point,
+ * normal, force, overlap and energy. Written field by field, not as the
+ * record in memory (which names a body by kind and index), so that blobs
+ * and checkpoint files keep their bytes across the change of the record. */
+enum { TD_STATE_CONTACT_BYTES = 2 * sizeof(int32_t) + 11 * sizeof(double) };
+
 typedef struct td_writer {
   unsigned char *p; /* NULL: only count */
   size_t n;
@@ -82,7 +89,7 @@ static void write_state(const tubedem_world *w, td_writer *wr)
   put_u32(wr, (uint32_t)sizeof(tubedem_body_state));
   put_u32(wr, (uint32_t)sizeof(tubedem_body_force));
   put_u32(wr, (uint32_t)sizeof(tubedem_joint_output));
-  put_u32(wr, (uint32_t)sizeof(td_contact));
+  put_u32(wr, (uint32_t)TD_STATE_CONTACT_BYTES);
   put_u32(wr, 0u); /* reserved */
   put_u64(wr, w->n_tubes);
   put_u64(wr, w->n_elements);
@@ -115,7 +122,39 @@ static void write_state(const tubedem_world *w, td_writer *wr)
     put(wr, el->torque[0], sizeof el->torque[0]);
   }
   put_u64(wr, w->n_contacts[0]);
-  put(wr, w->contacts[0], w->n_contacts[0] * sizeof *w->contacts[0]);
+  for (size_t i = 0; i < w->n_contacts[0]; i++) {
+    const td_contact *c = &w->contacts[0][i];
+    const int32_t a = c->rec.a.kind == TUBEDEM_BODY_ELEMENT ? -1 - (int32_t)c->rec.a.index
+                                                            : (int32_t)c->rec.a.index;
+    put(wr, &a, sizeof a);
+    put_u32(wr, c->rec.b.index);
+    put(wr, c->rec.point, sizeof c->rec.point);
+    put(wr, c->rec.normal, sizeof c->rec.normal);
+    put(wr, c->rec.force, sizeof c->rec.force);
+    put_f64(wr, c->rec.overlap);
+    put_f64(wr, c->energy);
+  }
+}
+
+/* Contact i of a blob's list (checked to be there) as the world keeps it. */
+static td_contact read_contact(const unsigned char *list, size_t i)
+{
+  const unsigned char *q = list + i * TD_STATE_CONTACT_BYTES;
+  int32_t a, b;
+  td_contact c;
+  memcpy(&a, q, sizeof a);
+  memcpy(&b, q + 4, sizeof b);
+  c.rec.a.kind = a < 0 ? TUBEDEM_BODY_ELEMENT : TUBEDEM_BODY_SEGMENT;
+  c.rec.a.index = a < 0 ? (uint32_t)(-1 - (int64_t)a) : (uint32_t)a;
+  c.rec.b.kind = TUBEDEM_BODY_SEGMENT;
+  c.rec.b.index = (uint32_t)b;
+  q += 8;
+  memcpy(c.rec.point, q, sizeof c.rec.point);
+  memcpy(c.rec.normal, q + 24, sizeof c.rec.normal);
+  memcpy(c.rec.force, q + 48, sizeof c.rec.force);
+  memcpy(&c.rec.overlap, q + 72, sizeof c.rec.overlap);
+  memcpy(&c.energy, q + 80, sizeof c.energy);
+  return c;
 }
 
 tubedem_status tubedem_world_get_state_size(const tubedem_world *w, size_t *size)
@@ -209,7 +248,7 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
   if (!get(&rd, sizes, sizeof sizes))
     return state_error(w, err, "world state: truncated header");
   const uint32_t want[4] = {(uint32_t)sizeof(tubedem_body_state), (uint32_t)sizeof(tubedem_body_force),
-                            (uint32_t)sizeof(tubedem_joint_output), (uint32_t)sizeof(td_contact)};
+                            (uint32_t)sizeof(tubedem_joint_output), (uint32_t)TD_STATE_CONTACT_BYTES};
   for (int i = 0; i < 4; i++)
     if (sizes[i] != want[i])
       return state_error(w, err,
@@ -276,8 +315,8 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
       !skip(&rd, w->n_elements * el_rec, &at_el))
     return state_error(w, err, "world state: truncated body data");
   uint64_t nc;
-  if (!get(&rd, &nc, sizeof nc) || nc > (rd.n - rd.at) / sizeof(td_contact) ||
-      !skip(&rd, (size_t)nc * sizeof(td_contact), &at_c))
+  if (!get(&rd, &nc, sizeof nc) || nc > (rd.n - rd.at) / TD_STATE_CONTACT_BYTES ||
+      !skip(&rd, (size_t)nc * TD_STATE_CONTACT_BYTES, &at_c))
     return state_error(w, err, "world state: truncated contact list");
   if (rd.at != rd.n)
     return state_error(w, err, "world state: %zu bytes after the end", rd.n - rd.at);
@@ -292,14 +331,14 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
       return state_error(w, err, "world state: segment %zu is not finite or not a unit rotation", i);
   }
   for (size_t c = 0; c < nc; c++) {
-    td_contact x;
-    memcpy(&x, rd.p + at_c + c * sizeof x, sizeof x);
-    int ok = x.rec.body_b >= 0 && (uint64_t)x.rec.body_b < w->n_seg &&
-             (x.rec.body_a >= 0 ? (uint64_t)x.rec.body_a < w->n_seg
-                                : (uint64_t)(-1 - (int64_t)x.rec.body_a) < w->n_elements);
+    int32_t a, b;
+    memcpy(&a, rd.p + at_c + c * TD_STATE_CONTACT_BYTES, sizeof a);
+    memcpy(&b, rd.p + at_c + c * TD_STATE_CONTACT_BYTES + 4, sizeof b);
+    int ok = b >= 0 && (uint64_t)b < w->n_seg &&
+             (a >= 0 ? (uint64_t)a < w->n_seg : (uint64_t)(-1 - (int64_t)a) < w->n_elements);
     if (!ok)
       return state_error(w, err, "world state: contact %zu names bodies %d, %d that do not exist",
-                         (size_t)c, x.rec.body_a, x.rec.body_b);
+                         (size_t)c, a, b);
   }
   if (!tubedem_i_grow(&w->alloc, (void **)&w->contacts[0], &w->cap_contacts[0], (size_t)nc,
             sizeof *w->contacts[0])) {
@@ -322,8 +361,8 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
     memcpy(el->force[0], q + sizeof el->state[0], sizeof el->force[0]);
     memcpy(el->torque[0], q + sizeof el->state[0] + sizeof el->force[0], sizeof el->torque[0]);
   }
-  if (nc)
-    memcpy(w->contacts[0], rd.p + at_c, (size_t)nc * sizeof *w->contacts[0]);
+  for (size_t c = 0; c < nc; c++)
+    w->contacts[0][c] = read_contact(rd.p + at_c, c);
   w->n_contacts[0] = (size_t)nc;
   w->time = time;
   w->steps = steps;
