@@ -89,9 +89,8 @@ typedef struct tubedem_world_def {
   tubedem_allocator allocator; /* alloc NULL: the C library */
   int threads;         /* worker threads for the step, 0 to TUBEDEM_MAX_THREADS; 0: as OpenMP
                           decides (OMP_NUM_THREADS, else the cores). Results do not depend on
-                          it: every body's forces are summed in the documented order by one
-                          thread (see tubedem_world_step). Without OpenMP the step runs on the
-                          calling thread whatever this says. Default 1 */
+                          it (see tubedem_world_set_threads). Without OpenMP the step runs on
+                          the calling thread whatever this says. Default 1 */
   double contact_skin; /* m, >= 0: the tube-tube pair list (Verlet list) keeps every pair
                           within contact_margin + skin when built, and is rebuilt once some
                           segment's axis has moved by 0.45 skin; 0: half the smallest
@@ -163,6 +162,11 @@ TUBEDEM_API tubedem_status tubedem_tube_def_init(tubedem_tube_def *def, size_t s
 TUBEDEM_API tubedem_status tubedem_world_add_tube(tubedem_world *world, const tubedem_tube_def *def,
                                                   tubedem_tube_id *id);
 TUBEDEM_API tubedem_status tubedem_world_remove_tube(tubedem_world *world, tubedem_tube_id id);
+
+/* The live tubes, in slot order: *count receives how many; ids (if not
+ * NULL) the first n of them. */
+TUBEDEM_API tubedem_status tubedem_world_get_tubes(const tubedem_world *world, tubedem_tube_id *ids,
+                                                   size_t n, size_t *count);
 
 /* The state of one rigid body: a segment or an element. */
 typedef struct tubedem_body_state {
@@ -284,20 +288,6 @@ typedef struct tubedem_step_callbacks {
 TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
                                                        const tubedem_step_callbacks *callbacks);
 
-/*
- * Parallel step. With threads > 1 (and OpenMP) the step splits its work by
- * bodies: the first half kick and drift (unless the last step already made
- * it, which it does when nothing changed in between), gravity, joints and element
- * contacts by tube (each tube's own segments), tube-tube contact geometry and laws by
- * slices of the pair list into per-thread lists, then by segment again:
- * each segment receives its tube-tube contacts in pair order (the order of
- * host.h's serial loop) and its second half kick. An element's total is
- * formed by one thread, segment by segment. Every force is therefore the
- * same sum in the same order as with one thread: results are bit-identical
- * for any thread count. Callbacks still run on the calling
- * thread. The allocator may be called from the worker threads, one call at
- * a time (they are serialised).
- */
 
 /* Advance n_steps steps of the world's dt. Stops at the first failing step,
  * which leaves the world as it was before that step; the steps before it
@@ -307,7 +297,13 @@ TUBEDEM_API tubedem_status tubedem_world_step(tubedem_world *world, uint64_t n_s
 TUBEDEM_API tubedem_status tubedem_world_set_dt(tubedem_world *world, double dt);
 
 /* Change the worker thread count (as world def `threads`); results do not
- * change. tubedem_world_get_threads() is the count in use (1 without OpenMP). */
+ * change. tubedem_world_get_threads() is the count in use (1 without OpenMP).
+ *
+ * Threads (world def `threads` > 1, with OpenMP): every body's forces are
+ * summed in host.h's order whatever the thread count, so results are
+ * bit-identical for any count (docs/bulk.md says how the step shares its
+ * work). Callbacks still run on the calling thread. The allocator may be
+ * called from the worker threads, one call at a time (they are serialised). */
 TUBEDEM_API tubedem_status tubedem_world_set_threads(tubedem_world *world, int threads);
 TUBEDEM_API int tubedem_world_get_threads(const tubedem_world *world);
 TUBEDEM_API double tubedem_world_get_dt(const tubedem_world *world);
@@ -416,9 +412,6 @@ TUBEDEM_API tubedem_status tubedem_world_save_state(const tubedem_world *world, 
 TUBEDEM_API tubedem_status tubedem_world_load_state(tubedem_world *world, const void *buf,
                                                     size_t size, tubedem_error *err);
 
-/* Iterate over live tubes: *count receives how many; ids (if not NULL) up to n. */
-TUBEDEM_API tubedem_status tubedem_world_get_tubes(const tubedem_world *world, tubedem_tube_id *ids,
-                                                   size_t n, size_t *count);
 
 #ifdef __cplusplus
 }
