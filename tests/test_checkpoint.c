@@ -235,6 +235,17 @@ static void test_other_material_refused(void **st)
   remove(path);
 }
 
+/* FNV-1a, 64 bits, written from its definition (Fowler, Noll and Vo) to
+ * check the files' checksum against. */
+static uint64_t fnv1a64(const void *data, size_t n)
+{
+  const unsigned char *p = data;
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (size_t i = 0; i < n; i++)
+    h = (h ^ p[i]) * 0x100000001b3ull;
+  return h;
+}
+
 static void test_user_bytes(void **st)
 {
   (void)st;
@@ -261,8 +272,18 @@ static void test_user_bytes(void **st)
   TH_ASSERT_OK(tubedem_checkpoint_load_with(a.world, path, got, sizeof got, &n, &err));
   unsigned char *back = mini_pile_state(a.world, &n0);
   assert_memory_equal(before, back, n0);
-  assert_int_equal(tubedem_fnv1a64("a", 1), 0xaf63dc4c8601ec8cull); /* FNV-1a 64 of "a" */
-  assert_int_equal(tubedem_fnv1a64("", 0), 0xcbf29ce484222325ull);
+  /* the file ends with the FNV-1a 64 of every byte before it (checkpoint.h) */
+  assert_int_equal(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull); /* the published value for "a" */
+  assert_int_equal(fnv1a64("", 0), 0xcbf29ce484222325ull);  /* the offset basis */
+  FILE *fp = fopen(path, "rb");
+  assert_non_null(fp);
+  unsigned char file[1 << 16];
+  size_t nf = fread(file, 1, sizeof file, fp);
+  fclose(fp);
+  assert_true(nf > 8 && nf < sizeof file);
+  uint64_t stored;
+  memcpy(&stored, file + nf - 8, sizeof stored);
+  assert_int_equal(stored, fnv1a64(file, nf - 8));
   free(before);
   free(moved);
   free(after);

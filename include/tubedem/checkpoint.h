@@ -42,10 +42,6 @@ extern "C" {
 
 #define TUBEDEM_CHECKPOINT_VERSION 1u
 
-/* FNV-1a, 64 bits (Fowler, Noll and Vo): the checkpoint's checksum, offered
- * for hosts that checksum their own data the same way. Pure. */
-TUBEDEM_API uint64_t tubedem_fnv1a64(const void *data, size_t size);
-
 /* Write the world's state to path. The file is written beside it under a
  * temporary name and renamed over path when complete, so an interrupted
  * save never leaves a half-written checkpoint at path. Not from a callback

@@ -7,19 +7,11 @@
 #include <string.h>
 
 #include "core/check.h"
+#include "core/fnv1a.h"
 #include "tubedem/checkpoint.h"
 
 static const unsigned char ck_magic[8] = {'T', 'D', 'C', 'K', 'P', 'T', '\r', '\n'};
 enum { CK_HEADER = 32, CK_TRAILER = 8 };
-
-uint64_t tubedem_fnv1a64(const void *data, size_t size)
-{
-  const unsigned char *p = data;
-  uint64_t h = 0xcbf29ce484222325ull; /* offset basis */
-  for (size_t i = 0; i < size && p; i++)
-    h = (h ^ p[i]) * 0x100000001b3ull; /* FNV prime */
-  return h;
-}
 
 static void put_u32(unsigned char *p, uint32_t v) { memcpy(p, &v, sizeof v); }
 static void put_u64(unsigned char *p, uint64_t v) { memcpy(p, &v, sizeof v); }
@@ -64,7 +56,7 @@ tubedem_status tubedem_checkpoint_save_with(const tubedem_world *world, const ch
   }
   if (user_size)
     memcpy(buf + CK_HEADER + ws, user, user_size);
-  put_u64(buf + CK_HEADER + ws + user_size, tubedem_fnv1a64(buf, total - CK_TRAILER));
+  put_u64(buf + CK_HEADER + ws + user_size, td_fnv1a64(TD_FNV1A64_BASIS, buf, total - CK_TRAILER));
 
   /* write beside the target, then rename: path is either the old file or
    * the complete new one */
@@ -190,7 +182,7 @@ static tubedem_status ck_read(const char *path, unsigned char **out, uint64_t *w
                             path, (unsigned long long)(body - ws - us));
     } else {
       uint64_t stored = get_u64(buf + n - CK_TRAILER);
-      uint64_t computed = tubedem_fnv1a64(buf, n - CK_TRAILER);
+      uint64_t computed = td_fnv1a64(TD_FNV1A64_BASIS, buf, n - CK_TRAILER);
       if (stored != computed)
         s = tubedem_error_set(err, TUBEDEM_E_PARSE,
                               "checkpoint '%s': checksum mismatch (stored %016llx, computed "

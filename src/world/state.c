@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core/fnv1a.h"
 #include "core/mathx.h"
 #include "kernels/body.h"
 #include "world/world_private.h"
@@ -43,13 +44,8 @@ static void put_f64(td_writer *wr, double v) { put(wr, &v, sizeof v); }
  * shapes): a state is only restored into a world built the same way. */
 static uint64_t structure_fingerprint(const tubedem_world *w)
 {
-  uint64_t h = 0xcbf29ce484222325ull;
-#define TD_FP(ptr, len)                                               \
-  do {                                                                \
-    const unsigned char *q_ = (const unsigned char *)(ptr);           \
-    for (size_t k_ = 0; k_ < (len); k_++)                             \
-      h = (h ^ q_[k_]) * 0x100000001b3ull;                            \
-  } while (0)
+  uint64_t h = TD_FNV1A64_BASIS;
+#define TD_FP(ptr, len) (h = td_fnv1a64(h, (ptr), (len)))
   TD_FP(w->mass, w->n_seg * sizeof *w->mass);
   TD_FP(w->radius, w->n_seg * sizeof(double));
   TD_FP(w->kdent, w->n_seg * sizeof(double));
