@@ -5,6 +5,12 @@
  * the same bits, for counts that fill no batch, some batches and a tail, and
  * for the lanes a batch hands back to the scalar kernel (kinematic bodies,
  * fast spin, large joint rotations, parallel or point segments, NaN).
+ *
+ * Long (about 1200 lines) because its one concern is wide: twelve batched
+ * operations (simd/simd.h's table), each with its own samples of the
+ * special lanes, against the scalar variant; split by operation, the
+ * shared harness (every variant, every start and count up to 8, nothing
+ * written past a call's rows) would be repeated in each file.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <unistd.h>

@@ -6,6 +6,11 @@
  * src/contact/laws.c document (series springs, Hertz, the dashpot, Werner and
  * Haff's law); the tolerances are a few units of rounding of the operations
  * involved unless a comment says otherwise.
+ *
+ * About 800 lines for one concern: the two built-in laws share one kernel
+ * and one parameter block, so their cases (normal law, denting in series,
+ * dashpot, friction, stiffness bounds, NaN propagation, bad parameters)
+ * are one suite.
  */
 #include "test_helpers.h"
 

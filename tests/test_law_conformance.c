@@ -15,6 +15,8 @@
  *   (d) outputs finite; init_state writes a well-defined undeformed state;
  *   (e) a call with count = 100 is bit-identical to 100 calls with count = 1;
  *   (f) the stiffness and damping bounds hold for the tangent of the moment.
+ * About 700 lines: the suite is one loop of six checks over every law, and
+ * its point is that they sit together.
  */
 #define TUBEDEM_CUSTOM_LAW_NO_MAIN
 #include "../examples/custom_joint_law.c"
