@@ -64,7 +64,7 @@ int main(int argc, char **argv)
   tubedem_error err;
   if (tubedem_bulk_create(&bd, &b, &err) != TUBEDEM_OK)
     return fprintf(stderr, "vtk_speed: %s\n", err.message), 1;
-  tubedem_world *w = tubedem_bulk_world(b);
+  tubedem_world *w = tubedem_bulk_get_world(b);
   if (tubedem_world_step(w, 1) != TUBEDEM_OK)
     return fprintf(stderr, "vtk_speed: %s\n", tubedem_world_last_error(w)), 1;
 
@@ -98,7 +98,7 @@ int main(int argc, char **argv)
            1e3 * med[f], 1e3 * t[f][0], 1e3 * t[f][runs - 1], med[f] / med[0]);
   }
   fprintf(stderr, "vtk_speed: %ld tubes, %zu contacts, %ld runs, files in %s\n", tubes,
-          tubedem_world_contact_count(w), runs, made[0] ? "a temporary folder" : dir);
+          tubedem_world_get_contact_count(w), runs, made[0] ? "a temporary folder" : dir);
   for (int f = 0; f < 3; f++) {
     if (made[0])
       unlink(path[f]);

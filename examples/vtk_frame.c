@@ -107,7 +107,7 @@ int main(int argc, char **argv)
     tubedem_tube_set_segments(w, ids[1], s, 7);
   }
   double crit;
-  tubedem_world_critical_dt(w, &crit);
+  tubedem_world_get_critical_dt(w, &crit);
   tubedem_world_set_dt(w, 0.8 * crit);
   char path[1024];
   snprintf(path, sizeof path, "%s/series.pvd", dir);
@@ -141,7 +141,7 @@ int main(int argc, char **argv)
     return fail("base64 frame", err.message);
 
   /* what the frame must hold */
-  printf("{\"time\": %.17g, \"tubes\": [", tubedem_world_time(w));
+  printf("{\"time\": %.17g, \"tubes\": [", tubedem_world_get_time(w));
   for (int k = 0; k < 2; k++) {
     tubedem_tube_info info;
     tubedem_tube_get_info(w, ids[k], &info);
@@ -164,15 +164,19 @@ int main(int argc, char **argv)
       printf("%s%.17g", j ? ", " : "", jo[j].delta);
     printf("]}");
   }
-  size_t nc = tubedem_world_contact_count(w);
+  size_t nc = tubedem_world_get_contact_count(w);
   tubedem_contact_record *rec = malloc((nc ? nc : 1) * sizeof *rec);
   tubedem_world_get_contacts(w, rec, nc);
   printf("], \"contacts\": [");
-  for (size_t c = 0; c < nc; c++)
-    printf("%s{\"a\": %d, \"b\": %d, \"point\": [%.17g, %.17g, %.17g], \"force\": [%.17g, %.17g, "
+  /* "a", "b": the bodies as the frame's body_a, body_b arrays give them
+   * (vtk.h): a segment's index, or -1 - an element's slot */
+  for (size_t c = 0; c < nc; c++) {
+    long a = rec[c].a.kind == TUBEDEM_BODY_ELEMENT ? -1 - (long)rec[c].a.index : (long)rec[c].a.index;
+    printf("%s{\"a\": %ld, \"b\": %ld, \"point\": [%.17g, %.17g, %.17g], \"force\": [%.17g, %.17g, "
            "%.17g]}",
-           c ? ", " : "", rec[c].body_a, rec[c].body_b, rec[c].point[0], rec[c].point[1],
-           rec[c].point[2], rec[c].force[0], rec[c].force[1], rec[c].force[2]);
+           c ? ", " : "", a, (long)rec[c].b.index, rec[c].point[0], rec[c].point[1], rec[c].point[2],
+           rec[c].force[0], rec[c].force[1], rec[c].force[2]);
+  }
   printf("]}\n");
   free(rec);
   tubedem_world_destroy(w);

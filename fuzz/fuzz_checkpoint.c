@@ -26,6 +26,8 @@
  */
 #include "fuzz_common.h"
 
+#include "core/fnv1a.h"
+
 static tubedem_world *world;
 static unsigned char *first_state;
 static size_t first_size;
@@ -76,12 +78,12 @@ static void build_world(void)
       FUZZ_FAIL("cannot add a tube: %s", tubedem_world_last_error(world));
   }
   double crit;
-  tubedem_world_critical_dt(world, &crit);
+  tubedem_world_get_critical_dt(world, &crit);
   tubedem_world_set_dt(world, 0.8 * crit);
   if (tubedem_world_step(world, 40))
     FUZZ_FAIL("the world does not step: %s", tubedem_world_last_error(world));
   /* the law and the model live as long as the process, with the world */
-  tubedem_world_state_size(world, &first_size);
+  tubedem_world_get_state_size(world, &first_size);
   first_state = malloc(first_size);
   if (tubedem_world_save_state(world, first_state, first_size, NULL))
     FUZZ_FAIL("cannot save the first state");
@@ -105,7 +107,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 
 static unsigned char *state_now(size_t *n)
 {
-  tubedem_world_state_size(world, n);
+  tubedem_world_get_state_size(world, n);
   unsigned char *b = malloc(*n ? *n : 1);
   if (tubedem_world_save_state(world, b, *n, NULL))
     FUZZ_FAIL("cannot save the world's state");
@@ -124,7 +126,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
   unsigned char *copy = malloc(n ? n : 1);
   memcpy(copy, file, n);
   if (!(data[0] & 1) && n >= 8) {
-    uint64_t h = tubedem_fnv1a64(copy, n - 8);
+    uint64_t h = td_fnv1a64(TD_FNV1A64_BASIS, copy, n - 8);
     memcpy(copy + n - 8, &h, 8);
   }
   const char *path = fuzz_path("c.tdck");

@@ -46,7 +46,7 @@ static void test_restart_is_bit_identical(void **st)
   if (tubedem_checkpoint_save(a.world, path, &err) != TUBEDEM_OK)
     fail_msg("save: %s", err.message);
   double delta_saved = max_delta(&a);
-  size_t contacts_saved = tubedem_world_contact_count(a.world);
+  size_t contacts_saved = tubedem_world_get_contact_count(a.world);
   print_message("at the checkpoint: largest delta %.3g mm, %zu contacts\n", 1e3 * delta_saved,
                 contacts_saved);
   assert_true(delta_saved > 0);  /* plastic memory is part of what is restored */
@@ -60,15 +60,15 @@ static void test_restart_is_bit_identical(void **st)
   mini_pile_make(&b, 2, 0.0);
   if (tubedem_checkpoint_load(b.world, path, &err) != TUBEDEM_OK)
     fail_msg("load: %s", err.message);
-  assert_int_equal(tubedem_world_step_count(b.world), FIRST);
+  assert_int_equal(tubedem_world_get_step_count(b.world), FIRST);
   TH_ASSERT_OK(tubedem_world_step(b.world, SECOND));
   size_t nb;
   unsigned char *sb = mini_pile_state(b.world, &nb);
   assert_int_equal(na, nb);
   assert_memory_equal(sa, sb, na);
-  assert_true(tubedem_world_time(a.world) == tubedem_world_time(b.world));
+  assert_true(tubedem_world_get_time(a.world) == tubedem_world_get_time(b.world));
   /* the contact lists of the last step agree too (read-back, not state) */
-  assert_int_equal(tubedem_world_contact_count(a.world), tubedem_world_contact_count(b.world));
+  assert_int_equal(tubedem_world_get_contact_count(a.world), tubedem_world_get_contact_count(b.world));
   free(sa);
   free(sb);
   mini_pile_free(&a);
@@ -186,7 +186,7 @@ static void test_damaged_files_refused(void **st)
 
   /* and the good one still loads */
   TH_ASSERT_OK(tubedem_checkpoint_load(b.world, good, &err));
-  assert_int_equal(tubedem_world_step_count(b.world), 200);
+  assert_int_equal(tubedem_world_get_step_count(b.world), 200);
   assert_int_equal(tubedem_checkpoint_load(NULL, good, &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_checkpoint_save(a.world, NULL, &err), TUBEDEM_E_INVALID);
   assert_int_equal(tubedem_checkpoint_save(a.world, "/nonexistent-dir/x.tdck", &err), TUBEDEM_E_IO);
@@ -300,6 +300,17 @@ static void test_other_material_refused(void **st)
   remove(path);
 }
 
+/* FNV-1a, 64 bits, written from its definition (Fowler, Noll and Vo) to
+ * check the files' checksum against. */
+static uint64_t fnv1a64(const void *data, size_t n)
+{
+  const unsigned char *p = data;
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (size_t i = 0; i < n; i++)
+    h = (h ^ p[i]) * 0x100000001b3ull;
+  return h;
+}
+
 static void test_user_bytes(void **st)
 {
   (void)st;
@@ -326,8 +337,18 @@ static void test_user_bytes(void **st)
   TH_ASSERT_OK(tubedem_checkpoint_load_with(a.world, path, got, sizeof got, &n, &err));
   unsigned char *back = mini_pile_state(a.world, &n0);
   assert_memory_equal(before, back, n0);
-  assert_int_equal(tubedem_fnv1a64("a", 1), 0xaf63dc4c8601ec8cull); /* FNV-1a 64 of "a" */
-  assert_int_equal(tubedem_fnv1a64("", 0), 0xcbf29ce484222325ull);
+  /* the file ends with the FNV-1a 64 of every byte before it (checkpoint.h) */
+  assert_int_equal(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull); /* the published value for "a" */
+  assert_int_equal(fnv1a64("", 0), 0xcbf29ce484222325ull);  /* the offset basis */
+  FILE *fp = fopen(path, "rb");
+  assert_non_null(fp);
+  unsigned char file[1 << 16];
+  size_t nf = fread(file, 1, sizeof file, fp);
+  fclose(fp);
+  assert_true(nf > 8 && nf < sizeof file);
+  uint64_t stored;
+  memcpy(&stored, file + nf - 8, sizeof stored);
+  assert_int_equal(stored, fnv1a64(file, nf - 8));
   free(before);
   free(moved);
   free(after);
@@ -373,8 +394,8 @@ static void test_bulk_scene_restart(void **st)
   TH_ASSERT_OK(tubedem_bulk_get_samples(b, xb, ib.n_samples));
   assert_memory_equal(xa, xb, ia.n_samples * sizeof *xa);
   size_t na, nb;
-  unsigned char *sa = mini_pile_state(tubedem_bulk_world(a), &na);
-  unsigned char *sb = mini_pile_state(tubedem_bulk_world(b), &nb);
+  unsigned char *sa = mini_pile_state(tubedem_bulk_get_world(a), &na);
+  unsigned char *sb = mini_pile_state(tubedem_bulk_get_world(b), &nb);
   assert_int_equal(na, nb);
   assert_memory_equal(sa, sb, na);
   /* a scene of another seed refuses it, unchanged */
@@ -382,10 +403,10 @@ static void test_bulk_scene_restart(void **st)
   d.seed = 2;
   TH_ASSERT_OK(tubedem_bulk_create(&d, &c, &err));
   size_t nc0, nc1;
-  unsigned char *c0 = mini_pile_state(tubedem_bulk_world(c), &nc0);
+  unsigned char *c0 = mini_pile_state(tubedem_bulk_get_world(c), &nc0);
   assert_int_equal(tubedem_bulk_checkpoint_load(c, path, &err), TUBEDEM_E_PARSE);
   assert_non_null(strstr(err.message, "seed"));
-  unsigned char *c1 = mini_pile_state(tubedem_bulk_world(c), &nc1);
+  unsigned char *c1 = mini_pile_state(tubedem_bulk_get_world(c), &nc1);
   assert_memory_equal(c0, c1, nc0);
   free(c0);
   free(c1);

@@ -6,6 +6,11 @@
  * src/contact/laws.c document (series springs, Hertz, the dashpot, Werner and
  * Haff's law); the tolerances are a few units of rounding of the operations
  * involved unless a comment says otherwise.
+ *
+ * About 800 lines for one concern: the two built-in laws share one kernel
+ * and one parameter block, so their cases (normal law, denting in series,
+ * dashpot, friction, stiffness bounds, NaN propagation, bad parameters)
+ * are one suite.
  */
 #include "test_helpers.h"
 
@@ -103,12 +108,12 @@ static void test_type_find(void **state)
   assert_ptr_equal(tubedem_contact_model_get_type(m), hz);
   /* params are copied: changing the caller's block afterwards changes nothing */
   p.friction = 0.9;
-  const tubedem_contact_params *q = tubedem_contact_model_params(m);
+  const tubedem_contact_params *q = tubedem_contact_model_get_params(m);
   assert_true(q->friction == 0.4);
   tubedem_contact_model_destroy(m);
   tubedem_contact_model_destroy(NULL);
   assert_null(tubedem_contact_model_get_type(NULL));
-  assert_null(tubedem_contact_model_params(NULL));
+  assert_null(tubedem_contact_model_get_params(NULL));
 }
 
 /* Linear law: the three springs in series, F = k_series d. */
@@ -670,7 +675,7 @@ static void test_user_law(void **state)
   t.destroy = NULL;
   up.force = 1.0;
   TH_ASSERT_OK(tubedem_contact_model_create(&t, &up, NULL, &m, NULL));
-  user_params *stored = (user_params *)tubedem_contact_model_params(m);
+  user_params *stored = (user_params *)tubedem_contact_model_get_params(m);
   stored->force = INFINITY; /* bypasses check: the kernel must still notice */
   assert_int_equal(tubedem_contact_evaluate(m, 1, &in, &o), TUBEDEM_E_NUMERIC);
   tubedem_contact_model_destroy(m);

@@ -15,6 +15,8 @@
  *   (d) outputs finite; init_state writes a well-defined undeformed state;
  *   (e) a call with count = 100 is bit-identical to 100 calls with count = 1;
  *   (f) the stiffness and damping bounds hold for the tangent of the moment.
+ * About 700 lines: the suite is one loop of six checks over every law, and
+ * its point is that they sit together.
  */
 #define TUBEDEM_CUSTOM_LAW_NO_MAIN
 #include "../examples/custom_joint_law.c"
@@ -128,7 +130,7 @@ static fixture fixture_make(const law_case *c, int variant)
   tubedem_error err;
   if (tubedem_joint_law_check_def(f.law, &f.def, &err) != TUBEDEM_OK)
     fail_msg("%s: def refused: %s", c->label, err.message);
-  f.ss = tubedem_joint_law_state_size(f.law);
+  f.ss = tubedem_joint_law_get_state_size(f.law);
   assert_true(f.ss <= 256);
   return f;
 }

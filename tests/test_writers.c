@@ -77,7 +77,7 @@ static tubedem_status write_series(const char *path, tubedem_error *err)
   tubedem_vtk_series *s = NULL;
   TH_ASSERT_OK(tubedem_vtk_series_open(path, &s, err));
   tubedem_status st = tubedem_vtk_series_write(s, pile.world, err);
-  if (st == TUBEDEM_OK && tubedem_vtk_series_count(s) != 1)
+  if (st == TUBEDEM_OK && tubedem_vtk_series_get_count(s) != 1)
     st = TUBEDEM_E_INVALID;
   tubedem_vtk_series_close(s);
   return st;

@@ -14,8 +14,9 @@
  *     ends and contact points), "force" (N, 3 components; the contact force
  *     on body B at contact points, 0 elsewhere);
  *   - cell data: "tube" (the tube's index in the listing, -1 for contacts)
- *     and "body_a", "body_b" (the contact's bodies as in
- *     tubedem_contact_record, -1 for tube lines).
+ *     and "body_a", "body_b" (the contact's bodies, tubedem_contact_record's
+ *     a and b: a segment's index, or -1 - the slot of an element; -1 for
+ *     tube lines).
  * The arrays are Float64 (coordinates, radius, xi, delta, force) and Int64
  * (cell data, connectivity, offsets), written as the def's format says:
  * TUBEDEM_VTK_ASCII, text with 12 significant digits in the C locale (the
@@ -84,7 +85,7 @@ TUBEDEM_API tubedem_status tubedem_vtk_series_open_with(const char *pvd_path,
 TUBEDEM_API tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *series,
                                                     const tubedem_world *world, tubedem_error *err);
 /* Frames written so far. */
-TUBEDEM_API size_t tubedem_vtk_series_count(const tubedem_vtk_series *series);
+TUBEDEM_API size_t tubedem_vtk_series_get_count(const tubedem_vtk_series *series);
 /* Free the series (the files stay). NULL is a no-op. */
 TUBEDEM_API void tubedem_vtk_series_close(tubedem_vtk_series *series);
 

@@ -89,9 +89,8 @@ typedef struct tubedem_world_def {
   tubedem_allocator allocator; /* alloc NULL: the C library */
   int threads;         /* worker threads for the step, 0 to TUBEDEM_MAX_THREADS; 0: as OpenMP
                           decides (OMP_NUM_THREADS, else the cores). Results do not depend on
-                          it: every body's forces are summed in the documented order by one
-                          thread (see tubedem_world_step). Without OpenMP the step runs on the
-                          calling thread whatever this says. Default 1 */
+                          it (see tubedem_world_set_threads). Without OpenMP the step runs on
+                          the calling thread whatever this says. Default 1 */
   double contact_skin; /* m, >= 0: the tube-tube pair list (Verlet list) keeps every pair
                           within contact_margin + skin when built, and is rebuilt once some
                           segment's axis has moved by 0.45 skin; 0: half the smallest
@@ -163,6 +162,11 @@ TUBEDEM_API tubedem_status tubedem_tube_def_init(tubedem_tube_def *def, size_t s
 TUBEDEM_API tubedem_status tubedem_world_add_tube(tubedem_world *world, const tubedem_tube_def *def,
                                                   tubedem_tube_id *id);
 TUBEDEM_API tubedem_status tubedem_world_remove_tube(tubedem_world *world, tubedem_tube_id id);
+
+/* The live tubes, in slot order: *count receives how many; ids (if not
+ * NULL) the first n of them. */
+TUBEDEM_API tubedem_status tubedem_world_get_tubes(const tubedem_world *world, tubedem_tube_id *ids,
+                                                   size_t n, size_t *count);
 
 /* The state of one rigid body: a segment or an element. */
 typedef struct tubedem_body_state {
@@ -284,35 +288,27 @@ typedef struct tubedem_step_callbacks {
 TUBEDEM_API tubedem_status tubedem_world_set_callbacks(tubedem_world *world,
                                                        const tubedem_step_callbacks *callbacks);
 
-/*
- * Parallel step. With threads > 1 (and OpenMP) the step splits its work by
- * bodies: the first half kick and drift (unless the last step already made
- * it, which it does when nothing changed in between), gravity, joints and element
- * contacts by tube (each tube's own segments), tube-tube contact geometry and laws by
- * slices of the pair list into per-thread lists, then by segment again:
- * each segment receives its tube-tube contacts in pair order (the order of
- * host.h's serial loop) and its second half kick. An element's total is
- * formed by one thread, segment by segment. Every force is therefore the
- * same sum in the same order as with one thread: results are bit-identical
- * for any thread count. Callbacks still run on the calling
- * thread. The allocator may be called from the worker threads, one call at
- * a time (they are serialised).
- */
 
 /* Advance n_steps steps of the world's dt. Stops at the first failing step,
  * which leaves the world as it was before that step; the steps before it
- * stay done (read tubedem_world_step_count()). */
+ * stay done (read tubedem_world_get_step_count()). */
 TUBEDEM_API tubedem_status tubedem_world_step(tubedem_world *world, uint64_t n_steps);
 
 TUBEDEM_API tubedem_status tubedem_world_set_dt(tubedem_world *world, double dt);
 
 /* Change the worker thread count (as world def `threads`); results do not
- * change. tubedem_world_threads() is the count in use (1 without OpenMP). */
+ * change. tubedem_world_get_threads() is the count in use (1 without OpenMP).
+ *
+ * Threads (world def `threads` > 1, with OpenMP): every body's forces are
+ * summed in host.h's order whatever the thread count, so results are
+ * bit-identical for any count (docs/bulk.md says how the step shares its
+ * work). Callbacks still run on the calling thread. The allocator may be
+ * called from the worker threads, one call at a time (they are serialised). */
 TUBEDEM_API tubedem_status tubedem_world_set_threads(tubedem_world *world, int threads);
-TUBEDEM_API int tubedem_world_threads(const tubedem_world *world);
-TUBEDEM_API double tubedem_world_dt(const tubedem_world *world);
-TUBEDEM_API double tubedem_world_time(const tubedem_world *world);
-TUBEDEM_API uint64_t tubedem_world_step_count(const tubedem_world *world);
+TUBEDEM_API int tubedem_world_get_threads(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_dt(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_time(const tubedem_world *world);
+TUBEDEM_API uint64_t tubedem_world_get_step_count(const tubedem_world *world);
 
 /*
  * An estimate of the largest stable time step of what is in the world: the
@@ -323,7 +319,7 @@ TUBEDEM_API uint64_t tubedem_world_step_count(const tubedem_world *world);
  * TUBEDEM_E_UNSUPPORTED if a law offers no stiffness bound. An empty world
  * gives INFINITY.
  */
-TUBEDEM_API tubedem_status tubedem_world_critical_dt(const tubedem_world *world, double *dt);
+TUBEDEM_API tubedem_status tubedem_world_get_critical_dt(const tubedem_world *world, double *dt);
 
 /* Energies, J: kinetic (as integrated), elastic (joints and contacts, as the
  * laws report), gravitational potential (relative to z = 0). */
@@ -335,28 +331,44 @@ typedef struct tubedem_world_energy {
 TUBEDEM_API tubedem_status tubedem_world_get_energy(const tubedem_world *world,
                                                     tubedem_world_energy *energy);
 
-/* Contacts of the last step, for output and inspection. */
+/* What a body of a contact is. */
+typedef enum tubedem_body_kind {
+  TUBEDEM_BODY_SEGMENT = 0, /* a tube's segment */
+  TUBEDEM_BODY_ELEMENT = 1  /* a machine element */
+} tubedem_body_kind;
+
+/* A body of a contact: its kind and index. A segment's index is world-wide
+ * (tube after tube in tubedem_world_get_tubes order, each tube's segments
+ * in order); an element's is its slot, tubedem_element_id.index. */
+typedef struct tubedem_body_ref {
+  int32_t kind;   /* tubedem_body_kind */
+  uint32_t index;
+} tubedem_body_ref;
+
+/* Contacts of the last step, for output and inspection. Tube-tube
+ * contacts come with a.index < b.index. */
 typedef struct tubedem_contact_record {
-  int32_t body_a;   /* world-wide segment index, or -1 - element index for an element */
-  int32_t body_b;   /* segment index */
+  tubedem_body_ref a; /* a segment or an element */
+  tubedem_body_ref b; /* a segment */
   double point[3];
   double normal[3];
-  double force[3];  /* on B */
+  double force[3];    /* on B */
   double overlap;
 } tubedem_contact_record;
-TUBEDEM_API size_t tubedem_world_contact_count(const tubedem_world *world);
+TUBEDEM_API size_t tubedem_world_get_contact_count(const tubedem_world *world);
 TUBEDEM_API tubedem_status tubedem_world_get_contacts(const tubedem_world *world,
                                                       tubedem_contact_record *out, size_t n);
 
-/* The highest point of any tube (a segment's centre plus the vertical reach
- * of its half axis plus its radius), m; -INFINITY for a world without tubes,
- * NaN for NULL. */
-TUBEDEM_API double tubedem_world_top(const tubedem_world *world);
+/* The largest z of any tube's surface, m: over the segments, the centre's
+ * z plus the vertical reach of the half axis plus the radius (the height of
+ * a pile, for z up). Elements do not count. -INFINITY for a world without
+ * tubes, NaN for NULL. */
+TUBEDEM_API double tubedem_world_get_max_z(const tubedem_world *world);
 
 /* The fastest segment: max of |v| + |omega_perp| S/2 + |omega_axial| r (a
  * bound of the speed of its material points), m/s; 0 without tubes, NaN for
  * NULL. */
-TUBEDEM_API double tubedem_world_max_speed(const tubedem_world *world);
+TUBEDEM_API double tubedem_world_get_max_speed(const tubedem_world *world);
 
 /* Counters for benchmarks and tuning. */
 typedef struct tubedem_world_stats {
@@ -385,7 +397,7 @@ TUBEDEM_API tubedem_status tubedem_world_get_stats(const tubedem_world *world,
  * and a restored world steps bit-identically to the one that was saved.
  * checkpoint.h puts this blob in a versioned, checksummed file.
  *
- * tubedem_world_state_size: bytes the blob takes now.
+ * tubedem_world_get_state_size: bytes the blob takes now.
  * tubedem_world_save_state: write it into buf (size >= that), *written
  *   (may be NULL) its length. TUBEDEM_E_INVALID if buf is too small.
  * tubedem_world_load_state: check everything (sizes, tube and element
@@ -394,15 +406,12 @@ TUBEDEM_API tubedem_status tubedem_world_get_stats(const tubedem_world *world,
  *   unchanged and err / tubedem_world_last_error() say what differed
  *   (TUBEDEM_E_PARSE), or TUBEDEM_E_LOCKED from a callback.
  */
-TUBEDEM_API tubedem_status tubedem_world_state_size(const tubedem_world *world, size_t *size);
+TUBEDEM_API tubedem_status tubedem_world_get_state_size(const tubedem_world *world, size_t *size);
 TUBEDEM_API tubedem_status tubedem_world_save_state(const tubedem_world *world, void *buf,
                                                     size_t size, size_t *written);
 TUBEDEM_API tubedem_status tubedem_world_load_state(tubedem_world *world, const void *buf,
                                                     size_t size, tubedem_error *err);
 
-/* Iterate over live tubes: *count receives how many; ids (if not NULL) up to n. */
-TUBEDEM_API tubedem_status tubedem_world_get_tubes(const tubedem_world *world, tubedem_tube_id *ids,
-                                                   size_t n, size_t *count);
 
 #ifdef __cplusplus
 }

@@ -7,20 +7,12 @@
 #include <string.h>
 
 #include "core/check.h"
+#include "core/fnv1a.h"
 #include "tubedem/checkpoint.h"
 #include "tubedem/file.h"
 
 static const unsigned char ck_magic[8] = {'T', 'D', 'C', 'K', 'P', 'T', '\r', '\n'};
 enum { CK_HEADER = 32, CK_TRAILER = 8 };
-
-uint64_t tubedem_fnv1a64(const void *data, size_t size)
-{
-  const unsigned char *p = data;
-  uint64_t h = 0xcbf29ce484222325ull; /* offset basis */
-  for (size_t i = 0; i < size && p; i++)
-    h = (h ^ p[i]) * 0x100000001b3ull; /* FNV prime */
-  return h;
-}
 
 static void put_u32(unsigned char *p, uint32_t v) { memcpy(p, &v, sizeof v); }
 static void put_u64(unsigned char *p, uint64_t v) { memcpy(p, &v, sizeof v); }
@@ -46,7 +38,7 @@ tubedem_status tubedem_checkpoint_save_with(const tubedem_world *world, const ch
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "checkpoint: user is NULL with user_size %zu",
                              user_size);
   size_t ws = 0;
-  tubedem_world_state_size(world, &ws);
+  tubedem_world_get_state_size(world, &ws);
   if (ws > SIZE_MAX - CK_HEADER - CK_TRAILER - user_size)
     return tubedem_error_set(err, TUBEDEM_E_NOMEM, "checkpoint: state too large");
   size_t total = CK_HEADER + ws + user_size + CK_TRAILER;
@@ -65,7 +57,7 @@ tubedem_status tubedem_checkpoint_save_with(const tubedem_world *world, const ch
   }
   if (user_size)
     memcpy(buf + CK_HEADER + ws, user, user_size);
-  put_u64(buf + CK_HEADER + ws + user_size, tubedem_fnv1a64(buf, total - CK_TRAILER));
+  put_u64(buf + CK_HEADER + ws + user_size, td_fnv1a64(TD_FNV1A64_BASIS, buf, total - CK_TRAILER));
 
   /* through the safe-write path (file.h): path is either the old file or
    * the complete new one, synced to the disk with its folder */
@@ -172,7 +164,7 @@ static tubedem_status ck_read(const char *path, unsigned char **out, uint64_t *w
                           path, (unsigned long long)total);
   if (s == TUBEDEM_OK) {
     uint64_t stored = get_u64(buf + n - CK_TRAILER);
-    uint64_t computed = tubedem_fnv1a64(buf, n - CK_TRAILER);
+    uint64_t computed = td_fnv1a64(TD_FNV1A64_BASIS, buf, n - CK_TRAILER);
     if (stored != computed)
       s = tubedem_error_set(err, TUBEDEM_E_PARSE,
                             "checkpoint '%s': checksum mismatch (stored %016llx, computed "

@@ -5,9 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "tubedem/checkpoint.h" /* tubedem_fnv1a64 */
+#include "core/fnv1a.h"
 
-static size_t hash_of(const char *s) { return (size_t)tubedem_fnv1a64(s, strlen(s)); }
+static size_t hash_of(const char *s)
+{
+  return (size_t)td_fnv1a64(TD_FNV1A64_BASIS, s, strlen(s));
+}
 
 size_t tubedem_i_index_find(const tubedem_i_index *ix, const char *key, tubedem_i_key_fn name,
                             const void *ctx)

@@ -102,7 +102,7 @@ static tubedem_status frame_gather(const tubedem_world *w, frame *f)
   free(jo);
   if (s != TUBEDEM_OK)
     return s;
-  f->n_contacts = tubedem_world_contact_count(w);
+  f->n_contacts = tubedem_world_get_contact_count(w);
   f->contacts = malloc((f->n_contacts ? f->n_contacts : 1) * sizeof *f->contacts);
   if (!f->contacts)
     return TUBEDEM_E_NOMEM;
@@ -151,6 +151,13 @@ static void frame_arrays_free(frame_arrays *fa)
   free(fa->loff);
 }
 
+/* A contact's body in the body_a / body_b arrays: a segment's index, or
+ * -1 - the slot of an element (vtk.h). */
+static int64_t vtk_body(const tubedem_body_ref *r)
+{
+  return r->kind == TUBEDEM_BODY_ELEMENT ? -1 - (int64_t)r->index : (int64_t)r->index;
+}
+
 static void add(frame_arrays *fa, int section, const char *name, int ncomp, size_t n,
                 const double *d, const int64_t *i)
 {
@@ -180,8 +187,8 @@ static tubedem_status frame_arrays_make(const frame *f, frame_arrays *fa)
     memcpy(&fa->force[3 * (nt + i)], f->contacts[i].force, 3 * sizeof(double));
     /* cells: the contact vertices first, then the tube lines */
     fa->tube[i] = -1;
-    fa->body_a[i] = f->contacts[i].body_a;
-    fa->body_b[i] = f->contacts[i].body_b;
+    fa->body_a[i] = vtk_body(&f->contacts[i].a);
+    fa->body_b[i] = vtk_body(&f->contacts[i].b);
     fa->vconn[i] = (int64_t)(nt + i);
     fa->voff[i] = (int64_t)(i + 1);
   }
@@ -486,7 +493,7 @@ tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *s, const tubedem_wor
   free(path);
   if (st != TUBEDEM_OK)
     return st;
-  s->times[s->n++] = tubedem_world_time(w);
+  s->times[s->n++] = tubedem_world_get_time(w);
   st = write_pvd(s, err);
   if (st != TUBEDEM_OK) {
     s->n--; /* the frame stays on disk but is not listed */
@@ -496,7 +503,7 @@ tubedem_status tubedem_vtk_series_write(tubedem_vtk_series *s, const tubedem_wor
   return TUBEDEM_OK;
 }
 
-size_t tubedem_vtk_series_count(const tubedem_vtk_series *s) { return s ? s->n : 0; }
+size_t tubedem_vtk_series_get_count(const tubedem_vtk_series *s) { return s ? s->n : 0; }
 
 void tubedem_vtk_series_close(tubedem_vtk_series *s)
 {
