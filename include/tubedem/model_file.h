@@ -76,10 +76,12 @@ TUBEDEM_API tubedem_status tubedem_model_write(const tubedem_model *model, const
  * test's largest displacement and, when the test unloads (its last
  * displacement is below its largest by more than 2% of it and 0.05 mm),
  * unloading with unload_stop_at_zero. With accelerated != 0 the def uses the
- * accelerated quasi-static mode (tube.inertia_scale 1000, rate 10 mm/s,
- * which reproduces the 1 mm/s curve within 0.1% of its peak); otherwise the
- * test's own rate and true inertia. The sample spacing is 1/1000 of
- * max_travel, at most 0.01 mm.
+ * accelerated quasi-static mode: tube.inertia_scale 1000 and rate 10 mm/s,
+ * which reproduce the 1 mm/s curve within 0.1% of its peak; a plunger
+ * offset of 3e-4 of the span and the servo at 2, which make the buckle
+ * localise and snap at constant travel as at 1 mm/s (bend.h); 0.9 of the
+ * critical time step. Otherwise the test's own rate and true inertia. The
+ * sample spacing is 1/1000 of max_travel, at most 0.01 mm.
  */
 TUBEDEM_API tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m,
                                                              size_t test, int accelerated,

@@ -65,6 +65,10 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
     /* the post-buckle path of the 1 mm/s test: see bend.h */
     def->plunger_offset = 3e-4 * def->span;
     def->servo = 2.0;
+    /* 0.9 of the critical step, not 0.5: the same curves within 0.06% of
+     * the peak (RMS, Table 2's Cu200-12.9, Cu300-12.9, PVC200-10.7 and
+     * PVC300-12.3 to 12 mm) in 0.55 of the steps */
+    def->dt_fraction = 0.9;
   } else {
     def->tube.inertia_scale = 1;
     def->rate = t->rate;
