@@ -476,10 +476,110 @@ static void test_linear_time(void **state)
   }
 }
 
+/* The per-test columns: each test its own geometry and preload, constant
+ * within the test, the header's value where a test has none; written back
+ * as read; bad values named with their line. */
+static void test_per_test_columns(void **state)
+{
+  (void)state;
+  static const char *const own =
+      "# tubedem-measurement 1\n"
+      "# outer_diameter_mm = 3.3\n"
+      "# wall_mm = 1.6\n"
+      "# youngs_modulus_Pa = 1.8e8\n"
+      "# mass_per_m_kg = 0.008\n"
+      "# support_radius_mm = 2.5\n"
+      "# plunger_radius_mm = 2.5\n"
+      "# tube_length_mm = 40\n"
+      "test,span_mm,rate_mm_s,displacement_mm,force_N,outer_diameter_mm,wall_mm,preload_N\n"
+      "s1,17,0.0167,0.0,0.37,4.0,1.9,0.37\n"
+      "s1,17,0.0167,0.1,0.90,4.0,1.9,0.37\n"
+      "s2,17,0.0167,0.0,0.20,2.8,1.3,0.2\n"
+      "s2,17,0.0167,0.1,0.41,2.8,1.3,0.2\n";
+  tubedem_measurement *m = parse_ok(own);
+  assert_double_equal(m->tests[0].outer_diameter, 4.0e-3, 1e-16);
+  assert_double_equal(m->tests[1].wall, 1.3e-3, 1e-16);
+  assert_double_equal(m->tests[0].preload, 0.37, 1e-15);
+  assert_true(isnan(m->tests[0].youngs_modulus) && isnan(m->tests[1].tube_length));
+  assert_double_equal(tubedem_measurement_get_outer_diameter(m, 1), 2.8e-3, 1e-16);
+  assert_double_equal(tubedem_measurement_get_youngs_modulus(m, 1), 1.8e8, 1e-6);
+  assert_double_equal(tubedem_measurement_get_tube_length(m, 0), 0.04, 1e-16);
+  /* the mass per metre follows the wall's area: (2^2 - 0.1^2) / (1.65^2 - 0.05^2) */
+  double ratio = (2.0 * 2.0 - 0.1 * 0.1) / (1.65 * 1.65 - 0.05 * 0.05);
+  assert_double_equal(tubedem_measurement_get_mass_per_length(m, 0), 0.008 * ratio, 1e-12);
+  /* the bending test of a test is made of its own geometry */
+  tubedem_bend_def d;
+  tubedem_bend_def_init(&d, sizeof d);
+  tubedem_error err;
+  assert_int_equal(tubedem_bend_def_from_measurement(m, 1, 1, &d, &err), TUBEDEM_OK);
+  assert_double_equal(d.tube.outer_diameter, 2.8e-3, 1e-16);
+  assert_double_equal(d.tube.wall, 1.3e-3, 1e-16);
+  /* written and read back: the same values, the same columns */
+  char path[] = "/tmp/tubedem_meas_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  assert_int_equal(tubedem_measurement_write(m, path, &err), TUBEDEM_OK);
+  tubedem_measurement *back = NULL;
+  assert_int_equal(tubedem_measurement_read(path, &back, &err), TUBEDEM_OK);
+  char *text = slurp(path);
+  assert_non_null(strstr(text, ",outer_diameter_mm,wall_mm,preload_N\n"));
+  assert_null(strstr(text, "youngs_modulus_Pa,")); /* no test has its own: no column */
+  free(text);
+  for (size_t i = 0; i < 2; i++) {
+    assert_double_equal(back->tests[i].outer_diameter, m->tests[i].outer_diameter, 1e-15);
+    assert_double_equal(back->tests[i].wall, m->tests[i].wall, 1e-15);
+    assert_double_equal(back->tests[i].preload, m->tests[i].preload, 1e-12);
+  }
+  tubedem_measurement_destroy(back);
+  tubedem_measurement_destroy(m);
+  remove(path);
+  /* rejected, the line named: a value that changes within a test, a wall as
+   * thick as the test's own radius, a negative preload */
+  static const struct {
+    const char *row2, *where, *expect;
+  } bad[] = {
+      {"s1,17,0.0167,0.1,0.90,4.1,1.9,0.37\n", "x.csv:11:", "constant within a test"},
+      {"s1,17,0.0167,0.1,0.90,4.0,2.0,0.37\n", "x.csv:11:", "constant within a test"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char t[2048];
+    const char *cut = strstr(own, "s1,17,0.0167,0.1");
+    snprintf(t, sizeof t, "%.*s%s", (int)(cut - own), own, bad[i].row2);
+    tubedem_measurement *x = NULL;
+    assert_int_equal(tubedem_measurement_parse(t, strlen(t), "x.csv", &x, &err), TUBEDEM_E_PARSE);
+    assert_null(x);
+    assert_non_null(strstr(err.message, bad[i].where));
+    assert_non_null(strstr(err.message, bad[i].expect));
+  }
+  static const char *const thick =
+      "# tubedem-measurement 1\n# outer_diameter_mm = 3.3\n# wall_mm = 1.6\n"
+      "# youngs_modulus_Pa = 1.8e8\n# mass_per_m_kg = 0.008\n# support_radius_mm = 2.5\n"
+      "# plunger_radius_mm = 2.5\n"
+      "test,span_mm,rate_mm_s,displacement_mm,force_N,wall_mm,preload_N\n"
+      "s1,17,0.0167,0.0,0.37,1.65,0.3\n";
+  tubedem_measurement *x = NULL;
+  assert_int_equal(tubedem_measurement_parse(thick, strlen(thick), "t.csv", &x, &err),
+                   TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "t.csv:9:"));
+  assert_non_null(strstr(err.message, "wall_mm"));
+  static const char *const neg =
+      "# tubedem-measurement 1\n# outer_diameter_mm = 3.3\n# wall_mm = 1.6\n"
+      "# youngs_modulus_Pa = 1.8e8\n# mass_per_m_kg = 0.008\n# support_radius_mm = 2.5\n"
+      "# plunger_radius_mm = 2.5\n"
+      "test,span_mm,rate_mm_s,displacement_mm,force_N,preload_N\n"
+      "s1,17,0.0167,0.0,0.37,-0.3\n";
+  assert_int_equal(tubedem_measurement_parse(neg, strlen(neg), "n.csv", &x, &err),
+                   TUBEDEM_E_PARSE);
+  assert_non_null(strstr(err.message, "n.csv:9:"));
+  assert_non_null(strstr(err.message, "preload_N"));
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_read_fields),
+      cmocka_unit_test(test_per_test_columns),
       cmocka_unit_test(test_round_trip),
       cmocka_unit_test(test_long_name_round_trip),
       cmocka_unit_test(test_build_and_write),

@@ -69,6 +69,19 @@ typedef struct tubedem_measurement_test {
   double *displacement;  /* displacement_mm, plunger travel from the start, m, positive down */
   double *force;         /* force_N, N, positive pressing on the tube */
   int first_line;        /* line number of the test's first row in the file read (0 if built) */
+  /* The optional per-test columns (constant within a test), NaN where the
+   * file has none and the header's value applies; a program may set them
+   * after tubedem_measurement_add_test(), which leaves them NaN. They let
+   * one file hold specimens of their own size: outer_diameter_mm, wall_mm,
+   * youngs_modulus_Pa and tube_length_mm replace the header's for this
+   * test (mass per metre scaled by the wall's area), and preload_N is the
+   * force under which the machine zeroed its displacement (the fit then
+   * starts the model's curve there instead of estimating it). */
+  double outer_diameter; /* m, > 0 */
+  double wall;           /* m, 0 < wall < outer_diameter / 2 */
+  double youngs_modulus; /* Pa, > 0 */
+  double tube_length;    /* m, > span */
+  double preload;        /* N, >= 0 */
 } tubedem_measurement_test;
 
 /* An unknown header key, kept verbatim (keys as written, value trimmed). */
@@ -166,8 +179,15 @@ TUBEDEM_API tubedem_status tubedem_measurement_set_extra(tubedem_measurement *m,
 TUBEDEM_API tubedem_status tubedem_measurement_set_material(tubedem_measurement *m,
                                                             const char *material);
 
-/* The tube length of test i: the header's tube_length_mm, else span + 2 D. */
+/* Test i's own values where its columns give them, else the header's (NaN
+ * for an index out of range): the tube length (the header's tube_length_mm,
+ * else span + 2 D), outer diameter, wall, Young's modulus and mass per
+ * metre (the header's, times the ratio of the walls' areas). */
 TUBEDEM_API double tubedem_measurement_get_tube_length(const tubedem_measurement *m, size_t i);
+TUBEDEM_API double tubedem_measurement_get_outer_diameter(const tubedem_measurement *m, size_t i);
+TUBEDEM_API double tubedem_measurement_get_wall(const tubedem_measurement *m, size_t i);
+TUBEDEM_API double tubedem_measurement_get_youngs_modulus(const tubedem_measurement *m, size_t i);
+TUBEDEM_API double tubedem_measurement_get_mass_per_length(const tubedem_measurement *m, size_t i);
 
 #ifdef __cplusplus
 }

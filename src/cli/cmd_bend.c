@@ -167,6 +167,13 @@ int cmd_bend(int argc, char **argv)
                    in->n_tests);
       if (bend_one(&model, &d, in->tests[i].rate, in->tests[i].name, out))
         goto done;
+      /* the specimen's own geometry goes with its curve; the simulation
+       * starts at zero force, so no preload */
+      tubedem_measurement_test *o = &out->tests[out->n_tests - 1];
+      o->outer_diameter = in->tests[i].outer_diameter;
+      o->wall = in->tests[i].wall;
+      o->youngs_modulus = in->tests[i].youngs_modulus;
+      o->tube_length = in->tests[i].tube_length;
     }
   } else {
     tubedem_bend_def d = base;

@@ -74,7 +74,9 @@ int fit_data_init(fit_data *fd, const tubedem_measurement *m, tubedem_error *err
         ft->peak = ft->t->force[j];
         ft->i_peak = j;
       }
-    ft->preload = preload_of(ft->t, ft->i_turn, fd->noise_sd);
+    /* the file's preload_N column when it has one, else read off the data */
+    ft->preload = isfinite(ft->t->preload) ? ft->t->preload
+                                           : preload_of(ft->t, ft->i_turn, fd->noise_sd);
     double path = ft->def.max_travel +
                   (ft->def.unload_travel >= 0 ? ft->def.max_travel - ft->def.unload_travel : 0);
     double cap = path / ft->def.sample_travel + 64;

@@ -34,11 +34,11 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
                              "test '%s': largest displacement %g mm: expected > 0", t->name,
                              dmax * 1e3);
   def->span = t->span;
-  def->tube.outer_diameter = m->outer_diameter;
-  def->tube.wall = m->wall;
-  def->tube.youngs_modulus = m->youngs_modulus;
+  def->tube.outer_diameter = tubedem_measurement_get_outer_diameter(m, test);
+  def->tube.wall = tubedem_measurement_get_wall(m, test);
+  def->tube.youngs_modulus = tubedem_measurement_get_youngs_modulus(m, test);
   def->tube.poisson = m->poisson;
-  def->tube.mass_per_length = m->mass_per_length;
+  def->tube.mass_per_length = tubedem_measurement_get_mass_per_length(m, test);
   def->tube.length = tubedem_measurement_get_tube_length(m, test);
   def->support_radius = m->support_radius;
   def->plunger_radius = m->plunger_radius;

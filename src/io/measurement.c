@@ -171,11 +171,47 @@ tubedem_status tubedem_measurement_set_material(tubedem_measurement *m, const ch
   return TUBEDEM_OK;
 }
 
+double tubedem_measurement_get_outer_diameter(const tubedem_measurement *m, size_t i)
+{
+  if (!m || i >= m->n_tests)
+    return NAN;
+  return isfinite(m->tests[i].outer_diameter) ? m->tests[i].outer_diameter : m->outer_diameter;
+}
+
+double tubedem_measurement_get_wall(const tubedem_measurement *m, size_t i)
+{
+  if (!m || i >= m->n_tests)
+    return NAN;
+  return isfinite(m->tests[i].wall) ? m->tests[i].wall : m->wall;
+}
+
+double tubedem_measurement_get_youngs_modulus(const tubedem_measurement *m, size_t i)
+{
+  if (!m || i >= m->n_tests)
+    return NAN;
+  return isfinite(m->tests[i].youngs_modulus) ? m->tests[i].youngs_modulus : m->youngs_modulus;
+}
+
+/* The area of a wall t thick of a tube of outer diameter D, over pi. */
+static double wall_area(double D, double t) { return 0.25 * D * D - (0.5 * D - t) * (0.5 * D - t); }
+
+double tubedem_measurement_get_mass_per_length(const tubedem_measurement *m, size_t i)
+{
+  if (!m || i >= m->n_tests)
+    return NAN;
+  double a0 = wall_area(m->outer_diameter, m->wall);
+  double a = wall_area(tubedem_measurement_get_outer_diameter(m, i), tubedem_measurement_get_wall(m, i));
+  return a0 > 0 ? m->mass_per_length * a / a0 : m->mass_per_length;
+}
+
 double tubedem_measurement_get_tube_length(const tubedem_measurement *m, size_t i)
 {
   if (!m || i >= m->n_tests)
     return NAN;
-  return m->tube_length > 0 ? m->tube_length : m->tests[i].span + 2.0 * m->outer_diameter;
+  if (isfinite(m->tests[i].tube_length))
+    return m->tests[i].tube_length;
+  return m->tube_length > 0 ? m->tube_length
+                            : m->tests[i].span + 2.0 * tubedem_measurement_get_outer_diameter(m, i);
 }
 
 /* The known header keys; file units in their names. */
@@ -306,6 +342,7 @@ tubedem_status tubedem_measurement_add_test(tubedem_measurement *m, const char *
   t.span = span;
   t.rate = rate;
   t.n = n;
+  t.outer_diameter = t.wall = t.youngs_modulus = t.tube_length = t.preload = NAN;
   t.displacement = malloc(n * sizeof(double));
   t.force = malloc(n * sizeof(double));
   if (time)
@@ -363,6 +400,26 @@ static const char *header_range_error(int k, double v, const tubedem_measurement
   default:
     return NULL;
   }
+}
+
+/* What is wrong with test i's own values (NULL: nothing); NaN is "none". */
+static const char *per_test_error(const tubedem_measurement *m, size_t i)
+{
+  const tubedem_measurement_test *t = &m->tests[i];
+  const double D = tubedem_measurement_get_outer_diameter(m, i);
+  if (!isnan(t->outer_diameter) && !(isfinite(t->outer_diameter) && t->outer_diameter > 0))
+    return "outer_diameter_mm: expected a finite value > 0";
+  if (!isnan(t->wall) && !(isfinite(t->wall) && t->wall > 0 && t->wall < 0.5 * D))
+    return "wall_mm: expected a wall thinner than the outer radius (outer_diameter_mm / 2)";
+  if (isnan(t->wall) && !(m->wall < 0.5 * D))
+    return "outer_diameter_mm: expected more than twice the header's wall_mm";
+  if (!isnan(t->youngs_modulus) && !(isfinite(t->youngs_modulus) && t->youngs_modulus > 0))
+    return "youngs_modulus_Pa: expected a finite value > 0";
+  if (!isnan(t->tube_length) && !(isfinite(t->tube_length) && t->tube_length > t->span))
+    return "tube_length_mm: expected longer than span_mm";
+  if (!isnan(t->preload) && !(isfinite(t->preload) && t->preload >= 0))
+    return "preload_N: expected a finite value >= 0";
+  return NULL;
 }
 
 tubedem_status tubedem_measurement_check(const tubedem_measurement *m, tubedem_error *err)
@@ -427,10 +484,13 @@ tubedem_status tubedem_measurement_check(const tubedem_measurement *m, tubedem_e
     if (!t->name || !valid_test_name(t->name) || t->n == 0 || !(t->span > 0) || !(t->rate > 0) ||
         !isfinite(t->span) || !isfinite(t->rate) || !t->displacement || !t->force)
       return tubedem_error_set(err, TUBEDEM_E_INVALID, "measurement test %zu is malformed", i);
-    if (m->tube_length > 0 && !(m->tube_length > t->span))
+    if (m->tube_length > 0 && !isfinite(t->tube_length) && !(m->tube_length > t->span))
       return tubedem_error_set(err, TUBEDEM_E_INVALID,
                                "tube_length %g m: expected longer than test '%s''s span %g m",
                                m->tube_length, t->name, t->span);
+    const char *pt = per_test_error(m, i);
+    if (pt)
+      return tubedem_error_set(err, TUBEDEM_E_INVALID, "test '%s': %s", t->name, pt);
     for (size_t j = 0; j < t->n; j++) {
       if (!isfinite(t->displacement[j]) || !isfinite(t->force[j]) ||
           (t->time && !isfinite(t->time[j])))
@@ -450,9 +510,13 @@ tubedem_status tubedem_measurement_check(const tubedem_measurement *m, tubedem_e
 /* Parsing                                                                  */
 /* ------------------------------------------------------------------------ */
 
-enum { C_TEST, C_SPAN, C_RATE, C_TIME, C_DISP, C_FORCE, C_COUNT };
-static const char *const col_names[C_COUNT] = {"test", "span_mm", "rate_mm_s",
-                                               "time_s", "displacement_mm", "force_N"};
+enum { C_TEST, C_SPAN, C_RATE, C_TIME, C_DISP, C_FORCE, C_OD, C_WALL, C_E, C_LEN, C_PRE, C_COUNT };
+static const char *const col_names[C_COUNT] = {
+    "test",    "span_mm",           "rate_mm_s",      "time_s",   "displacement_mm", "force_N",
+    "outer_diameter_mm", "wall_mm", "youngs_modulus_Pa", "tube_length_mm", "preload_N"};
+/* The optional per-test columns, C_OD to C_PRE: their factor to SI. */
+static const double col_si[C_COUNT] = {0, 0, 0, 0, 0, 0, 1e-3, 1e-3, 1.0, 1e-3, 1.0};
+enum { C_FIRST_OWN = C_OD, N_OWN = C_COUNT - C_OD };
 
 /* A growing array of doubles. */
 typedef struct dvec {
@@ -484,6 +548,7 @@ typedef struct parser {
   /* the test being read */
   char *cur;
   double cur_span, cur_rate;
+  double cur_own[N_OWN]; /* the test's per-test columns, SI; NaN where absent */
   int cur_first;
   dvec t, d, f;
 } parser;
@@ -510,7 +575,19 @@ static tubedem_status flush_test(parser *p, int has_time)
   if (s != TUBEDEM_OK)
     return s == TUBEDEM_E_NOMEM ? tubedem_error_set(p->err, s, "%s: out of memory", p->name)
                                 : PERR(p, "test '%s' rejected", p->cur);
-  p->m->tests[p->m->n_tests - 1].first_line = p->cur_first;
+  tubedem_measurement_test *t = &p->m->tests[p->m->n_tests - 1];
+  t->first_line = p->cur_first;
+  t->outer_diameter = p->cur_own[C_OD - C_FIRST_OWN];
+  t->wall = p->cur_own[C_WALL - C_FIRST_OWN];
+  t->youngs_modulus = p->cur_own[C_E - C_FIRST_OWN];
+  t->tube_length = p->cur_own[C_LEN - C_FIRST_OWN];
+  t->preload = p->cur_own[C_PRE - C_FIRST_OWN];
+  const char *why = per_test_error(p->m, p->m->n_tests - 1);
+  if (why) {
+    /* reported at the test's first row, where its values were read */
+    p->line = p->cur_first;
+    return PERR(p, "test '%s': %s", t->name, why);
+  }
   free(p->cur);
   p->cur = NULL;
   p->t.n = p->d.n = p->f.n = 0;
@@ -704,9 +781,11 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
           break;
       }
       for (int c = 0; c < C_COUNT && st == TUBEDEM_OK; c++)
-        if (c != C_TIME && col[c] < 0)
+        if (c != C_TIME && c < C_FIRST_OWN && col[c] < 0)
           st = PERR(p, "no column '%s': expected the columns test, span_mm, rate_mm_s, "
-                       "displacement_mm, force_N (time_s optional) in any order",
+                       "displacement_mm, force_N in any order (time_s and the per-test "
+                       "outer_diameter_mm, wall_mm, youngs_modulus_Pa, tube_length_mm, "
+                       "preload_N optional)",
                     col_names[c]);
       in_table = 1;
       continue;
@@ -766,6 +845,8 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
       }
       p->cur_span = span;
       p->cur_rate = rate;
+      for (int c = C_FIRST_OWN; c < C_COUNT; c++)
+        p->cur_own[c - C_FIRST_OWN] = col[c] >= 0 ? v[c] * col_si[c] : NAN;
       p->cur_first = p->line;
     } else {
       /* the same text for the same value is not required, the same value is */
@@ -776,6 +857,13 @@ static tubedem_status parse_text(parser *p, const char *text, size_t len)
                   p->cur_first);
         break;
       }
+      for (int c = C_FIRST_OWN; c < C_COUNT && st == TUBEDEM_OK; c++)
+        if (col[c] >= 0 && v[c] * col_si[c] != p->cur_own[c - C_FIRST_OWN])
+          st = PERR(p, "%s = %g in test '%s': expected %g as on line %d (constant within a test)",
+                    col_names[c], v[c], name, p->cur_own[c - C_FIRST_OWN] / col_si[c],
+                    p->cur_first);
+      if (st != TUBEDEM_OK)
+        break;
       if (col[C_TIME] >= 0 && v[C_TIME] < p->t.v[p->t.n - 1]) {
         st = PERR(p, "time_s = %g in test '%s': expected >= %g of the previous row (rows in time "
                      "order)",
@@ -950,21 +1038,48 @@ tubedem_status tubedem_measurement_write(const tubedem_measurement *m, const cha
   int has_time = 1;
   for (size_t i = 0; i < m->n_tests; i++)
     has_time &= m->tests[i].time != NULL;
-  tubedem_file_printf(f, "%s\n", has_time ? "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N"
-                                          : "test,span_mm,rate_mm_s,displacement_mm,force_N");
+  /* the per-test columns: a geometry column when any test has its own value
+   * (the others are written with the header's, which reads back the same),
+   * preload_N when every test has one (an absent preload is estimated) */
+  int own[N_OWN] = {0};
+  for (size_t i = 0; i < m->n_tests; i++) {
+    const tubedem_measurement_test *t = &m->tests[i];
+    own[C_OD - C_FIRST_OWN] |= !isnan(t->outer_diameter);
+    own[C_WALL - C_FIRST_OWN] |= !isnan(t->wall);
+    own[C_E - C_FIRST_OWN] |= !isnan(t->youngs_modulus);
+    own[C_LEN - C_FIRST_OWN] |= !isnan(t->tube_length);
+  }
+  own[C_PRE - C_FIRST_OWN] = 1;
+  for (size_t i = 0; i < m->n_tests; i++)
+    own[C_PRE - C_FIRST_OWN] &= !isnan(m->tests[i].preload);
+  tubedem_file_printf(f, "%s", has_time ? "test,span_mm,rate_mm_s,time_s,displacement_mm,force_N"
+                                        : "test,span_mm,rate_mm_s,displacement_mm,force_N");
+  for (int c = C_FIRST_OWN; c < C_COUNT; c++)
+    if (own[c - C_FIRST_OWN])
+      tubedem_file_printf(f, ",%s", col_names[c]);
+  tubedem_file_printf(f, "\n");
   /* every write is checked by the file (a failure sticks and the commit
    * reports it); stop early once one has failed */
   s = TUBEDEM_OK;
   for (size_t i = 0; i < m->n_tests && s == TUBEDEM_OK; i++) {
     const tubedem_measurement_test *t = &m->tests[i];
     const double span = t->span * 1e3, rate = t->rate * 1e3;
+    const double vals[N_OWN] = {tubedem_measurement_get_outer_diameter(m, i) * 1e3,
+                                tubedem_measurement_get_wall(m, i) * 1e3,
+                                tubedem_measurement_get_youngs_modulus(m, i),
+                                tubedem_measurement_get_tube_length(m, i) * 1e3, t->preload};
     for (size_t j = 0; j < t->n && s == TUBEDEM_OK; j++) {
       if (has_time)
-        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g,%.10g\n", t->name, span, rate,
+        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g,%.10g", t->name, span, rate,
                                 t->time[j], t->displacement[j] * 1e3, t->force[j]);
       else
-        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g\n", t->name, span, rate,
+        s = tubedem_file_printf(f, "%s,%.10g,%.10g,%.10g,%.10g", t->name, span, rate,
                                 t->displacement[j] * 1e3, t->force[j]);
+      for (int c = 0; c < N_OWN && s == TUBEDEM_OK; c++)
+        if (own[c])
+          s = tubedem_file_printf(f, ",%.10g", vals[c]);
+      if (s == TUBEDEM_OK)
+        s = tubedem_file_printf(f, "\n");
     }
   }
   /* the last line: a reader can tell the file is whole */
