@@ -78,6 +78,30 @@ def main():
             f.write("mystery = 1\n")
         rc, _, err = run("bend", "--from", out, "--model", model, "-o", out2)
         check(rc == 1 and "m.model:9:" in err, "bad model file named with its line: " + err)
+        # an input is never an output, whatever the spelling (issue 17)
+        alias = os.path.join(d, "alias.csv")
+        os.symlink(out, alias)
+        for args, what in ((("bend", "--from", out, "--quiet", "-o", out), "bend --from X -o X"),
+                           (("bend", "--from", out, "--model", model, "-o", model),
+                            "bend --model M -o M"),
+                           (("fit", alias, "-o", out), "fit X -o X through a link"),
+                           (("fit", out, "--json", out), "fit X --json X"),
+                           (("diagnose", out, "-o", alias), "diagnose X -o X through a link")):
+            before = open(out).read() if os.path.exists(out) else None
+            rc, _, err = run(*args)
+            check(rc == 2 and "is the input" in err, what + ": refused: " + err)
+            check(open(out).read() == before, what + ": the input untouched")
+        # numbers are plain decimals, and runs stay bounded
+        for args, word in ((("bend", "--span", "0x10", "-o", out2), "decimal"),
+                           (("bend", "--travel", "inf", "-o", out2), "decimal"),
+                           (("bend", "--travel", "1e300", "-o", out2), "at most"),
+                           (("generate", "--cause", "none", "--travel", "1e300", "--step", "1e299",
+                             "-o", out2), "at most"),
+                           (("generate", "--cause", "none", "--seed", "1e300", "-o", out2), "2^53")):
+            rc, _, err = run(*args)
+            check(rc == 2 and word in err, "refused: %s: %s" % (" ".join(args), err))
+        rc, _, err = run("bend", "--true-inertia", "--rate", "1e-9", "--travel", "1", "-o", out2)
+        check(rc == 1 and "at most 1e+10" in err, "a run of more than 1e10 steps refused: " + err)
     print("%d failure(s)" % len(failures))
     return 1 if failures else 0
 

@@ -120,6 +120,19 @@ typedef struct tubedem_bend_def {
 
 TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size);
 
+/*
+ * Put def (span, tube and travel already set) in the accelerated
+ * quasi-static mode that calibration uses: tube.inertia_scale 1000 and
+ * rate 10 mm/s (the 1 mm/s curve within 0.1% of its peak), the plunger
+ * offset by 3e-4 of the span and the servo at 2 (the buckle localises and
+ * snaps at constant travel, as at 1 mm/s), 0.9 of the critical time step,
+ * and a reversal ramped over 0.3 mm when the test unloads. A test at the
+ * paper's 1 mm/s is reproduced within 1% of its peak before it and within
+ * a few per cent of it after the drop (tests/test_accelerated_mode.c).
+ * TUBEDEM_E_INVALID for a NULL or uninitialised def.
+ */
+TUBEDEM_API tubedem_status tubedem_bend_def_accelerate(tubedem_bend_def *def);
+
 /* The ten configurations of Tables 1 and 2 (index 0..9: copper L=200 D/t
  * 12.9, 13.4, 17.4; copper L=300 the same; PVC L=200 D/t 10.7, 12.3; PVC
  * L=300 the same): span, tube geometry and material, and the fitted

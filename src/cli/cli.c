@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 
@@ -36,16 +37,86 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
 }
 
 /* Parse a number option; returns 0 and a usage message on failure. */
+/* A plain decimal number: sign, digits with at most one point, an exponent. */
+static int decimal_text(const char *s)
+{
+  if (*s == '+' || *s == '-')
+    s++;
+  int digits = 0, point = 0;
+  for (; *s && *s != 'e' && *s != 'E'; s++) {
+    if (*s == '.' && !point)
+      point = 1;
+    else if (*s >= '0' && *s <= '9')
+      digits++;
+    else
+      return 0;
+  }
+  if (!digits)
+    return 0;
+  if (*s) {
+    s++;
+    if (*s == '+' || *s == '-')
+      s++;
+    if (!*s)
+      return 0;
+    for (; *s; s++)
+      if (*s < '0' || *s > '9')
+        return 0;
+  }
+  return 1;
+}
+
 int cli_number(const char *cmd, const char *opt, const char *text, double *out)
 {
   char *end = NULL;
-  double v = text ? strtod(text, &end) : NAN;
-  if (!text || end == text || *end || !isfinite(v)) {
-    cli_usage_error(cmd, "%s '%s': expected a finite number", opt, text ? text : "");
+  double v = text && decimal_text(text) ? strtod(text, &end) : NAN;
+  if (!text || end == text || (end && *end) || !isfinite(v)) {
+    cli_usage_error(cmd, "%s '%s': expected a finite decimal number", opt, text ? text : "");
     return 0;
   }
   *out = v;
   return 1;
+}
+
+void *cli_malloc(size_t size)
+{
+  void *p = malloc(size ? size : 1);
+  if (!p) {
+    fprintf(stderr, "tubedem: out of memory (%zu bytes)\n", size);
+    exit(1);
+  }
+  return p;
+}
+
+void *cli_calloc(size_t n, size_t size)
+{
+  void *p = calloc(n ? n : 1, size ? size : 1);
+  if (!p) {
+    fprintf(stderr, "tubedem: out of memory (%zu x %zu bytes)\n", n, size);
+    exit(1);
+  }
+  return p;
+}
+
+int cli_same_file(const char *a, const char *b)
+{
+  struct stat sa, sb;
+  if (!a || !b || stat(a, &sa) != 0 || stat(b, &sb) != 0)
+    return 0;
+  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+int cli_refuse_overwrite(const char *cmd, const char *output, const char *what,
+                         const char *const *inputs)
+{
+  if (!output || !strcmp(output, "-"))
+    return 0;
+  for (size_t i = 0; inputs[i]; i++)
+    if (inputs[i][0] && cli_same_file(output, inputs[i]))
+      return cli_usage_error(cmd, "%s '%s' is the input '%s': expected another file (an input is "
+                                  "never overwritten)",
+                             what, output, inputs[i]);
+  return 0;
 }
 
 uint64_t cli_rng_next(uint64_t *state)

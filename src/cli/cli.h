@@ -19,8 +19,24 @@ extern int cli_quiet; /* --quiet: no progress on stderr */
 void cli_progress(const char *fmt, ...) TUBEDEM_PRINTF(1, 2);
 int cli_usage_error(const char *cmd, const char *fmt, ...) TUBEDEM_PRINTF(2, 3);
 
-/* Parse option opt's value text as a finite number into *out: 1, or 0
- * after a usage message naming the option. */
+/* Allocation for the program: a failure prints "tubedem: out of memory"
+ * with the size and ends the process with status 1 (the program, not the
+ * library: the library returns TUBEDEM_E_NOMEM and never exits). */
+void *cli_malloc(size_t size);
+void *cli_calloc(size_t n, size_t size);
+
+/* 1 when a and b name the same existing file (device and inode, whatever
+ * the spelling), else 0. */
+int cli_same_file(const char *a, const char *b);
+/* Refuse an output that is one of the inputs: 0, or EXIT_USAGE after a
+ * message naming both. inputs: a NULL-terminated list (NULL entries of a
+ * fixed list may be skipped by passing them as ""). */
+int cli_refuse_overwrite(const char *cmd, const char *output, const char *what,
+                         const char *const *inputs);
+
+/* Parse option opt's value text as a finite decimal number (digits, one
+ * point, an exponent; no hexadecimal, inf or nan) into *out: 1, or 0 after
+ * a usage message naming the option. */
 int cli_number(const char *cmd, const char *opt, const char *text, double *out);
 
 /* SplitMix64: the next 64 bits of *state; a uniform double in (0, 1); a

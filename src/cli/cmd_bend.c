@@ -34,9 +34,9 @@ static int bend_one(const tubedem_model *model, const tubedem_bend_def *def, dou
                     const char *name, tubedem_measurement *out)
 {
   size_t cap = (size_t)(2.0 * def->max_travel / def->sample_travel) + 64;
-  tubedem_bend_sample *s = malloc(cap * sizeof *s);
-  double *disp = malloc(cap * sizeof *disp), *time = malloc(cap * sizeof *time);
-  double *force = malloc(cap * sizeof *force);
+  tubedem_bend_sample *s = cli_malloc(cap * sizeof *s);
+  double *disp = cli_malloc(cap * sizeof *disp), *time = cli_malloc(cap * sizeof *time);
+  double *force = cli_malloc(cap * sizeof *force);
   size_t n = 0;
   tubedem_error err;
   int rc = 1;
@@ -120,6 +120,16 @@ int cmd_bend(int argc, char **argv)
     return cli_usage_error("bend", "--from and --table2 exclude each other");
   if (!(span > 0) || !(rate > 0) || !(travel > 0) || (unload >= travel))
     return cli_usage_error("bend", "expected --span, --rate, --travel > 0 and --unload < --travel");
+  /* bounds that keep a run finite: a plunger pushes a tube down by less
+   * than the span before it has left the supports */
+  if (span > 10e3)
+    return cli_usage_error("bend", "--span %g: expected at most 10000 mm", span);
+  if (travel > span)
+    return cli_usage_error("bend", "--travel %g: expected at most the span, %g mm", travel, span);
+  const char *const inputs[] = {from ? from : "", model_path ? model_path : "", NULL};
+  int rc_same = cli_refuse_overwrite("bend", out_path, "output", inputs);
+  if (rc_same)
+    return rc_same;
   tubedem_error err;
   tubedem_model model;
   tubedem_model_init(&model, sizeof model);
@@ -182,11 +192,9 @@ int cmd_bend(int argc, char **argv)
     d.unload_travel = unload >= 0 ? unload * 1e-3 : -1;
     d.unload_stop_at_zero = unload >= 0;
     d.sample_travel = fmin(d.max_travel / 200.0, 5e-5);
-    if (!true_inertia) {
-      d.tube.inertia_scale = 1000;
-      d.rate = 0.01;
-      d.unload_ramp = 3e-4;
-    } else
+    if (!true_inertia)
+      tubedem_bend_def_accelerate(&d);
+    else
       d.rate = rate * 1e-3;
     /* the header of the simulated tube */
     tubedem_tube_info info;

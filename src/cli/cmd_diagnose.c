@@ -102,7 +102,7 @@ int cmd_diagnose(int argc, char **argv)
   if (only) {
     allowed = 0;
     size_t len = strlen(only);
-    char *buf = malloc(len + 1);
+    char *buf = cli_malloc(len + 1);
     if (!buf)
       return 1;
     memcpy(buf, only, len + 1);
@@ -120,11 +120,24 @@ int cmd_diagnose(int argc, char **argv)
   char *def_out = NULL;
   if (!out_path) {
     size_t len = strlen(file) + sizeof ".diagnosed.model";
-    def_out = malloc(len);
+    def_out = cli_malloc(len);
     if (!def_out)
       return 1;
     snprintf(def_out, len, "%s.diagnosed.model", file);
     out_path = def_out;
+  }
+  {
+    const char *const inputs[] = {file, NULL};
+    int rs = cli_refuse_overwrite("diagnose", out_path, "model file", inputs);
+    if (!rs && json_path)
+      rs = cli_refuse_overwrite("diagnose", json_path, "--json", inputs);
+    if (!rs && json_path && cli_same_file(json_path, out_path))
+      rs = cli_usage_error("diagnose", "--json '%s' and the model file '%s' are one file",
+                           json_path, out_path);
+    if (rs) {
+      free(def_out);
+      return rs;
+    }
   }
   tubedem_error err;
   tubedem_measurement *m = NULL;
@@ -149,9 +162,9 @@ int cmd_diagnose(int argc, char **argv)
   d.ext_evals = (int)ext_evals;
   d.ho_evals = (int)ho_evals;
   d.lm_iters = (int)lm_iters;
-  d.group = malloc(m->n_tests * sizeof *d.group);
-  d.feat = calloc(m->n_tests, sizeof *d.feat);
-  d.kb_data = malloc(m->n_tests * sizeof *d.kb_data);
+  d.group = cli_malloc(m->n_tests * sizeof *d.group);
+  d.feat = cli_calloc(m->n_tests, sizeof *d.feat);
+  d.kb_data = cli_malloc(m->n_tests * sizeof *d.kb_data);
   for (size_t i = 0; d.kb_data && i < m->n_tests; i++)
     d.kb_data[i] = NAN;
   diag_outcome o;

@@ -101,21 +101,38 @@ int cmd_fit(int argc, char **argv)
   }
   if (!file)
     return cli_usage_error("fit", "no measurement file");
-  char def_out[4096];
+  char *def_out = NULL;
   if (!out_path) {
-    snprintf(def_out, sizeof def_out, "%s.model", file);
+    size_t len = strlen(file) + sizeof ".model";
+    def_out = cli_malloc(len);
+    snprintf(def_out, len, "%s.model", file);
     out_path = def_out;
+  }
+  {
+    const char *const inputs[] = {file, start_path ? start_path : "", NULL};
+    int rs = cli_refuse_overwrite("fit", out_path, "model file", inputs);
+    if (!rs && json_path)
+      rs = cli_refuse_overwrite("fit", json_path, "--json", inputs);
+    if (!rs && json_path && cli_same_file(json_path, out_path))
+      rs = cli_usage_error("fit", "--json '%s' and the model file '%s' are one file", json_path,
+                           out_path);
+    if (rs) {
+      free(def_out);
+      return rs;
+    }
   }
   tubedem_error err;
   tubedem_measurement *m = NULL;
   if (tubedem_measurement_read(file, &m, &err) != TUBEDEM_OK) {
     fprintf(stderr, "tubedem fit: %s\n", err.message);
+    free(def_out);
     return 1;
   }
   fit_data fd;
   if (fit_data_init(&fd, m, &err)) {
     fprintf(stderr, "tubedem fit: %s\n", err.message);
     tubedem_measurement_destroy(m);
+    free(def_out);
     return 1;
   }
   fit_param p[FIT_MAX_PARAMS];
@@ -126,6 +143,7 @@ int cmd_fit(int argc, char **argv)
     fprintf(stderr, "tubedem fit: %s\n", err.message);
     fit_data_free(&fd);
     tubedem_measurement_destroy(m);
+    free(def_out);
     return 1;
   }
   if (model.extensions) {
@@ -133,12 +151,13 @@ int cmd_fit(int argc, char **argv)
             start_path);
     fit_data_free(&fd);
     tubedem_measurement_destroy(m);
+    free(def_out);
     return 1;
   }
   cli_progress("tubedem fit: %zu tests, %zu samples\n", m->n_tests, fd.n_total);
   double rss = fit_run(&fd, p, n, &model, &opt, 1, "fit");
   int rc = 1;
-  double *resid = malloc(fd.n_total * sizeof *resid);
+  double *resid = cli_malloc(fd.n_total * sizeof *resid);
   double value[FIT_MAX_PARAMS], sd[FIT_MAX_PARAMS], corr[FIT_MAX_PARAMS * FIT_MAX_PARAMS];
   if (!isfinite(rss) || !isfinite(fit_residuals(&fd, &model, NULL, resid)) ||
       fit_uncertainty(&fd, p, n, &model, NULL, NULL, value, sd, corr)) {
@@ -223,6 +242,7 @@ int cmd_fit(int argc, char **argv)
   rc = 0;
 done:
   free(resid);
+  free(def_out);
   fit_data_free(&fd);
   tubedem_measurement_destroy(m);
   return rc;

@@ -138,6 +138,16 @@ int cmd_generate(int argc, char **argv)
       per_span > 10 || per_span != floor(per_span) || seed < 0 || seed != floor(seed))
     return cli_usage_error("generate", "expected --noise >= 0, --travel > 0.5, 0 < --step <= "
                                        "travel/10, --per-span 1..10, a whole --seed >= 0");
+  /* bounds that keep the file and the run finite: the tubes span 200 and
+   * 300 mm, a seed is exact as a double up to 2^53 */
+  if (travel > 200)
+    return cli_usage_error("generate", "--travel %g: expected at most 200 mm (the shorter span)",
+                           travel);
+  if (travel / step > 1e6)
+    return cli_usage_error("generate", "--step %g: %g samples to --travel %g: expected at most 1e6",
+                           step, travel / step, travel);
+  if (seed > 9007199254740992.0)
+    return cli_usage_error("generate", "--seed %.17g: expected a whole number up to 2^53", seed);
   tubedem_model truth;
   truth_model(&truth);
   hidden_effect(&truth, ext, have_strength, strength);
@@ -183,8 +193,8 @@ int cmd_generate(int argc, char **argv)
   const double spans[2] = {0.2, 0.3}, h = step * 1e-3;
   const size_t n_down = (size_t)floor(travel / step + 1e-9) + 1;
   const size_t nmax = unload ? 2 * n_down - 1 : n_down;
-  double *mt = malloc(nmax * sizeof *mt), *md = malloc(nmax * sizeof *md);
-  double *mf = malloc(nmax * sizeof *mf);
+  double *mt = cli_malloc(nmax * sizeof *mt), *md = cli_malloc(nmax * sizeof *md);
+  double *mf = cli_malloc(nmax * sizeof *mf);
   fit_data fd;
   memset(&fd, 0, sizeof fd);
   if (!tm || !mt || !md || !mf) {

@@ -18,7 +18,7 @@ void diag_fit_init(const diag *d, diag_fit *f)
 {
   memset(f, 0, sizeof *f);
   tubedem_model_init(&f->model, sizeof f->model);
-  f->resid = calloc(d->fd->n_total, sizeof *f->resid);
+  f->resid = cli_calloc(d->fd->n_total, sizeof *f->resid);
   f->heldout_rmse = NAN;
 }
 
@@ -37,16 +37,16 @@ void diag_fit_copy(const diag *d, diag_fit *dst, const diag_fit *src)
   free(dst->heldout);
   free(dst->factors);
   *dst = *src;
-  dst->resid = r ? r : malloc(N * sizeof *r);
+  dst->resid = r ? r : cli_malloc(N * sizeof *r);
   memcpy(dst->resid, src->resid, N * sizeof *r);
   dst->heldout = NULL;
   if (src->heldout) {
-    dst->heldout = malloc(N * sizeof *dst->heldout);
+    dst->heldout = cli_malloc(N * sizeof *dst->heldout);
     memcpy(dst->heldout, src->heldout, N * sizeof *dst->heldout);
   }
   dst->factors = NULL;
   if (src->factors) {
-    dst->factors = malloc(nt * sizeof *dst->factors);
+    dst->factors = cli_malloc(nt * sizeof *dst->factors);
     memcpy(dst->factors, src->factors, nt * sizeof *dst->factors);
   }
 }
@@ -69,7 +69,7 @@ double diag_bic(const diag *d, double rss, int k)
 static void model_features(diag *d, const tubedem_model *m, double *slope, double *peak)
 {
   fit_data *fd = d->fd;
-  double *r = malloc(fd->n_total * sizeof *r);
+  double *r = cli_malloc(fd->n_total * sizeof *r);
   tubedem_model mm = *m;
   double rss = fit_residuals_ex(fd, &mm, NULL, NULL, r, 0);
   for (size_t i = 0, off = 0; i < fd->n_tests; off += fd->tests[i].t->n, i++) {
@@ -98,7 +98,7 @@ static int cmp_double(const void *a, const void *b)
 
 static double median_finite(const double *v, size_t n)
 {
-  double *w = malloc((n + 1) * sizeof *w);
+  double *w = cli_malloc((n + 1) * sizeof *w);
   size_t m = 0;
   for (size_t i = 0; i < n; i++)
     if (isfinite(v[i]))
@@ -122,8 +122,8 @@ static void start_from_data(diag *d, const fit_param *pb, tubedem_model *m)
 {
   fit_data *fd = d->fd;
   const size_t nt = fd->n_tests;
-  double *k1 = malloc(nt * sizeof *k1), *k2 = malloc(nt * sizeof *k2);
-  double *pk = malloc(nt * sizeof *pk), *kb = malloc(nt * sizeof *kb);
+  double *k1 = cli_malloc(nt * sizeof *k1), *k2 = cli_malloc(nt * sizeof *k2);
+  double *pk = cli_malloc(nt * sizeof *pk), *kb = cli_malloc(nt * sizeof *kb);
 
   const double kb0 = 0.6 * fit_kb_beam(&fd->tests[0].def);
   tubedem_model_init(m, sizeof *m);
@@ -150,7 +150,7 @@ static void start_from_data(diag *d, const fit_param *pb, tubedem_model *m)
    * second phase of Eqs. 10-14 takes over at theta_b2), so the whole
    * residual decides: theta_b over a log grid with theta_b2 at 1.75 theta_b,
    * then theta_b2 over a grid of its distance above theta_b */
-  double *r = malloc(fd->n_total * sizeof *r);
+  double *r = cli_malloc(fd->n_total * sizeof *r);
   double best = INFINITY, tb_best = m->bending.theta_b, tb2_best = m->bending.theta_b2;
   for (int g = 0; g < 7; g++) {
     double tb = pb[2].lo * pow(pb[2].hi / pb[2].lo, (g + 0.5) / 7.0);
@@ -245,7 +245,7 @@ static void profile_new(diag *d, unsigned fresh, tubedem_model *m, const fit_fac
     return;
   static const double g1[5] = {0.1, 0.3, 0.5, 0.7, 0.9}, g2[3] = {0.2, 0.5, 0.8};
   const int npts = nq == 1 ? 5 : 9;
-  double *r = malloc(d->fd->n_total * sizeof *r);
+  double *r = cli_malloc(d->fd->n_total * sizeof *r);
   double best = INFINITY;
   tubedem_model keep = *m;
   for (int g = 0; g < npts; g++) {
@@ -290,7 +290,7 @@ static void factors_from_data(const diag *d, const tubedem_model *m, fit_factor 
 {
   const fit_data *fd = d->fd;
   const size_t nt = fd->n_tests;
-  double *pk = calloc(nt + 1, sizeof *pk);
+  double *pk = cli_calloc(nt + 1, sizeof *pk);
   for (size_t i = 0; i < nt; i++)
     pk[i] = d->feat[i].peak;
   double pmed = median_finite(pk, nt);
@@ -309,7 +309,7 @@ static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, int rou
                         const char *what)
 {
   fit_data *fd = d->fd;
-  int *mask = calloc(fd->n_tests, sizeof *mask);
+  int *mask = cli_calloc(fd->n_tests, sizeof *mask);
   if (rounds == 0) {
     /* the factors held: the shared parameters alone */
     fit_options o = d->opt;
@@ -373,7 +373,7 @@ int diag_fit_form(diag *d, const diag_fit *from, unsigned add, int variability, 
     int rounds = !out->factors ? 2 : d->screening ? 0 : 1;
     out->variability = 1;
     if (!out->factors) {
-      out->factors = malloc(fd->n_tests * sizeof *out->factors);
+      out->factors = cli_malloc(fd->n_tests * sizeof *out->factors);
       factors_from_data(d, &out->model, out->factors);
     }
     fit_factors(d, p, n, out, rounds, what);
@@ -417,11 +417,11 @@ void diag_heldout(diag *d, diag_fit *f, const char *what)
   if (d->n_groups < 2 || f->variability)
     return; /* a held-out specimen's own factors are unknown */
   if (!f->heldout)
-    f->heldout = malloc(fd->n_total * sizeof *f->heldout);
+    f->heldout = cli_malloc(fd->n_total * sizeof *f->heldout);
   fit_param p[FIT_MAX_PARAMS];
   int n = form_params(fd, f->exts & ~FIT_RIG_EXTS, p);
-  int *train = malloc(fd->n_tests * sizeof *train), *test = malloc(fd->n_tests * sizeof *test);
-  double *r = malloc(fd->n_total * sizeof *r);
+  int *train = cli_malloc(fd->n_tests * sizeof *train), *test = cli_malloc(fd->n_tests * sizeof *test);
+  double *r = cli_malloc(fd->n_total * sizeof *r);
   double total = 0;
   int ok = 1;
   for (int g = 0; g < d->n_groups && ok; g++) {

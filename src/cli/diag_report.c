@@ -70,7 +70,7 @@ static spread spread_of(const double *v, size_t n)
   spread s = {NAN, NAN, NAN, NAN};
   if (!n)
     return s;
-  double *w = malloc(n * sizeof *w), sum = 0, sum2 = 0;
+  double *w = cli_malloc(n * sizeof *w), sum = 0, sum2 = 0;
   memcpy(w, v, n * sizeof *w);
   qsort(w, n, sizeof *w, cmp_double);
   s.median = n % 2 ? w[n / 2] : 0.5 * (w[n / 2 - 1] + w[n / 2]);
@@ -269,7 +269,7 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
             br, x->model.bending.kb * fc.k, x->model.bending.theta_b * fc.t * RAD2DEG, note);
   }
   if (x->variability) {
-    double *kb = malloc(m->n_tests * sizeof *kb), *tb = malloc(m->n_tests * sizeof *tb);
+    double *kb = cli_malloc(m->n_tests * sizeof *kb), *tb = cli_malloc(m->n_tests * sizeof *tb);
     for (size_t i = 0; i < m->n_tests; i++) {
       kb[i] = x->model.bending.kb * x->factors[i].k;
       tb[i] = x->model.bending.theta_b * x->factors[i].t * RAD2DEG;
@@ -505,8 +505,8 @@ int diag_json(const char *path, const diag *d, const diag_outcome *o, const char
   }
   tubedem_file_printf(f, "\n  ],\n  \"population\": ");
   if (x->variability) {
-    double *kb = malloc(m->n_tests * sizeof *kb), *tb = malloc(m->n_tests * sizeof *tb);
-    double *pk = malloc(m->n_tests * sizeof *pk);
+    double *kb = cli_malloc(m->n_tests * sizeof *kb), *tb = cli_malloc(m->n_tests * sizeof *tb);
+    double *pk = cli_malloc(m->n_tests * sizeof *pk);
     for (size_t i = 0; i < m->n_tests; i++) {
       kb[i] = x->model.bending.kb * x->factors[i].k;
       tb[i] = x->model.bending.theta_b * x->factors[i].t * RAD2DEG;
@@ -552,7 +552,11 @@ int diag_plots(const char *dir, const diag *d, const diag_outcome *o)
   }
   mkdir(dir, 0777);
   char path[4096];
-  snprintf(path, sizeof path, "%s/diagnose.dat", dir);
+  if (snprintf(path, sizeof path, "%s/diagnose.dat", dir) >= (int)sizeof path - 16) {
+    fprintf(stderr, "tubedem diagnose: --plots '%.80s...': expected a path under 4000 bytes\n",
+            dir);
+    return -1;
+  }
   tubedem_file *f = cli_file_open("diagnose", path);
   if (!f)
     return -1;

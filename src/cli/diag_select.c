@@ -38,7 +38,7 @@ const char *diag_skip_reason(const diag *d, int e)
 static int any_systematic(const diag *d, const diag_fit *f, phase_stat (*ps)[PH_COUNT])
 {
   const fit_data *fd = d->fd;
-  int *ph = malloc(fd->n_total * sizeof *ph), any = 0;
+  int *ph = cli_malloc(fd->n_total * sizeof *ph), any = 0;
   for (size_t i = 0, off = 0; i < fd->n_tests; off += fd->tests[i].t->n, i++) {
     diag_phases_of(fd, i, ph + off);
     diag_phase_stats(fd, f->resid + off, ph + off, fd->tests[i].t->n, ps[i]);
@@ -64,8 +64,8 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
   fit_data *fd = d->fd;
   const size_t nt = fd->n_tests;
   memset(out, 0, sizeof *out);
-  out->pb = calloc(nt, sizeof *out->pb);
-  out->pf = calloc(nt, sizeof *out->pf);
+  out->pb = cli_calloc(nt, sizeof *out->pb);
+  out->pf = cli_calloc(nt, sizeof *out->pf);
   diag_fit_init(d, &out->baseline);
   diag_fit_init(d, &out->final);
   for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
@@ -156,7 +156,7 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
     out->named |= 1u << best;
     out->order[out->n_named++] = best;
     diag_fit_copy(d, &cur, &trial[best]);
-    phase_stat(*tmp)[PH_COUNT] = calloc(nt, sizeof *tmp);
+    phase_stat(*tmp)[PH_COUNT] = cli_calloc(nt, sizeof *tmp);
     systematic = any_systematic(d, &cur, tmp);
     free(tmp);
     if (systematic && round < max_causes && d->n_groups >= 2 && !cur.variability && !cur.heldout)

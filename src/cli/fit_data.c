@@ -50,7 +50,7 @@ int fit_data_init(fit_data *fd, const tubedem_measurement *m, tubedem_error *err
   memset(fd, 0, sizeof *fd);
   fd->m = m;
   fd->n_tests = m->n_tests;
-  fd->tests = calloc(m->n_tests, sizeof *fd->tests);
+  fd->tests = cli_calloc(m->n_tests, sizeof *fd->tests);
   if (!fd->tests) {
     tubedem_error_set(err, TUBEDEM_E_NOMEM, "out of memory");
     return -1;
@@ -167,7 +167,7 @@ static int simulate_raw(const fit_test *ft, const tubedem_model *model, raw_run 
 {
   tubedem_model m = *model;
   m.extensions &= ~FIT_RIG_EXTS;
-  tubedem_bend_sample *s = malloc(ft->cap * sizeof *s);
+  tubedem_bend_sample *s = cli_malloc(ft->cap * sizeof *s);
   r->n = 0;
   if (!s)
     return -1;
@@ -247,7 +247,7 @@ int fit_predict_test(const fit_data *fd, size_t i, const tubedem_model *model, d
                      tubedem_error *err)
 {
   const fit_test *ft = &fd->tests[i];
-  double *buf = malloc(6 * ft->cap * sizeof *buf);
+  double *buf = cli_malloc(6 * ft->cap * sizeof *buf);
   raw_run r = {0, buf, buf ? buf + ft->cap : NULL};
   int rc = buf ? simulate_raw(ft, model, &r, err) : -1;
   if (rc == 0)
@@ -335,11 +335,11 @@ static int run_set_make(const fit_data *fd, const tubedem_model *model, const fi
   size_t nt = fd->n_tests;
   memset(rs, 0, sizeof *rs);
   rs->nt = nt;
-  rs->owner = malloc(nt * sizeof *rs->owner);
-  rs->roff = malloc((nt + 1) * sizeof *rs->roff);
-  rs->runs = calloc(nt, sizeof *rs->runs);
-  rs->models = malloc(nt * sizeof *rs->models);
-  size_t *scene = malloc(nt * sizeof *scene), ns = 0;
+  rs->owner = cli_malloc(nt * sizeof *rs->owner);
+  rs->roff = cli_malloc((nt + 1) * sizeof *rs->roff);
+  rs->runs = cli_calloc(nt, sizeof *rs->runs);
+  rs->models = cli_malloc(nt * sizeof *rs->models);
+  size_t *scene = cli_malloc(nt * sizeof *scene), ns = 0;
   if (!rs->owner || !rs->roff || !rs->runs || !rs->models || !scene) {
     free(scene);
     return -1;
@@ -374,7 +374,7 @@ static int run_set_make(const fit_data *fd, const tubedem_model *model, const fi
     rs->mapped = 1;
   } else {
     jobs = 1;
-    rs->mem = malloc(rs->bytes);
+    rs->mem = cli_malloc(rs->bytes);
     if (!rs->mem) {
       free(scene);
       return -1;
@@ -422,7 +422,7 @@ static double run_set_residuals(const fit_data *fd, const run_set *rs, const tub
   size_t off = 0, maxcap = 0;
   for (size_t i = 0; i < fd->n_tests; i++)
     maxcap = fd->tests[i].cap > maxcap ? fd->tests[i].cap : maxcap;
-  double *work = malloc(4 * maxcap * sizeof *work);
+  double *work = cli_malloc(4 * maxcap * sizeof *work);
   if (!work)
     return INFINITY;
   double total = 0;

@@ -132,7 +132,7 @@ static double local_run(objective *o, double *x, int maxeval)
  * hit once, in a seeded random order, jittered within the stratum. */
 static void latin_hypercube(int m, int n, uint64_t *rng, double *xs)
 {
-  int *perm = malloc((size_t)m * sizeof *perm);
+  int *perm = cli_malloc((size_t)m * sizeof *perm);
   if (!perm)
     return;
   for (int k = 0; k < n; k++) {
@@ -200,7 +200,7 @@ static double levenberg_marquardt(objective *o, double *x, double f, int iters)
 {
   const size_t N = o->fd->n_total;
   const int n = o->n;
-  double *r0 = malloc(N * sizeof *r0), *J = malloc(N * (size_t)n * sizeof *J);
+  double *r0 = cli_malloc(N * sizeof *r0), *J = cli_malloc(N * (size_t)n * sizeof *J);
   double A[FIT_MAX_PARAMS * FIT_MAX_PARAMS], g[FIT_MAX_PARAMS], d[FIT_MAX_PARAMS];
   double mu = 1e-2;
   f = objective_fn((unsigned)n, x, NULL, o);
@@ -278,14 +278,14 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
   o.n = n;
   o.base = model;
   o.mask = opt->mask;
-  o.resid = malloc(fd->n_total * sizeof(double));
+  o.resid = cli_malloc(fd->n_total * sizeof(double));
   o.best = INFINITY;
   o.what = what;
   o.profile = opt->profile;
   if (opt->factors) {
     o.factors0 = opt->factors;
-    o.factors = malloc(fd->n_tests * sizeof *o.factors);
-    o.best_factors = malloc(fd->n_tests * sizeof *o.best_factors);
+    o.factors = cli_malloc(fd->n_tests * sizeof *o.factors);
+    o.best_factors = cli_malloc(fd->n_tests * sizeof *o.best_factors);
     memcpy(o.best_factors, opt->factors, fd->n_tests * sizeof *o.best_factors);
   }
   nlopt_srand(opt->seed); /* pins any randomised method */
@@ -313,8 +313,8 @@ double fit_run(fit_data *fd, const fit_param *p, int n, tubedem_model *model,
     const int has_base = p[0].ext == -1; /* the six are among the parameters */
     int n_starts =
         1 + opt->n_more_starts + (has_base ? TUBEDEM_BEND_TABLE2_COUNT : 0) + n_raise + opt->starts;
-    double *xs = malloc((size_t)n_starts * (size_t)n * sizeof *xs);
-    double *fs = malloc((size_t)n_starts * sizeof *fs);
+    double *xs = cli_malloc((size_t)n_starts * (size_t)n * sizeof *xs);
+    double *fs = cli_malloc((size_t)n_starts * sizeof *fs);
     uint64_t rng = 0x7475626564656dull ^ (uint64_t)opt->seed;
     int ns = 0;
     fit_extract(p, n, model, opt->factors, xs);

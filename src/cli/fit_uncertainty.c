@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
 #include "fit.h"
 
 /* Eigen-decomposition of a symmetric n x n matrix by cyclic Jacobi
@@ -61,12 +62,12 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
   for (size_t i = 0; i < fd->n_tests; i++)
     if (!mask || mask[i])
       used += fd->tests[i].t->n;
-  double *x0 = malloc((size_t)n * sizeof *x0);
-  double *r0 = malloc(N * sizeof *r0);
-  double *J = malloc(N * (size_t)n * sizeof *J);
+  double *x0 = cli_malloc((size_t)n * sizeof *x0);
+  double *r0 = cli_malloc(N * sizeof *r0);
+  double *J = cli_malloc(N * (size_t)n * sizeof *J);
   fit_factor *f = NULL;
   if (factors) {
-    f = malloc(fd->n_tests * sizeof *f);
+    f = cli_malloc(fd->n_tests * sizeof *f);
     memcpy(f, factors, fd->n_tests * sizeof *f);
   }
   fit_extract(p, n, model, factors, x0);
@@ -78,7 +79,7 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
    * keeps the linearisation local. */
   const double h = 2e-3;
   for (int k = 0; k < n && rc == 0; k++) {
-    double *x = malloc((size_t)n * sizeof *x);
+    double *x = cli_malloc((size_t)n * sizeof *x);
     memcpy(x, x0, (size_t)n * sizeof *x);
     double hk = x0[k] + h <= 1.0 ? h : -h;
     x[k] += hk;
@@ -86,7 +87,7 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
     if (f)
       memcpy(f, factors, fd->n_tests * sizeof *f);
     fit_apply(p, n, x, model, &m, f);
-    double *rk = malloc(N * sizeof *rk);
+    double *rk = cli_malloc(N * sizeof *rk);
     if (!isfinite(fit_residuals_ex(fd, &m, f, mask, rk, 0)))
       rc = -1;
     /* d(prediction)/dx = -d(residual)/dx; the sign cancels in J^T J */
@@ -96,9 +97,9 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
     free(x);
   }
   /* A = J^T J; covariance of x = s^2 A^-1, s^2 = RSS / (N - n) */
-  double *A = calloc((size_t)n * (size_t)n, sizeof *A);
-  double *w = malloc((size_t)n * sizeof *w), *V = malloc((size_t)n * (size_t)n * sizeof *V);
-  double *C = calloc((size_t)n * (size_t)n, sizeof *C);
+  double *A = cli_calloc((size_t)n * (size_t)n, sizeof *A);
+  double *w = cli_malloc((size_t)n * sizeof *w), *V = cli_malloc((size_t)n * (size_t)n * sizeof *V);
+  double *C = cli_calloc((size_t)n * (size_t)n, sizeof *C);
   for (size_t i = 0; i < N; i++)
     for (int a = 0; a < n; a++)
       for (int b = 0; b < n; b++)
@@ -121,7 +122,7 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
     }
   /* reported values: v = T dx, T diagonal (dv/dx) except theta_b2 =
    * theta_b + dtheta */
-  double *T = calloc((size_t)n * (size_t)n, sizeof *T);
+  double *T = cli_calloc((size_t)n * (size_t)n, sizeof *T);
   int ib = -1;
   for (int k = 0; k < n; k++)
     if (p[k].ext < 0 && p[k].which == 2)
@@ -138,7 +139,7 @@ int fit_uncertainty(fit_data *fd, const fit_param *p, int n, const tubedem_model
       value[k] = (v + vb) * p[k].to_file;
     }
   }
-  double *CV = calloc((size_t)n * (size_t)n, sizeof *CV);
+  double *CV = cli_calloc((size_t)n * (size_t)n, sizeof *CV);
   for (int a = 0; a < n; a++)
     for (int b = 0; b < n; b++) {
       double acc = 0;

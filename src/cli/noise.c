@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
 #include "noise.h"
 
 static int cmp_double(const void *a, const void *b)
@@ -75,7 +76,7 @@ static int one_test(const tubedem_measurement_test *t, per_test *out)
 {
   if (t->n < 15)
     return 0;
-  double *work = malloc(t->n * sizeof *work);
+  double *work = cli_malloc(t->n * sizeof *work);
   if (!work)
     return 0;
   out->q = quantum_of(t->force, t->n, work);
@@ -103,8 +104,8 @@ static int one_test(const tubedem_measurement_test *t, per_test *out)
 void fit_noise_estimate(const tubedem_measurement *m, fit_noise *out)
 {
   memset(out, 0, sizeof *out);
-  per_test *pt = calloc(m->n_tests + 1, sizeof *pt);
-  double *v = malloc((m->n_tests + 1) * sizeof *v);
+  per_test *pt = cli_calloc(m->n_tests + 1, sizeof *pt);
+  double *v = cli_malloc((m->n_tests + 1) * sizeof *v);
   size_t np = 0;
   for (size_t i = 0; pt && v && i < m->n_tests; i++)
     np += one_test(&m->tests[i], &pt[np]);

@@ -54,22 +54,14 @@ tubedem_status tubedem_bend_def_from_measurement(const tubedem_measurement *m, s
     def->unload_travel = fmax(0.0, last - 1.5e-3);
     def->unload_stop_at_zero = 1;
   }
-  def->unload_ramp = accelerated ? 3e-4 : 0.0;
   /* fine enough that interpolating the recorded curve at the measured
    * displacements adds far less than a transducer's noise, even at the
    * sharp buckling peak; recording costs little next to the steps */
   def->sample_travel = fmin(dmax / 1000.0, 1e-5);
-  if (accelerated) {
-    def->tube.inertia_scale = 1000;
-    def->rate = 0.01;
-    /* the post-buckle path of the 1 mm/s test: see bend.h */
-    def->plunger_offset = 3e-4 * def->span;
-    def->servo = 2.0;
-    /* 0.9 of the critical step, not 0.5: the same curves within 0.06% of
-     * the peak (RMS, Table 2's Cu200-12.9, Cu300-12.9, PVC200-10.7 and
-     * PVC300-12.3 to 12 mm) in 0.55 of the steps */
-    def->dt_fraction = 0.9;
-  } else {
+  if (accelerated)
+    tubedem_bend_def_accelerate(def);
+  else {
+    def->unload_ramp = 0;
     def->tube.inertia_scale = 1;
     def->rate = t->rate;
   }
