@@ -185,6 +185,44 @@ static void test_unstable_step_refused(void **st)
   tubedem_joint_law_destroy(law);
 }
 
+/* world.h's limits: a state beyond them is refused by the setter; a step
+ * that would leave one (gravity of 1e12 m/s^2 gives 1e4 m/s within 1e-8 s
+ * times the steps taken) fails with E_NUMERIC, the world as it was. The
+ * values are finite throughout: only the limits catch them. */
+static void test_limits(void **st)
+{
+  (void)st;
+  tubedem_joint_law *law = linear_law();
+  const double g[3] = {0.0, 0.0, -1e12};
+  tubedem_world *w = world_make(1e-7, g);
+  tubedem_tube_def td = tube_def(law);
+  tubedem_tube_id id;
+  TH_ASSERT_OK(tubedem_world_add_tube(w, &td, &id));
+  tubedem_body_state before[7], after[7], fast[7];
+  TH_ASSERT_OK(tubedem_tube_get_segments(w, id, before, 7));
+  memcpy(fast, before, sizeof fast);
+  fast[3].vel[0] = 2.0 * TUBEDEM_MAX_SPEED;
+  assert_int_equal(tubedem_tube_set_segments(w, id, fast, 7), TUBEDEM_E_INVALID);
+  assert_non_null(strstr(tubedem_world_last_error(w), "states[3]"));
+  memcpy(fast, before, sizeof fast);
+  fast[0].pos[2] = -2.0 * TUBEDEM_MAX_COORD;
+  assert_int_equal(tubedem_tube_set_segments(w, id, fast, 7), TUBEDEM_E_INVALID);
+  TH_ASSERT_OK(tubedem_tube_get_segments(w, id, after, 7));
+  assert_memory_equal(before, after, sizeof before);
+  /* 1e4 m/s is reached after 1e-8 s of this gravity: within the first
+   * step of 1e-7 s the speed passes the limit */
+  assert_int_equal(tubedem_world_step(w, 5), TUBEDEM_E_NUMERIC);
+  TH_ASSERT_OK(tubedem_tube_get_segments(w, id, after, 7));
+  assert_memory_equal(before, after, sizeof before);
+  assert_int_equal(tubedem_world_get_step_count(w), 0);
+  td.velocity[1] = 2.0 * TUBEDEM_MAX_SPEED;
+  tubedem_error err;
+  assert_int_equal(tubedem_tube_derive(&td, &(tubedem_tube_info){0}, &err), TUBEDEM_E_INVALID);
+  assert_non_null(strstr(err.message, "TUBEDEM_MAX_SPEED"));
+  tubedem_world_destroy(w);
+  tubedem_joint_law_destroy(law);
+}
+
 /* The estimate must be safe: the scene stays bounded just below it, and
  * blows up (refused as non-finite, world unchanged) well above it. */
 static void test_critical_dt_is_safe(void **st)
@@ -501,7 +539,7 @@ int main(void)
       cmocka_unit_test(test_stale_handles),       cmocka_unit_test(test_callbacks_and_lock),
       cmocka_unit_test(test_unstable_step_refused), cmocka_unit_test(test_critical_dt_is_safe),
       cmocka_unit_test(test_rest_on_plane),       cmocka_unit_test(test_host_matches_world),
-      cmocka_unit_test(test_host_matches_world_contacts),
+      cmocka_unit_test(test_host_matches_world_contacts), cmocka_unit_test(test_limits),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

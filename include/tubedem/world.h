@@ -100,6 +100,17 @@ typedef struct tubedem_world_def {
 /* The most worker threads a world accepts. */
 #define TUBEDEM_MAX_THREADS 256
 
+/* The largest speed (m/s), spin (rad/s) and coordinate (m) a segment may
+ * have. Far beyond any machine that handles tubes, near enough that a
+ * body's energy and the world's sums stay finite. A setter given more, or
+ * a state blob holding more, is refused (TUBEDEM_E_INVALID, TUBEDEM_E_PARSE);
+ * a step that would leave more (an unstable time step, absurd forces) fails
+ * with TUBEDEM_E_NUMERIC and leaves the world unchanged: a step that
+ * returns TUBEDEM_OK leaves every state finite and within these. */
+#define TUBEDEM_MAX_SPEED 1e4
+#define TUBEDEM_MAX_SPIN 1e7
+#define TUBEDEM_MAX_COORD 1e6
+
 TUBEDEM_API tubedem_status tubedem_world_def_init(tubedem_world_def *def, size_t struct_size);
 
 /* Create an empty world. On failure *out is untouched and err says why. */

@@ -205,6 +205,16 @@ static inline int td_body_finite(const tubedem_body_state *s, const tubedem_body
   return ((a + b) + (c + d)) + e == 0.0;
 }
 
+/* Finite (td_body_finite) and within world.h's limits of speed, spin and
+ * coordinates: the comparisons are false for NaN too. */
+static inline int td_body_sane(const tubedem_body_state *s, const tubedem_body_force *f)
+{
+  const double v2 = v3_dot(s->vel, s->vel), w2 = v3_dot(s->omega, s->omega);
+  const double x2 = v3_dot(s->pos, s->pos);
+  return td_body_finite(s, f) && v2 <= TUBEDEM_MAX_SPEED * TUBEDEM_MAX_SPEED &&
+         w2 <= TUBEDEM_MAX_SPIN * TUBEDEM_MAX_SPIN && x2 <= TUBEDEM_MAX_COORD * TUBEDEM_MAX_COORD;
+}
+
 /* The joint input between segments a and b of length S (host.h's
  * tubedem_tube_joint_input): disk centres S/2 along the axes, the disks'
  * velocities. */

@@ -10,8 +10,20 @@
  * tests/test_batch.c compares bit for bit.
  */
 
+/* The lanes beyond world.h's speed, spin or coordinate limits (or NaN), as
+ * bits: td_body_sane's comparisons. */
+static inline unsigned vout_of_limits(const td_vd *pos, const td_vd *vel, const td_vd *om)
+{
+  const td_vd v2 = vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2];
+  const td_vd w2 = om[0] * om[0] + om[1] * om[1] + om[2] * om[2];
+  const td_vd x2 = pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2];
+  return vmask_clear(v2 <= TUBEDEM_MAX_SPEED * TUBEDEM_MAX_SPEED) |
+         vmask_clear(w2 <= TUBEDEM_MAX_SPIN * TUBEDEM_MAX_SPIN) |
+         vmask_clear(x2 <= TUBEDEM_MAX_COORD * TUBEDEM_MAX_COORD);
+}
+
 /* Bodies 0..TD_W-1; returns the lanes with a non-finite value in the state
- * after the kick or in the force, as bits. */
+ * after the kick or in the force, or beyond the limits, as bits. */
 static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_body_force *restrict f,
                                  const td_body_inv *restrict m)
 {
@@ -48,7 +60,7 @@ static unsigned kick_check_lanes(tubedem_body_state *restrict s, const tubedem_b
   }
   for (int i = 0; i < 4; i++)
     z += rot[i] - rot[i];
-  return vmask_clear(z == 0.0);
+  return vmask_clear(z == 0.0) | vout_of_limits(pos, vel, om);
 }
 
 /* Returns the first body with a non-finite value, or n. */
@@ -116,7 +128,7 @@ static unsigned kick_check_drift_lanes(tubedem_body_state *restrict s, const tub
   }
   for (int i = 0; i < 4; i++)
     z += rot[i] - rot[i];
-  *bad = vmask_clear(z == 0.0) & ~done;
+  *bad = (vmask_clear(z == 0.0) | vout_of_limits(pos, vel, om)) & ~done;
   return vkick_drift_store(pos, rot, vel, om, fo, tq, hm, ht, ha, rho, ok, dt, (double *)s_next);
 }
 

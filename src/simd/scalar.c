@@ -81,7 +81,7 @@ static size_t kick_check_scalar(tubedem_body_state *s, const tubedem_body_force 
   size_t bad = n;
   for (size_t i = 0; i < n; i++) {
     td_body_kick(&s[i], &f[i], &m[i]);
-    if (bad == n && !td_body_finite(&s[i], &f[i]))
+    if (bad == n && !td_body_sane(&s[i], &f[i]))
       bad = i;
   }
   return bad;

@@ -323,8 +323,11 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
     tubedem_body_force f;
     memcpy(&s, rd.p + at_seg + i * sizeof s, sizeof s);
     memcpy(&f, rd.p + at_force + i * sizeof f, sizeof f);
-    if (!td_body_finite(&s, &f) || fabs(q_norm(s.rot) - 1.0) > 1e-6)
-      return state_error(w, err, "world state: segment %zu is not finite or not a unit rotation", i);
+    if (!td_body_sane(&s, &f) || fabs(q_norm(s.rot) - 1.0) > 1e-6)
+      return state_error(w, err,
+                         "world state: segment %zu is not finite, beyond world.h's limits of "
+                         "speed, spin or position, or not a unit rotation",
+                         i);
   }
   for (size_t c = 0; c < nc; c++) {
     int32_t a, b;

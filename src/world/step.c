@@ -213,7 +213,7 @@ static tubedem_status refresh_forces(tubedem_world *w)
   if (s != TUBEDEM_OK)
     return force_error(w, s);
   for (size_t i = 0; i < w->n_seg; i++)
-    if (!td_body_finite(&w->seg[1][i], &w->force[1][i]))
+    if (!td_body_sane(&w->seg[1][i], &w->force[1][i]))
       return force_error(w, TUBEDEM_E_NUMERIC);
   commit(w);
   w->dirty = 0;

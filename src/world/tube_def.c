@@ -81,6 +81,15 @@ static tubedem_status check_tube_def(const tubedem_tube_def *d, tubedem_error *e
   for (int i = 0; i < 3; i++)
     if (!isfinite(d->origin[i]) || !isfinite(d->axis[i]) || !isfinite(d->velocity[i]))
       return tubedem_error_set(err, TUBEDEM_E_INVALID, "origin, axis and velocity must be finite");
+  if (!(v3_norm(d->origin) + 0.5 * d->length <= TUBEDEM_MAX_COORD))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "origin = (%g, %g, %g) m, length %g m: the tube must lie within "
+                             "TUBEDEM_MAX_COORD = %g m of the world's origin",
+                             d->origin[0], d->origin[1], d->origin[2], d->length, TUBEDEM_MAX_COORD);
+  if (!(v3_norm(d->velocity) <= TUBEDEM_MAX_SPEED))
+    return tubedem_error_set(err, TUBEDEM_E_INVALID,
+                             "velocity = (%g, %g, %g) m/s: expected a speed <= TUBEDEM_MAX_SPEED = %g m/s",
+                             d->velocity[0], d->velocity[1], d->velocity[2], TUBEDEM_MAX_SPEED);
   if (!(v3_norm(d->axis) > 0))
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "axis = (%g, %g, %g): expected a non-zero vector",
                              d->axis[0], d->axis[1], d->axis[2]);

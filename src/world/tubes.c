@@ -279,6 +279,13 @@ tubedem_status tubedem_tube_set_segments(tubedem_world *w, tubedem_tube_id id,
                          "tubedem_tube_set_segments: states[%zu] is not finite or its quaternion "
                          "is far from unit (|q| = %g)",
                          i, q_norm(s->rot));
+    const double x = v3_norm(s->pos), v = v3_norm(s->vel), om = v3_norm(s->omega);
+    if (!(x <= TUBEDEM_MAX_COORD && v <= TUBEDEM_MAX_SPEED && om <= TUBEDEM_MAX_SPIN))
+      return tubedem_i_world_error(w, TUBEDEM_E_INVALID,
+                         "tubedem_tube_set_segments: states[%zu]: |pos| %g m, |vel| %g m/s, "
+                         "|omega| %g rad/s: expected at most TUBEDEM_MAX_COORD %g, "
+                         "TUBEDEM_MAX_SPEED %g, TUBEDEM_MAX_SPIN %g",
+                         i, x, v, om, TUBEDEM_MAX_COORD, TUBEDEM_MAX_SPEED, TUBEDEM_MAX_SPIN);
   }
   for (size_t i = 0; i < n; i++) {
     w->seg[0][t->seg0 + i] = states[i];
