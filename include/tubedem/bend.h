@@ -108,7 +108,8 @@ typedef struct tubedem_bend_def {
    * integrated), or the fastest joint's bending rate over 3 rate / span --
    * by more than `servo`, and starts again along the starting half cosine
    * once both have fallen below servo / 20 (or after five starting ramps: a
-   * tube sliding off its supports never comes to rest). A tube that snaps
+   * tube sliding off its supports never comes to rest, and is then not held
+   * again before it has been at rest once). A tube that snaps
    * through (a buckle, a fracture) then does so at constant travel, as it
    * does at the paper's 1 mm/s, where the snap is fast next to the
    * plunger; an inertia-scaled tube would otherwise go on being pressed

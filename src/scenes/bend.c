@@ -369,11 +369,12 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
    * (travel / span per unit of travel: the quasi-static loading of the
    * paper's tubes stays near one). The plunger stops above the threshold
    * and starts again below a twentieth of it, or after five starting ramps
-   * at the most: a tube that slides off its supports never comes to rest. */
+   * at the most: a tube that slides off its supports never comes to rest,
+   * and is not held again until it has. */
   const int servo = d->servo > 0;
   const double ke_ref = 0.5 * info.segment_mass * (double)nseg * d->rate * d->rate;
   const double pace_ref = 3.0 * d->rate / d->span;
-  int holding = 0;
+  int holding = 0, restless = 0;
   double go_time = 0, hold_time = 0;
   double alpha_prev[TUBEDEM_BEND_MAX_JOINTS] = {0};
 
@@ -419,13 +420,20 @@ tubedem_status tubedem_bend_run(const tubedem_bend_def *d, tubedem_bend_sample *
         alpha_prev[j] = jq[j].alpha;
       }
       const double motion = fmax(ke / ke_ref, wmax / pace_ref);
-      if (!holding && motion > d->servo && tnow > ramp_time) {
+      if (!holding && !restless && motion > d->servo && tnow > ramp_time) {
         holding = 1;
         hold_time = tnow;
       } else if (holding && (motion < d->servo / 20.0 || tnow - hold_time > 5.0 * ramp_time)) {
+        /* released by the time-out: the tube does not come to rest (it
+         * slides off a support, or rings). Held again at once, as it was,
+         * the plunger crept a step per five ramps and a run to 51 mm on a
+         * 630 mm span did not end in 47 million steps; it goes on at the
+         * prescribed pace until the tube has been at rest once. */
+        restless = !(motion < d->servo / 20.0);
         holding = 0;
         go_time = tnow;
-      }
+      } else if (restless && motion < d->servo / 20.0)
+        restless = 0;
       double nominal = 1.0;
       if (!loading && unload >= 0 && d->unload_ramp > 0) {
         double frac = (tnow - dt - t_turn) / (2.0 * d->unload_ramp / d->rate);
