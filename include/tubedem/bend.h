@@ -123,8 +123,11 @@ TUBEDEM_API tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t s
 
 /*
  * Put def (span, tube and travel already set) in the accelerated
- * quasi-static mode that calibration uses: tube.inertia_scale 1000 and
- * rate 10 mm/s (the 1 mm/s curve within 0.1% of its peak), the plunger
+ * quasi-static mode that calibration uses: tube.inertia_scale 1000 (less
+ * for a tube whose first bending period, scaled, would pass 0.34 s: a
+ * simply supported beam's, 2 pi sqrt(s M / (48 E I / span^3)); Table 2's
+ * tubes have at most 0.339 s) and rate 10 mm/s (the
+ * 1 mm/s curve within 0.1% of its peak), the plunger
  * offset by 3e-4 of the span and the servo at 2 (the buckle localises and
  * snaps at constant travel, as at 1 mm/s), 0.9 of the critical time step,
  * and a reversal ramped over 0.3 mm when the test unloads. A test at the

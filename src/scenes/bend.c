@@ -3,6 +3,7 @@
  * built from the public world API: a tube, two support cylinders and a
  * plunger cylinder moved at a prescribed speed.
  */
+#include <math.h>
 #include <string.h>
 
 #include "core/check.h"
@@ -60,11 +61,38 @@ tubedem_status tubedem_bend_def_init(tubedem_bend_def *def, size_t struct_size)
   return TUBEDEM_OK;
 }
 
+/* The inertia scale of the accelerated mode: 1000, or less for a tube
+ * whose scaled first bending period would pass TD_ACCEL_PERIOD_MAX. The
+ * period is a simply supported beam's with its mass lumped at mid-span,
+ * 2 pi sqrt(s M / k), k = 48 E I / span^3. The cap is the largest of
+ * Table 2's ten tubes at 1000 (PVC300-10.7, 0.339 s), the set the mode
+ * reproduces the paper on. A PVC tube 30.87 x 2.84 mm on a 630 mm span
+ * has 0.77 s, and after its snap at 1000 it fell between its supports (no
+ * force from 34 mm on, where the same test at the true inertia keeps 32
+ * N); at 194, its cap, it keeps 28 N (at 500: 24 N). */
+#define TD_ACCEL_PERIOD_MAX 0.34 /* s */
+static double accelerated_inertia_scale(const tubedem_bend_def *def)
+{
+  const tubedem_tube_def *t = &def->tube;
+  const double D = t->outer_diameter, w = t->wall, di = D - 2.0 * w;
+  const double area = 0.25 * TD_PI * (D * D - di * di);
+  const double I = TD_PI / 64.0 * (D * D * D * D - di * di * di * di);
+  const double mpl = t->mass_per_length > 0 ? t->mass_per_length : t->density * area;
+  const double len = t->length > 0 ? t->length : def->span + 2.0 * D;
+  const double k = 48.0 * t->youngs_modulus * I / (def->span * def->span * def->span);
+  const double M = mpl * len;
+  if (!(k > 0 && M > 0) || !isfinite(k / M))
+    return 1000.0; /* an invalid def: the run refuses it and names the field */
+  const double omega = TD_ACCEL_PERIOD_MAX / (2.0 * TD_PI);
+  const double s = omega * omega * k / M; /* the scale whose period is the cap */
+  return s >= 1000.0 ? 1000.0 : s <= 1.0 ? 1.0 : s;
+}
+
 tubedem_status tubedem_bend_def_accelerate(tubedem_bend_def *def)
 {
   if (!def || def->struct_size < sizeof *def)
     return TUBEDEM_E_INVALID;
-  def->tube.inertia_scale = 1000;
+  def->tube.inertia_scale = accelerated_inertia_scale(def);
   def->rate = 0.01;
   def->unload_ramp = def->unload_travel >= 0 ? 3e-4 : 0.0;
   /* the post-buckle path of the 1 mm/s test (see the fields' comments) */
