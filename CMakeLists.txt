@@ -53,6 +53,7 @@ option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/; needs cmocka)" ${TUB
 option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_LTO "Link-time optimisation of the shared library in optimised builds" ON)
+option(TUBEDEM_INSTALL_PYTHON "Install the Python package tubedem (python/; needs python3)" OFF)
 option(TUBEDEM_FUZZ "Build the libFuzzer harnesses of fuzz/ (Clang; scripts/fuzz.sh)" OFF)
 
 # Single-config generators: Release unless told otherwise.
@@ -425,6 +426,10 @@ endif()
 
 if((TUBEDEM_FUZZ OR TUBEDEM_BUILD_TESTS) AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt")
   add_subdirectory(fuzz)
+endif()
+
+if(TUBEDEM_INSTALL_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(TUBEDEM_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")

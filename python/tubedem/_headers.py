@@ -186,3 +186,11 @@ def parse_written(text):
     for m in re.finditer(r"^/\* float (\w+) (\S+) \*/$", text, flags=re.M):
         floats[m.group(1)] = float(m.group(2))
     return text, floats
+
+
+if __name__ == "__main__":  # python3 _headers.py INCLUDE_DIR OUT: what CMake's install runs
+    import sys
+
+    if len(sys.argv) != 3:
+        sys.exit("usage: _headers.py INCLUDE_DIR OUT (writes the cdef of INCLUDE_DIR/tubedem/*.h)")
+    write(sys.argv[1], sys.argv[2])
