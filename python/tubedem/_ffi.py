@@ -114,6 +114,14 @@ def _load():
 
 lib, LIBRARY_PATH = _load()
 
+# cffi resolves a function on its first use under a lock that is not
+# reentrant; a finalizer (__del__) that ran the first use of a destroy
+# function while the garbage collector had interrupted cffi's own work
+# would deadlock. The functions finalizers call are resolved here, once.
+for _name in ("tubedem_world_destroy", "tubedem_joint_law_destroy",
+              "tubedem_contact_model_destroy", "tubedem_measurement_destroy"):
+    getattr(lib, _name)
+
 
 def text(ptr):
     """A C string as str (None for NULL); bytes that are not UTF-8 are replaced."""

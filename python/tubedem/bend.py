@@ -26,11 +26,13 @@ def table2_label(index):
 
 def bend_def(values=None, *, table2=None, accelerated=False, keep=None, **fields):
     """A tubedem_bend_def (cdata): the library's defaults, then Table 2's
-    set table2 (0..9) if given, then the accelerated quasi-static mode
-    (tubedem_bend_def_accelerate) if asked, then the fields by their C
-    names (span, max_travel, unload_travel, sample_travel, rate, dt, ...;
-    tube and bending take dicts of their fields; SI units). The
-    accelerated mode is applied before the fields, which may override it."""
+    set table2 (0..9, or its label "Cu200-12.9") if given, then the fields
+    by their C names (span, max_travel, unload_travel, sample_travel, rate,
+    dt, ...; tube and bending take dicts of their fields; SI units), then
+    the accelerated quasi-static mode (tubedem_bend_def_accelerate: inertia
+    x1000, 10 mm/s, servo, ...) if asked, which bend.h says to apply once
+    span, tube and travel are set. Change the cdata's fields afterwards to
+    override what the accelerated mode set."""
     if isinstance(values, ffi.CData):
         return values
     d = new_def("tubedem_bend_def")
@@ -42,9 +44,9 @@ def bend_def(values=None, *, table2=None, accelerated=False, keep=None, **fields
             table2 = labels.index(table2)
         check(lib.tubedem_bend_def_table2(d, table2),
               message="table2 index %r: expected 0..9" % (table2,))
+    fill(d, dict(values or {}, **fields), keep)
     if accelerated:
         check(lib.tubedem_bend_def_accelerate(d))
-    fill(d, dict(values or {}, **fields), keep)
     return d
 
 

@@ -56,7 +56,7 @@ class TubeModel:
 
     def new_law_states(self):
         """Undeformed law states of the joints, (n_joints, state_size) uint8."""
-        return self.law.init_states(self.info.joint, self.info.n_segments - 1)
+        return self.law.init_states(ffi.addressof(self.info[0], "joint"), self.info.n_segments - 1)
 
     def joint_forces(self, states, law_states, forces, outputs=None):
         """Evaluate the tube's joints (tubedem_tube_joint_forces) for the

@@ -19,6 +19,9 @@ as it was. An exception raised in a step callback stops the step and is
 raised from step() itself.
 """
 import logging
+import os
+import struct
+import weakref
 
 import numpy as np
 
@@ -201,13 +204,15 @@ class World:
         if tube_contact is not None:
             values["tube_contact"] = tube_contact
         d = new_def("tubedem_world_def", values, self._keep)
-        self._log_fn = log
+        log_fn = log
 
+        # the callbacks hold no reference to the World (a cycle would leave
+        # its destruction to the garbage collector's time and order)
         def on_log(level, message, _user):
             text = _ffi.text(message)
             try:
-                if self._log_fn is not None:
-                    self._log_fn(int(level), text)
+                if log_fn is not None:
+                    log_fn(int(level), text)
                 else:
                     _LOG.log(_LEVELS.get(int(level), logging.INFO), "%s", text)
             except BaseException as e:
@@ -296,6 +301,7 @@ class World:
             self._callbacks = None
             return
         keep = []
+        me = weakref.ref(self)
 
         def make(fn):
             if fn is None:
@@ -303,7 +309,7 @@ class World:
 
             def c_fn(_world, time, _user):
                 try:
-                    return 1 if fn(self, time) else 0
+                    return 1 if fn(me(), time) else 0
                 except BaseException as e:
                     _ffi.defer(e)
                     return 1
@@ -419,8 +425,7 @@ class World:
         (b"" when it has none). A refused file changes nothing."""
         err = _ffi.new_error()
         size = ffi.new("size_t *")
-        check(lib.tubedem_checkpoint_read_user(path_arg(path), ffi.NULL, 0, size, err), err)
-        buf = bytearray(max(size[0], 1))
+        buf = bytearray(max(_checkpoint_user_size(path), 1))
         check(lib.tubedem_checkpoint_load_with(self._ptr, path_arg(path), ffi.from_buffer(buf),
                                                len(buf), size, err), err)
         return bytes(buf[:size[0]])
@@ -433,6 +438,21 @@ class World:
         d = new_def("tubedem_vtk_def", {"format": formats[fmt]})
         err = _ffi.new_error()
         check(lib.tubedem_vtk_write_frame_with(self._ptr, path_arg(path), d, err), err)
+
+
+def _checkpoint_user_size(path):
+    """The host bytes' size a checkpoint's header states (checkpoint.h: a
+    native u64 at byte 24), no more than the file's size; 0 when the header
+    cannot be read, and the library then says what is wrong with the file."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(32)
+            size = os.fstat(f.fileno()).st_size
+    except OSError:
+        return 0
+    if len(head) < 32:
+        return 0
+    return min(struct.unpack_from("=Q", head, 24)[0], size)
 
 
 _TUBE_FLAGS = {"kb_from_ei": 1, "cb_from_ratio": 2}
