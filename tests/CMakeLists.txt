@@ -137,3 +137,54 @@ foreach(_src IN LISTS _tubedem_py_tests)
     TIMEOUT "${TUBEDEM_TEST_TIMEOUT}"
     ENVIRONMENT "${_tubedem_test_env};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# The Python package's tests (python/tests/test_*.py, pytest), one ctest test
+# py_binding_<stem> each, run with the same python3 against this build's
+# shared library (TUBEDEM_LIBRARY) and program (TUBEDEM_PROGRAM). They need
+# python3-cffi, python3-numpy and python3-pytest (scripts/deps.sh), and are
+# left out of sanitizer builds: an ASan library cannot be loaded into an
+# interpreter that was not started with the ASan runtime.
+file(GLOB _tubedem_binding_tests CONFIGURE_DEPENDS "${TUBEDEM_SOURCE_DIR}/python/tests/test_*.py")
+list(SORT _tubedem_binding_tests)
+if(_tubedem_binding_tests AND TUBEDEM_SANITIZE)
+  message(STATUS "tubedem: skipping the Python package's tests (TUBEDEM_SANITIZE: the ASan "
+                 "library cannot be loaded into python3)")
+  set(_tubedem_binding_tests "")
+endif()
+if(_tubedem_binding_tests)
+  if(NOT TUBEDEM_PYTHON)
+    if(EXISTS /usr/bin/python3)
+      set(TUBEDEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python used for the tests")
+    else()
+      find_program(TUBEDEM_PYTHON NAMES python3 python)
+    endif()
+  endif()
+  execute_process(COMMAND "${TUBEDEM_PYTHON}" -c "import cffi, numpy, pytest"
+                  RESULT_VARIABLE _tubedem_binding_rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _tubedem_binding_rc EQUAL 0)
+    message(STATUS "tubedem: skipping the Python package's tests (${TUBEDEM_PYTHON} lacks cffi, "
+                   "numpy or pytest; Debian: python3-cffi python3-numpy python3-pytest)")
+    set(_tubedem_binding_tests "")
+  endif()
+endif()
+foreach(_src IN LISTS _tubedem_binding_tests)
+  get_filename_component(_stem "${_src}" NAME_WE)
+  set(_env "${_tubedem_test_env}" "PYTHONDONTWRITEBYTECODE=1"
+      "TUBEDEM_LIBRARY=$<TARGET_FILE:tubedem_shared>" "TUBEDEM_CC=${CMAKE_C_COMPILER}")
+  if(TARGET tubedem_cli)
+    list(APPEND _env "TUBEDEM_PROGRAM=$<TARGET_FILE:tubedem_cli>")
+  else()
+    file(READ "${_src}" _body)
+    if(_body MATCHES "program_or_skip\\(\\)")
+      message(STATUS "tubedem: skipping py_binding_${_stem} (needs the program tubedem, not built)")
+      continue()
+    endif()
+  endif()
+  add_test(NAME py_binding_${_stem}
+           COMMAND "${TUBEDEM_PYTHON}" -m pytest -q -p no:cacheprovider "${_src}"
+           WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  set_tests_properties(py_binding_${_stem} PROPERTIES
+    LABELS "unit;python"
+    TIMEOUT "${TUBEDEM_TEST_TIMEOUT}"
+    ENVIRONMENT "${_env}")
+endforeach()
