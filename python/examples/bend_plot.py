@@ -15,15 +15,17 @@ import os
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-if os.path.exists(os.path.join(HERE, "..", "tubedem", "__init__.py")):
-    sys.path.insert(0, os.path.join(HERE, ".."))  # run from the source tree
+try:
+    import tubedem
+except ModuleNotFoundError:  # not installed: the package of this source tree
+    sys.path.insert(0, os.path.join(HERE, ".."))
 
 import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import tubedem  # noqa: E402
+import tubedem  # noqa: E402,F811
 
 
 def main():
@@ -43,10 +45,12 @@ def main():
             print("\r%s: %3.0f%%" % (label, 100 * fraction), end="", file=sys.stderr, flush=True)
             last[0] = fraction
 
+    tty = sys.stderr.isatty()  # the progress line only on a terminal
     r = tubedem.bend(table2=a.config, max_travel=a.travel * 1e-3,
                      sample_travel=min(a.travel * 1e-3 / 400, 2e-5),
-                     accelerated=not a.true_inertia, progress=progress)
-    print(file=sys.stderr)
+                     accelerated=not a.true_inertia, progress=progress if tty else None)
+    if tty:
+        print(file=sys.stderr)
     peak, at = r.result["peak_force"], r.result["peak_travel"]
     print("%s: peak force %.2f N at %.3f mm of travel (%d samples, %d steps of %.3g s)"
           % (label, peak, at * 1e3, len(r.samples), r.result["steps"], r.result["dt"]))

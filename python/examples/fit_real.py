@@ -28,15 +28,17 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.normpath(os.path.join(HERE, "..", ".."))
-if os.path.exists(os.path.join(HERE, "..", "tubedem", "__init__.py")):
-    sys.path.insert(0, os.path.join(HERE, ".."))  # run from the source tree
+try:
+    import tubedem
+except ModuleNotFoundError:  # not installed: the package of this source tree
+    sys.path.insert(0, os.path.join(HERE, ".."))
 
 import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import tubedem  # noqa: E402
+import tubedem  # noqa: E402,F811
 
 
 def default_file():
