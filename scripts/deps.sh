@@ -14,6 +14,13 @@ packages=(
   gnuplot-nox
   python3
   python3-vtk9
+  python3-cffi
+  python3-numpy
+  python3-pytest
+  python3-matplotlib
+  python3-setuptools
+  python3-pip
+  python3-venv
   libnlopt-dev
   locales
   clang

@@ -12,6 +12,9 @@
 #  5. install build/release into a temporary prefix; build examples/ against
 #     it with find_package and with pkg-config; run the programs listed in
 #     examples/smoke.txt from both builds
+#     the Python package: as CMake installed it into the prefix (it finds
+#     the prefix's library and program by itself), and `pip install` of
+#     python/ into a virtual environment, offline
 #  6. scripts/check-alone.sh: the library and examples built and installed
 #     without NLopt, cmocka or pkg-config, and as a subproject
 #  7. scripts/fuzz.sh: the libFuzzer harnesses of fuzz/ (Clang, ASan, UBSan),
@@ -64,7 +67,8 @@ banner "layer check (scripts/check-layers.py)"
 python3 scripts/check-layers.py
 
 banner "release build (build/release)"
-cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DTUBEDEM_WERROR=ON
+cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DTUBEDEM_WERROR=ON \
+  -DTUBEDEM_INSTALL_PYTHON=ON
 cmake --build build/release -j "$JOBS"
 
 banner "release tests (all labels)"
@@ -144,6 +148,39 @@ if [ -f examples/smoke.txt ]; then
 else
   echo "(no examples/smoke.txt: nothing to run)"
 fi
+
+banner "the Python package as CMake installed it"
+sitedir="$(sed -n 's/^TUBEDEM_PYTHON_SITEDIR:[A-Z]*=//p' build/release/CMakeCache.txt)"
+case "$sitedir" in /*) ;; *) sitedir="$prefix/$sitedir" ;; esac
+py=/usr/bin/python3
+[ -x "$py" ] || py="$(command -v python3)"
+# no TUBEDEM_LIBRARY, no LD_LIBRARY_PATH: the package finds the prefix's library and program
+(cd "$tmp" && env -u TUBEDEM_LIBRARY -u TUBEDEM_PROGRAM -u LD_LIBRARY_PATH \
+  PYTHONPATH="$sitedir" PYTHONDONTWRITEBYTECODE=1 "$py" - "$prefix" <<'PY'
+import os, sys, tubedem
+prefix = os.path.realpath(sys.argv[1])
+for what, path in (("library", tubedem.LIBRARY_PATH), ("program", tubedem.program_path()),
+                   ("package", tubedem.__file__)):
+    assert os.path.realpath(path).startswith(prefix + os.sep), "%s %s not in %s" % (what, path, prefix)
+r = tubedem.bend(table2=0, max_travel=2e-3, accelerated=True)
+assert 50 < r.result["peak_force"] < 70, r
+print("installed package: %s, %s; 2 mm bend %.2f N" % (tubedem.LIBRARY_PATH, tubedem.program_path(),
+                                                       r.result["peak_force"]))
+PY
+)
+(cd "$tmp" && env -u TUBEDEM_LIBRARY LD_LIBRARY_PATH= PYTHONPATH="$sitedir" MPLBACKEND=Agg \
+  PYTHONDONTWRITEBYTECODE=1 "$py" "$root/python/examples/bend_plot.py" --travel 3 -o "$tmp/bend.png")
+[ -s "$tmp/bend.png" ] || { echo "test.sh: bend_plot.py wrote no PNG" >&2; exit 1; }
+
+banner "the Python package by pip (offline, in a virtual environment)"
+mkdir -p "$tmp/pysrc"
+cp -r python include "$tmp/pysrc/"
+"$py" -m venv --system-site-packages "$tmp/venv"
+"$tmp/venv/bin/pip" install -q --no-build-isolation --no-index "$tmp/pysrc/python"
+(cd "$tmp" && TUBEDEM_LIBRARY="$libdir" PYTHONDONTWRITEBYTECODE=1 "$tmp/venv/bin/python" -c '
+import tubedem, tubedem._ffi as f
+assert f.CDEF_SOURCE.endswith("_cdef.h"), f.CDEF_SOURCE
+print("pip package:", tubedem.__file__, tubedem.__version__, tubedem.LIBRARY_PATH)')
 
 banner "library alone (no NLopt, no cmocka) and as a subproject"
 JOBS="$JOBS" bash scripts/check-alone.sh "$tmp"
