@@ -344,6 +344,30 @@ if(_tubedem_cli_sources)
     set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${_tubedem_bin_to_lib}")
   endif()
   install(TARGETS tubedem_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+
+  # The man page tubedem(1), generated from the program's --help (help2man,
+  # Debian's help2man; each subcommand's --help is a section of the page,
+  # cmake/tubedem-man.cmake), installed into man1. Skipped without help2man.
+  find_program(TUBEDEM_HELP2MAN help2man)
+  if(TUBEDEM_HELP2MAN AND NOT CMAKE_CROSSCOMPILING)
+    set(_tubedem_man "${CMAKE_CURRENT_BINARY_DIR}/tubedem.1")
+    add_custom_command(
+      OUTPUT "${_tubedem_man}"
+      COMMAND "${CMAKE_COMMAND}" -DPROGRAM=$<TARGET_FILE:tubedem_cli>
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/tubedem.h2m
+              -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/tubedem-man.cmake"
+      COMMAND "${TUBEDEM_HELP2MAN}" --no-info --section=1 --source=tubedem
+              "--name=discrete element simulation of bendable tubes"
+              --include=${CMAKE_CURRENT_BINARY_DIR}/tubedem.h2m
+              --output=${_tubedem_man} $<TARGET_FILE:tubedem_cli>
+      DEPENDS tubedem_cli "${CMAKE_CURRENT_SOURCE_DIR}/cmake/tubedem-man.cmake"
+      COMMENT "tubedem: the man page tubedem.1 from the program's --help"
+      VERBATIM)
+    add_custom_target(tubedem_man ALL DEPENDS "${_tubedem_man}")
+    install(FILES "${_tubedem_man}" DESTINATION "${CMAKE_INSTALL_MANDIR}/man1")
+  else()
+    message(STATUS "tubedem: no man page (help2man not found; Debian: help2man)")
+  endif()
 endif()
 
 # ---------------------------------------------------------------------------

@@ -22,6 +22,7 @@ packages=(
   python3-pip
   python3-venv
   libnlopt-dev
+  help2man
   locales
   clang
   libclang-rt-14-dev
