@@ -53,6 +53,7 @@ option(TUBEDEM_BUILD_TESTS "Build the cmocka tests (tests/; needs cmocka)" ${TUB
 option(TUBEDEM_BUILD_EXAMPLES "Build the examples (examples/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_BUILD_BENCH "Build the benchmarks (bench/)" ${TUBEDEM_IS_TOP_LEVEL})
 option(TUBEDEM_LTO "Link-time optimisation of the shared library in optimised builds" ON)
+option(TUBEDEM_INSTALL_PYTHON "Install the Python package tubedem (python/; needs python3)" OFF)
 option(TUBEDEM_FUZZ "Build the libFuzzer harnesses of fuzz/ (Clang; scripts/fuzz.sh)" OFF)
 
 # Single-config generators: Release unless told otherwise.
@@ -343,6 +344,30 @@ if(_tubedem_cli_sources)
     set_target_properties(tubedem_cli PROPERTIES INSTALL_RPATH "$ORIGIN/${_tubedem_bin_to_lib}")
   endif()
   install(TARGETS tubedem_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+
+  # The man page tubedem(1), generated from the program's --help (help2man,
+  # Debian's help2man; each subcommand's --help is a section of the page,
+  # cmake/tubedem-man.cmake), installed into man1. Skipped without help2man.
+  find_program(TUBEDEM_HELP2MAN help2man)
+  if(TUBEDEM_HELP2MAN AND NOT CMAKE_CROSSCOMPILING)
+    set(_tubedem_man "${CMAKE_CURRENT_BINARY_DIR}/tubedem.1")
+    add_custom_command(
+      OUTPUT "${_tubedem_man}"
+      COMMAND "${CMAKE_COMMAND}" -DPROGRAM=$<TARGET_FILE:tubedem_cli>
+              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/tubedem.h2m
+              -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/tubedem-man.cmake"
+      COMMAND "${TUBEDEM_HELP2MAN}" --no-info --section=1 --source=tubedem
+              "--name=discrete element simulation of bendable tubes"
+              --include=${CMAKE_CURRENT_BINARY_DIR}/tubedem.h2m
+              --output=${_tubedem_man} $<TARGET_FILE:tubedem_cli>
+      DEPENDS tubedem_cli "${CMAKE_CURRENT_SOURCE_DIR}/cmake/tubedem-man.cmake"
+      COMMENT "tubedem: the man page tubedem.1 from the program's --help"
+      VERBATIM)
+    add_custom_target(tubedem_man ALL DEPENDS "${_tubedem_man}")
+    install(FILES "${_tubedem_man}" DESTINATION "${CMAKE_INSTALL_MANDIR}/man1")
+  else()
+    message(STATUS "tubedem: no man page (help2man not found; Debian: help2man)")
+  endif()
 endif()
 
 # ---------------------------------------------------------------------------
@@ -425,6 +450,10 @@ endif()
 
 if((TUBEDEM_FUZZ OR TUBEDEM_BUILD_TESTS) AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt")
   add_subdirectory(fuzz)
+endif()
+
+if(TUBEDEM_INSTALL_PYTHON)
+  add_subdirectory(python)
 endif()
 
 if(TUBEDEM_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")
