@@ -87,6 +87,17 @@ class Scene:
         return cx, cy, R
 
 
+def scene_from_header(header, span_mm, bending, **kw):
+    """A Scene from a measurement file's header (a dict of strings: tube,
+    material, support and plunger radii, tube_length_mm) and a span."""
+    num = lambda k, d=None: float(header[k]) if k in header else d
+    return Scene(num("outer_diameter_mm"), num("wall_mm"), num("youngs_modulus_Pa"),
+                 num("mass_per_m_kg"), span_mm, bending,
+                 support_radius_mm=num("support_radius_mm"),
+                 plunger_radius_mm=num("plunger_radius_mm"),
+                 tube_length_mm=num("tube_length_mm"), **kw)
+
+
 class State:
     """Committed state: configuration q (n x 3: x, y, phi), the joints'
     plastic state, the plunger dents per segment, the support friction
@@ -174,19 +185,111 @@ class Chain:
                        force=float((F[2] * uy[2]).sum()))
         return g
 
-    def hessian(self, q, travel, st, g0):
+    def hessian(self, q, travel, st):
+        """Hessian of the increment's potential (3n x 3n, segment-major:
+        x, y, phi), analytic but for the joints' dM/dalpha (a central
+        difference in one variable). Contacts contribute F'(h) grad h grad h^T
+        + F hess h, a sticking friction spring k_s t t^T."""
+        sc = self.sc
+        n, half = sc.n, sc.S / 2
+        x, y, phi = q[:, 0], q[:, 1], q[:, 2]
+        c, s = np.cos(phi), np.sin(phi)
+        H = np.zeros((n, 3, n, 3))
+        # translational springs: g = a_{j+1} - b_j
+        kt = sc.k_t
+        bx, by = x[:-1] + half * c[:-1], y[:-1] + half * s[:-1]
+        ax, ay = x[1:] - half * c[1:], y[1:] - half * s[1:]
+        gx, gy = ax - bx, ay - by
+        for j in range(n - 1):
+            # d g / d (q_j, q_{j+1}): 2 x 6
+            Jm = np.zeros((2, 6))
+            Jm[:, 0:2] = -np.eye(2)
+            Jm[:, 2] = -half * np.array([-s[j], c[j]])
+            Jm[:, 3:5] = np.eye(2)
+            Jm[:, 5] = half * np.array([s[j + 1], -c[j + 1]])
+            B = kt * Jm.T @ Jm
+            B[2, 2] += kt * half * (gx[j] * c[j] + gy[j] * s[j])
+            B[5, 5] += kt * half * (gx[j] * c[j + 1] + gy[j] * s[j + 1])
+            B = B.reshape(2, 3, 2, 3)
+            for a_ in range(2):
+                for b_ in range(2):
+                    H[j + a_, :, j + b_, :] += B[a_, :, b_, :]
+        # joints: dM/dalpha
+        alpha = phi[1:] - phi[:-1]
+        da = 1e-8
+        mp, _ = jl.moment(sc.joint, sc.effects, st.joints, alpha + da)
+        mm, _ = jl.moment(sc.joint, sc.effects, st.joints, alpha - da)
+        kj = (mp - mm) / (2 * da)
+        for j in range(n - 1):
+            H[j, 2, j, 2] += kj[j]
+            H[j + 1, 2, j + 1, 2] += kj[j]
+            H[j, 2, j + 1, 2] -= kj[j]
+            H[j + 1, 2, j, 2] -= kj[j]
+        # contacts
+        cx, cy, R = sc.cylinders(travel)
+        for ci in range(3):
+            law = sc.plunger_law if ci == 2 else sc.support_law
+            for i in range(n):
+                H[i, :, i, :] += self._contact_block(law, st.dent[i] if ci == 2 else 0.0,
+                                                     x[i], y[i], c[i], s[i], half,
+                                                     cx[ci], cy[ci], R[ci])
+        # friction: sticking springs along the frozen slip gradients
+        if sc.mu.any() and st.fr_on.any():
+            dq = q - st.q
+            du = (st.fr_t * dq[None, :, :]).sum(axis=2)
+            trial = sc.k_s * (st.fr_ue + du)
+            stick = st.fr_on & (np.abs(trial) < sc.mu[:, None] * st.fr_cap)
+            for ci, i in zip(*np.nonzero(stick)):
+                t = st.fr_t[ci, i]
+                H[i, :, i, :] += sc.k_s * np.outer(t, t)
+        H = H.reshape(3 * n, 3 * n)
+        H[0::3, 0::3] += sc.k_reg / n ** 2
+        return H
+
+    def _contact_block(self, law, dp, px, py, c, s, half, cx, cy, R):
+        """3 x 3 Hessian of one circle-capsule contact's potential."""
+        sc = self.sc
+        wx, wy = cx - px, cy - py
+        ex, ey, nx, ny = c, s, -s, c
+        lev = wx * ex + wy * ey
+        if abs(lev) <= half:
+            wn = wx * nx + wy * ny
+            dist = abs(wn)
+            sig = 1.0 if wn >= 0 else -1.0
+            gh = np.array([sig * nx, sig * ny, sig * lev])
+            hh = -sig * np.array([[0, 0, ex], [0, 0, ey], [ex, ey, -wn]])
+        else:
+            se = half if lev > 0 else -half
+            dx, dy = wx - se * ex, wy - se * ey
+            dist = np.hypot(dx, dy)
+            u = np.array([dx, dy]) / dist
+            dP = np.array([[1.0, 0.0, se * nx], [0.0, 1.0, se * ny]])
+            gh = u @ dP  # h = R + r - |C - P|: grad h = u . dP/dq
+            hr = dP.T @ (np.eye(2) - np.outer(u, u)) @ dP / dist
+            hr[2, 2] += se * (u[0] * ex + u[1] * ey)
+            hh = -hr
+        h = R + sc.r - dist
+        if h <= dp:
+            return np.zeros((3, 3))
+        F, _ = law.force(np.array(h), np.array(dp))
+        dF = law.tangent(h, dp)
+        return dF * np.outer(gh, gh) + float(F) * hh
+
+    def hessian_fd(self, q, travel, st, g0):
         """Finite-difference Hessian (forward), three colours of segments
         perturbed at once: a segment's gradient depends on its neighbours
         only."""
         n = self.sc.n
         H = np.zeros((3 * n, 3 * n))
-        hstep = 1e-7
+        # steps large against the gradient's round-off (k_t times positions of
+        # 100 mm: 1e-9 N) and small against its curvature
+        hsteps = (1e-5, 1e-5, 1e-5 / self.sc.S)
         for col in range(3):
             idx = np.arange(col, n, 3)
             for k in range(3):
                 qp = q.copy()
-                qp[idx, k] += hstep
-                dg = (self.gradient(qp, travel, st) - g0) / hstep
+                qp[idx, k] += hsteps[k]
+                dg = (self.gradient(qp, travel, st) - g0) / hsteps[k]
                 for i in idx:
                     lo, hi = max(i - 1, 0), min(i + 2, n)
                     H[3 * lo:3 * hi, 3 * i + k] = dg[lo:hi].ravel()
@@ -203,7 +306,7 @@ class Chain:
             it += 1
             g = self.gradient(q, travel, st)
             gn = np.abs(g).max()
-            H = self.hessian(q, travel, st, g)
+            H = self.hessian(q, travel, st)
             lam, V = np.linalg.eigh(H)
             lmax = np.abs(lam).max()
             if gn < tol:
@@ -220,6 +323,12 @@ class Chain:
             floor = 1e-10 * lmax
             w = V.T @ g.ravel()
             p = -(V @ (w / np.maximum(np.abs(lam), floor))).reshape(n, 3)
+            if lam[0] < -1e-9 * lmax and it % 5 == 0:
+                # negative curvature that the gradient hardly sees (a saddle
+                # approached along its stable directions): a step along it
+                v = V[:, 0].reshape(n, 3)
+                v = v * (1e-3 / max(np.abs(v[:, :2]).max(), 1e-12))
+                p = p + (v if (g * v).sum() <= 0 else -v)
             # trust cap: at most 0.5 mm or 0.05 rad a step
             scale = max(np.abs(p[:, :2]).max() / 0.5, np.abs(p[:, 2]).max() / 0.05, 1.0)
             p /= scale

@@ -36,6 +36,15 @@ class NormalLaw:
             # hardening spring H in series with k_r gives the tangent ratio k_r
             self.H = self.ratio * self.k_r / (1 - self.ratio)
 
+    def tangent(self, h, dp):
+        """dF/dh at overlap h > dp (scalar)."""
+        if np.isinf(self.yield_force):
+            return self.k_el
+        F = self.k_el * (h - dp)
+        if F > self.yield_force + self.H * dp:
+            return 1.0 / (1 / self.k_n + 1 / self.k_r + 1 / self.H)
+        return self.k_el
+
     def force(self, h, dp):
         """(F, dp_trial): F >= 0 in N."""
         F = self.k_el * np.maximum(h - dp, 0.0)
