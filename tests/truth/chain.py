@@ -392,17 +392,22 @@ class Curve:
         self.travel, self.force, self.deflection = [], [], []
         self.events = []  # (travel, kind, detail)
         self.joints = None
+        self.peak_moment = 0.0  # the largest joint moment at the peak force, N m
 
     def arrays(self):
         return np.array(self.travel), np.array(self.force)
 
 
-def run(scene, path, step=0.02, on_step=None):
+def run(scene, path, step=0.02, on_step=None, stop_after_drop=False):
     """Solve the test along a plunger path: a sequence of travels (mm) to
     pass through in order, starting at 0 (e.g. [0, 8, 0] loads to 8 mm and
     unloads). Travel 0 is first touch of the tube settled under its weight.
-    The curve has a point every `step` mm or closer. Unloading ends early
-    once the plunger has been free of the tube for 0.1 mm."""
+    The curve has a point every `step` mm or closer; a snap-through is
+    located by bisection to 1/64 of a step and recorded as two points (the
+    last state of the lost branch, the new one), a fracture as two points
+    at one travel. Unloading ends early once the plunger has been free of
+    the tube for 0.1 mm. stop_after_drop: stop loading once the force has
+    fallen below half its peak (for sizing a test)."""
     ch = Chain(scene)
     st = State(scene)
     scene.sag = 0.0
@@ -416,22 +421,49 @@ def run(scene, path, step=0.02, on_step=None):
     prev = None
     u = path[0]
     for target in path[1:]:
+        loading = target > u
         nseg = max(1, int(np.ceil(abs(target - u) / step - 1e-9)))
         free_from = None
-        for un in np.linspace(u, target, nseg + 1)[1:]:
+        grid = list(np.linspace(u, target, nseg + 1)[1:])
+        un = u
+        while grid:
+            un = grid.pop(0)
             guess = st.q
             if prev is not None and np.abs(st.q - prev)[:, :2].max() < 0.5:
-                guess = 2 * st.q - prev  # secant predictor (steps of one size)
+                guess = st.q + (st.q - prev) * min(abs(un - cv.travel[-1]) / max(
+                    abs(cv.travel[-1] - (cv.travel[-2] if len(cv.travel) > 1 else 0)), 1e-12), 1.0)
             q, _ = ch.solve(guess, un, st)
             before = cv.force[-1]
+            new, out = _commit_fracture(ch, q, un, st, cv)
+            drop = before - out["force"] > max(0.1 * abs(before), 1.0)
+            if loading and drop and not any(e[0] == un and e[1] == "fracture" for e in cv.events):
+                # a snap: find where the branch is lost, record both states there
+                lo_u, lo_st = cv.travel[-1], st
+                hi_u = un
+                for _ in range(6):
+                    mid = 0.5 * (lo_u + hi_u)
+                    qm, _ = ch.solve(lo_st.q, mid, lo_st)
+                    stm, outm = ch.commit(qm, mid, lo_st)
+                    if cv.force[-1] - outm["force"] > max(0.1 * abs(cv.force[-1]), 1.0):
+                        hi_u = mid
+                    else:
+                        lo_u, lo_st = mid, stm
+                        _record(cv, scene, stm, mid, outm)
+                qh, _ = ch.solve(lo_st.q, hi_u, lo_st)
+                new, out = _commit_fracture(ch, qh, hi_u, lo_st, cv)
+                cv.events.append((hi_u, "snap", cv.force[-1] - out["force"]))
+                if hi_u < un:
+                    grid.insert(0, un)
+                un = hi_u
+                st = lo_st
             prev = st.q
-            st, out = _commit_fracture(ch, q, un, st, cv)
+            st = new
             _record(cv, scene, st, un, out)
-            if target > u and out["force"] < before - max(0.1 * abs(before), 1.0):
-                cv.events.append((un, "snap", before - out["force"]))
             if on_step:
                 on_step(un, out["force"])
-            if target < u:
+            if loading and stop_after_drop and out["force"] < 0.5 * max(cv.force):
+                break
+            if not loading:
                 if out["force"] > 0:
                     free_from = None
                 elif free_from is None:
@@ -439,22 +471,26 @@ def run(scene, path, step=0.02, on_step=None):
                 elif free_from - un >= 0.1:
                     break
         u = un
+        if stop_after_drop:
+            break
     cv.joints = st.joints
     return cv
 
 
 def _commit_fracture(ch, q, u, st, cv):
-    """Commit; if a joint breaks at the converged state, mark it and solve
-    again at the same travel (the force drops at constant displacement)."""
+    """Commit; if a joint breaks at the converged state, record that state,
+    mark the joint and solve again at the same travel (the force drops at
+    constant displacement)."""
     new, out = ch.commit(q, u, st)
     e = ch.sc.effects
     br = jl.breaks(e, st.joints, out["alpha"], out["moment"])
     while br.any():
-        st = st.copy()
-        st.joints.broken = st.joints.broken | br
         if cv is not None:
+            _record(cv, ch.sc, new, u, out)
             for j in np.nonzero(br)[0]:
                 cv.events.append((u, "fracture", int(j)))
+        st = st.copy()
+        st.joints.broken = st.joints.broken | br
         q, _ = ch.solve(q, u, st)
         new, out = ch.commit(q, u, st)
         br = jl.breaks(e, st.joints, out["alpha"], out["moment"])
@@ -462,6 +498,8 @@ def _commit_fracture(ch, q, u, st, cv):
 
 
 def _record(cv, sc, st, u, out):
+    if not cv.force or out["force"] > max(cv.force):
+        cv.peak_moment = float(np.abs(out["moment"]).max()) * 1e-3  # N m
     cv.travel.append(u)
     cv.force.append(out["force"])
     mid = sc.n // 2

@@ -184,5 +184,14 @@ def moment(p, e, st, alpha):
 
 
 def breaks(e, st, alpha, m):
-    """Joints that break at this converged state (not yet broken)."""
-    return (~st.broken) & ((np.abs(m) > e.fracture_moment) | (np.abs(alpha) > e.fracture_alpha))
+    """The joint that breaks at this converged state: of those past the
+    limit and not yet broken, the one furthest past it (one at a time: the
+    symmetric pair at mid-span would otherwise break together, and the
+    first break unloads the other)."""
+    over = np.maximum(np.abs(m) / e.fracture_moment, np.abs(alpha) / e.fracture_alpha)
+    over = np.where(st.broken, 0.0, over)
+    out = np.zeros(len(over), dtype=bool)
+    k = int(np.argmax(over))
+    if over[k] > 1:
+        out[k] = True
+    return out

@@ -109,7 +109,11 @@ def write(path, header, tests, comments=()):
         f.write(",".join(["test", "span_mm", "rate_mm_s", "time_s", "displacement_mm", "force_N"]
                          + extra_cols) + "\n")
         for t in tests:
-            time = t.time if t.time is not None else t.displacement / t.rate_mm_s
+            if t.time is not None:
+                time = t.time
+            else:  # the crosshead at the nominal rate along its path
+                path = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(t.displacement)))])
+                time = path / t.rate_mm_s
             tail = "".join("," + _fmt(t.extra[k]) for k in extra_cols)
             for ti, d, F in zip(time, t.displacement, t.force):
                 f.write("%s,%s,%s,%.4f,%.5f,%.5f%s\n" % (t.name, _fmt(t.span_mm), _fmt(t.rate_mm_s),
