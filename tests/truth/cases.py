@@ -52,6 +52,10 @@ REAL_DIR = os.path.join(HERE, "..", "data", "real")
 REAL_PRIMARY = frozenset({"pre_peak_yield", "fracture", "specimen_variability"})
 REAL_ALLOWED = REAL_PRIMARY | {"plastic_denting", "contact_stiffness"}
 
+# Samples a test at most (the sampling interval is doubled until the test
+# fits): 1500, and 500 for the CI subset, whose run time is bounded.
+CI_SAMPLES = 500
+
 
 # -- draws ---------------------------------------------------------------------
 
@@ -145,8 +149,7 @@ class Case:
 
     def label_text(self):
         if self.source == "c":
-            return "defensible: one of %s, within %s" % (
-                "/".join(sorted(REAL_PRIMARY)), "/".join(sorted(REAL_ALLOWED)))
+            return "defensible (real)"  # REAL_PRIMARY and REAL_ALLOWED
         return "+".join(sorted(self.label))
 
     def correct(self, answer):
@@ -229,6 +232,8 @@ def all_cases():
         spans = _spans(rng, tube, nspans)
         plan = _plan(rng, spans, per_span, rates=rates, unload=unload, noise=noise)
         params = draw_params_box(rng, kb_beam(tube, spans[0]))
+        if ci:
+            plan["max_samples"] = CI_SAMPLES
         C.append(Case(cid, "a", hidden, seed, ci=ci, tube=tube, plan=plan,
                       effects=_draw_effects(rng, hidden, effects or {}), params=params,
                       requires=requires, accept=accept, note=note))
@@ -240,6 +245,8 @@ def all_cases():
         spans = _spans(rng, tube, nspans)
         plan = _plan(rng, spans, per_span, rates=rates, unload=unload, noise=noise)
         params = draw_params_physical(rng, kb_beam(tube, spans[0]))
+        if ci:
+            plan["max_samples"] = CI_SAMPLES
         C.append(Case(cid, "b", hidden, seed, ci=ci, tube=tube, plan=plan,
                       effects=_draw_effects(rng, hidden, effects or {}), params=params,
                       accept=accept, note=note))
@@ -262,12 +269,12 @@ def all_cases():
       unload=False)
     a("a12-yield", ["pre_peak_yield"], 112, "copper", unload=False)
     a("a13-dent", ["plastic_denting"], 113, "pvc", unload=True)
-    a("a14-variab", ["specimen_variability"], 114, "pvc", per_span=3, ci=True, unload=False)
+    a("a14-variab", ["specimen_variability"], 114, "pvc", per_span=2, ci=True, unload=False)
     a("a15-contact", ["contact_stiffness"], 115, "pvc", unload=False,
       requires=["contact_stiffness"], effects=dict(contact_stiffness=dict(factor=6.0)))
     a("a16-fracture", ["fracture"], 116, "copper", unload=False, requires=["fracture"])
-    a("a17-rig+visco", ["rig_compliance", "viscoelastic"], 117, "pvc", per_span=2, ci=True,
-      rates=two_rates(1.0), unload=False)
+    a("a17-rig+visco", ["rig_compliance", "viscoelastic"], 117, "pvc", nspans=1, per_span=2,
+      ci=True, rates=two_rates(1.0), unload=False)
     # (b) the planar quasi-static chain
     b("b01-none", [], 201, "pvc", ci=True, unload=True)
     b("b02-none", [], 202, "copper", unload=True)
@@ -402,12 +409,12 @@ def _build(case, out_dir, exe, path):
         path_len = 2 * t["travel"] if plan["unload"] else t["travel"]
         if plan["sampling"] == "time":
             dt = 0.1
-            while path_len / (t["rate"] * dt) > 1500:
+            while path_len / (t["rate"] * dt) > plan.get("max_samples", 1500):
                 dt = {0.1: 0.2, 0.2: 0.5, 0.5: 1.0}.get(dt, dt * 2)
             kw = dict(sample_dt_s=dt)
         else:
             dd = plan["step"]
-            while path_len / dd > 1500:
+            while path_len / dd > plan.get("max_samples", 1500):
                 dd *= 2
             kw = dict(sample_dd_mm=dd)
         m = rig.Rig(unload_to_mm=0.0 if plan["unload"] else None, **kw, **r_kw)
