@@ -14,6 +14,8 @@ packages=(
   gnuplot-nox
   python3
   python3-vtk9
+  python3-numpy
+  python3-scipy
   libnlopt-dev
   locales
   clang
