@@ -108,9 +108,67 @@ def run_one(label, travel, tmp):
     return r
 
 
+def linear_compliance(sc):
+    """The chain's initial compliance under the plunger by virtual work, mm/N:
+    joints (unit-load moment m_j = (span/2 - |x_j|)/2 at each joint between
+    the supports, stiffness kb N r^2/2), the joints' shear springs (shear
+    1/2 at each), the plunger's dent and half a support's."""
+    k_rot = sc.joint.kb * sc.joint.N * sc.r ** 2 / 2
+    xj = -sc.L / 2 + sc.S * np.arange(1, sc.n)
+    inside = np.abs(xj) < sc.span / 2
+    m = (sc.span / 2 - np.abs(xj[inside])) / 2
+    k_c = sc.plunger_law.k_el
+    return (m ** 2).sum() / k_rot + inside.sum() / (4 * sc.k_t) + 1.5 / k_c
+
+
+def check_truth_alone():
+    """Facts of the truth that need no tubedem: its initial slope is the
+    rigid-segment chain's by virtual work (to 0.3 %: what remains is the
+    geometric stiffening of 0.2 mm of travel and the weight's sag), with
+    Eq. 17 denting and with rigid contacts; and its analytic Hessian is the
+    finite-difference one (to 1e-6 of its largest entry; forward
+    differences of 1e-5 mm leave about 1e-8)."""
+    fails = []
+    _, tube, span, params = paper.table2("PVC200-10.7")
+    tb = paper.TUBES[tube]
+    mass = tb["rho"] * np.pi * ((tb["D"] / 2) ** 2 - (tb["D"] / 2 - tb["t"]) ** 2) * 1e-6
+    for factor in (1.0, np.inf):
+        sc = chain.Scene(tb["D"], tb["t"], tb["E"], mass, span, params, dent_factor=factor)
+        cv = chain.run(sc, [0.0, 0.2], step=0.05)
+        u, F = cv.arrays()
+        slope, expect = F[-1] / u[-1], 1.0 / linear_compliance(sc)
+        print("initial slope, dent factor %s: %.3f N/mm, virtual work %.3f N/mm (%.3f%%)"
+              % (factor, slope, expect, 100 * (slope / expect - 1)))
+        if abs(slope / expect - 1) > 0.003:
+            fails.append("initial slope with dent factor %s: %.4g against %.4g"
+                         % (factor, slope, expect))
+    sc = chain.Scene(tb["D"], tb["t"], tb["E"], mass, span, params, mu_support=0.3)
+    ch = chain.Chain(sc)
+    seen = []
+    commit = ch.commit
+    ch.commit = lambda q, u, st: seen.append((q.copy(), u, st)) or commit(q, u, st)
+    chain.Chain = lambda s: ch
+    try:
+        chain.run(sc, [0.0, 5.0, 0.0], step=0.05)
+    finally:
+        chain.Chain = type(ch)
+    worst = 0.0
+    rng = np.random.default_rng(1)
+    for k in np.linspace(2, len(seen) - 1, 8).astype(int):
+        q, u, st = seen[k]
+        q = q + 1e-4 * rng.standard_normal(q.shape)
+        Ha = ch.hessian(q, u, st)
+        Hf = ch.hessian_fd(q, u, st, ch.gradient(q, u, st))
+        worst = max(worst, np.abs(Ha - Hf).max() / np.abs(Ha).max())
+    print("analytic against finite-difference Hessian: %.2g of its largest entry" % worst)
+    if worst > 1e-6:
+        fails.append("Hessian: analytic and finite differences differ by %.3g" % worst)
+    return fails
+
+
 def main():
     only = sys.argv[1:]
-    failures = []
+    failures = check_truth_alone()
     with tempfile.TemporaryDirectory() as tmp:
         for label, travel in CONFIGS:
             if only and label not in only:
