@@ -206,7 +206,9 @@ def _plan(rng, spans, per_span=1, rates=None, unload=None, sampling=None, noise=
               header=bool(noise.get("header", rng.random() < 0.5)))
     return dict(tests=tests, unload=unload, sampling=sampling,
                 step=float(rng.choice([0.01, 0.02, 0.05])), noise=nz,
-                travel_factor=travel_factor or float(rng.uniform(1.3, 1.8)))
+                travel_factor=travel_factor or float(rng.uniform(1.3, 1.8)),
+                # a machine zeroed at a small preload in a third of the files
+                preload_frac=float(rng.uniform(0.003, 0.02)) if rng.random() < 0.3 else 0.0)
 
 
 def _spans(rng, tube, n):
@@ -272,7 +274,8 @@ def all_cases():
     a("a14-variab", ["specimen_variability"], 114, "pvc", per_span=2, ci=True, unload=False)
     a("a15-contact", ["contact_stiffness"], 115, "pvc", unload=False,
       requires=["contact_stiffness"], effects=dict(contact_stiffness=dict(factor=6.0)))
-    a("a16-fracture", ["fracture"], 116, "copper", unload=False, requires=["fracture"])
+    a("a16-fracture", ["fracture"], 116, "copper", unload=False, requires=["fracture"],
+      effects=dict(fracture=dict(kind="moment")))
     a("a17-rig+visco", ["rig_compliance", "viscoelastic"], 117, "pvc", nspans=1, per_span=2,
       ci=True, rates=two_rates(1.0), unload=False)
     # (b) the planar quasi-static chain
@@ -300,9 +303,10 @@ def all_cases():
       unload=False)
     b("b15-dent", ["plastic_denting"], 215, "pvc", ci=True, unload=True)
     b("b16-dent", ["plastic_denting"], 216, "polymer", unload=True)
-    b("b17-fracture", ["fracture"], 217, "copper", ci=True, unload=False)
+    b("b17-fracture", ["fracture"], 217, "copper", ci=True, unload=False,
+      effects=dict(fracture=dict(kind="angle")))
     b("b18-fracture", ["fracture"], 218, "pvc", unload=True,
-      effects=dict(fracture=dict(frac=0.85)))
+      effects=dict(fracture=dict(kind="moment")))
     b("b19-rig", ["rig_compliance"], 219, "aluminium", unload=True)
     b("b20-seating", ["seating"], 220, "pvc", unload=False,
       effects=dict(seating=dict(kind="soft")))
@@ -338,17 +342,30 @@ def _draw_effects(rng, hidden, given):
         elif c == "pre_peak_yield":  # of the baseline's peak moment
             g.setdefault("frac", rng.uniform(0.6, 0.88))
             g.setdefault("hardening", rng.uniform(0.01, 0.08))
-        elif c == "support_friction":
+        elif c == "support_friction":  # static mu, kinetic as a fraction of it
             g.setdefault("mu", rng.uniform(0.3, 0.6))
+            g.setdefault("kinetic", rng.uniform(0.7, 1.0))
         elif c == "plastic_denting":  # of the baseline's peak force
             g.setdefault("frac", rng.uniform(0.25, 0.6))
             g.setdefault("ratio", rng.uniform(0.1, 0.35))
         elif c == "contact_stiffness":
             g.setdefault("factor", float(rng.choice([np.inf, rng.uniform(3, 8),
                                                      rng.uniform(0.25, 0.5)])))
-        elif c == "fracture":  # of the baseline's peak moment
-            g.setdefault("frac", rng.uniform(0.7, 0.95))
-            g.setdefault("residual", rng.uniform(0.05, 0.3))
+        elif c == "fracture":
+            # kind "moment": before the buckle, at a fraction of the peak
+            # moment, the broken joint keeping 30-50 % of its moment (far more
+            # than a flattened section carries, so no buckle imitates it);
+            # kind "angle": the collapsed hinge tears, to nearly nothing, at
+            # an angle 30-70 % of the way from its angle just after the
+            # collapse to its angle at the largest travel: a drop after the
+            # collapse, where the model's force only rises
+            g.setdefault("kind", "moment" if rng.random() < 0.5 else "angle")
+            if g["kind"] == "moment":
+                g.setdefault("frac", rng.uniform(0.7, 0.95))
+                g.setdefault("residual", rng.uniform(0.3, 0.5))
+            else:
+                g.setdefault("at", rng.uniform(0.3, 0.7))
+                g.setdefault("residual", rng.uniform(0.02, 0.1))
         elif c == "specimen_variability":  # lognormal spread of per-test factors
             g.setdefault("kb_sd", rng.uniform(0.1, 0.25))
             g.setdefault("threshold_sd", rng.uniform(0.05, 0.15))
@@ -383,6 +400,11 @@ def _build(case, out_dir, exe, path):
     for t in tests:
         t["travel"] = round(size[t["span"]]["travel"] * plan["travel_factor"], 2)
         t["unload_to"] = 0.0 if plan["unload"] else None
+    if case.source == "b" and eff.get("fracture", {}).get("kind") == "angle":
+        for s in spans:
+            travel = max(t["travel"] for t in tests if t["span"] == s)
+            a_post, a_end = sim.angles(params, s, travel)
+            size[s]["alpha_fracture"] = a_post + eff["fracture"]["at"] * (a_end - a_post)
     # per-test baseline parameters (specimen variability)
     per_test = [dict(params) for _ in tests]
     if "specimen_variability" in eff:
@@ -398,6 +420,9 @@ def _build(case, out_dir, exe, path):
     sigma = max(nz["frac"] * fpk, 0.01)
     r_kw = dict(noise_N=sigma, noise_kind=nz["kind"], filter_cutoff=nz["cutoff"],
                 filter_signal=nz["filter_signal"], resolution_N=nz["resolution_frac"] * sigma)
+    if plan.get("preload_frac") and "seating" not in eff:
+        # (a machine zeroed at a preload has taken up the seating: no toe)
+        r_kw["preload_N"] = plan["preload_frac"] * fpk
     if "rig_compliance" in eff:
         r_kw["compliance_mm_per_N"] = eff["rig_compliance"]["frac"] * ppk / fpk
     if "seating" in eff:
@@ -448,8 +473,12 @@ class _ChainSim:
         if "plastic_hinge" in eff:
             je.hinge = eff["plastic_hinge"]["hinge"]
         if "fracture" in eff:
-            je.fracture_moment = eff["fracture"]["frac"] * size["moment"] * 1e3
-            je.fracture_residual = eff["fracture"]["residual"]
+            f = eff["fracture"]
+            if f["kind"] == "moment":
+                je.fracture_moment = f["frac"] * size["moment"] * 1e3
+            else:
+                je.fracture_alpha = size["alpha_fracture"]
+            je.fracture_residual = f["residual"]
         if "contact_stiffness" in eff:
             kw["dent_factor"] = eff["contact_stiffness"]["factor"]
         if "plastic_denting" in eff:
@@ -457,6 +486,8 @@ class _ChainSim:
             kw["dent_ratio"] = eff["plastic_denting"]["ratio"]
         if "support_friction" in eff:
             kw["mu_support"] = eff["support_friction"]["mu"]
+            kw["mu_support_kinetic"] = eff["support_friction"]["mu"] * \
+                eff["support_friction"]["kinetic"]
         return chain.Scene(tb["D"], tb["t"], tb["E"], tb["mass"], span, params,
                            support_radius_mm=tb["Rs"], plunger_radius_mm=tb["Rp"],
                            effects=je, **kw)
@@ -470,8 +501,21 @@ class _ChainSim:
             i = int(np.argmax(F))
             if not (F[i:] < 0.5 * F[i]).any():
                 return None
-            out[s] = dict(force=float(F[i]), travel=float(u[i]), moment=float(cv.peak_moment))
+            out[s] = dict(force=float(F[i]), travel=float(u[i]), moment=float(cv.peak_moment),
+                          alpha=float(cv.peak_alpha))
         return out
+
+    def angles(self, params, span, travel):
+        """The largest joint angle just after the collapse and at the largest
+        travel, of the baseline (rad)."""
+        sc = self._scene(params, span)
+        seen = []
+        cv = chain.run(sc, [0.0, travel], step=0.05,
+                       on_state=lambda u, out: seen.append(np.abs(out["alpha"]).max()))
+        u, F = cv.arrays()
+        i = int(np.argmax(F))
+        j = i + int(np.argmax(F[i:] < 0.5 * F[i]))
+        return float(seen[j]), float(seen[-1])
 
     def run(self, per_test, tests, eff, size):
         curves = []
@@ -530,8 +574,8 @@ class _TubedemSim:
                                       * size["force"], "ratio": eff["plastic_denting"]["ratio"]}
         if "contact_stiffness" in eff:
             ext["contact_stiffness"] = {"factor": eff["contact_stiffness"]["factor"]}
-        if "fracture" in eff:
-            ext["fracture"] = {"moment_Nm": eff["fracture"]["frac"] * size["moment"]}
+        if "fracture" in eff:  # the program's key: a joint breaks at a moment
+            ext["fracture"] = {"moment_Nm": eff["fracture"].get("frac", 0.85) * size["moment"]}
         if "support_friction" in eff:
             ext["support_friction"] = {"mu": eff["support_friction"]["mu"]}
         return ext

@@ -43,7 +43,7 @@ class Scene:
                  support_radius_mm=10.0, plunger_radius_mm=10.0, tube_length_mm=None,
                  n=7, N=20, effects=None, contact_stiffness_N_m=1e8, dent_factor=1.0,
                  dent_yield_N=np.inf, dent_ratio=1.0, mu_support=0.0, mu_plunger=0.4,
-                 stick_stiffness_N_mm=None, gravity=True):
+                 mu_support_kinetic=None, stick_stiffness_N_mm=None, gravity=True):
         self.D, self.t, self.E = float(D_mm), float(t_mm), float(E_Pa)
         self.r = self.D / 2
         self.mass_per_m = float(mass_per_m_kg)
@@ -68,6 +68,11 @@ class Scene:
         # under displacement control that position is unstable); a real
         # plunger holds the tube, and rolling (the hinge's tilt) is not slip.
         self.mu = np.array([mu_support, mu_support, mu_plunger], dtype=float)
+        # kinetic mu while a contact slips (static mu above while it sticks)
+        muk = mu_support if mu_support_kinetic is None else mu_support_kinetic
+        if not 0 <= muk <= mu_support or mu_support < 0:
+            raise ValueError("expected 0 <= mu_support_kinetic <= mu_support")
+        self.mu_k = np.array([muk, muk, mu_plunger], dtype=float)
         # stick spring: as stiff as the normal contact, so that sticking is
         # a small elastic slip (microns) and not a second compliance
         self.k_s = float(stick_stiffness_N_mm) if stick_stiffness_N_mm else \
@@ -115,6 +120,7 @@ class State:
         self.fr_on = np.zeros((3, n), dtype=bool)
         self.fr_t = np.zeros((3, n, 3))  # d(slip)/d(x, y, phi)
         self.fr_cap = np.zeros((3, n))
+        self.fr_slip = np.zeros((3, n), dtype=bool)  # slipping at the increment's start
 
     def copy(self):
         s = State.__new__(State)
@@ -168,12 +174,13 @@ class Chain:
         g[:, 2] += (F * lev * (-s[None, :] * ux + c[None, :] * uy)).sum(axis=0)
         # friction: the slip since the increment's start along the frozen
         # tangent, capped by mu times the normal force committed at the
-        # increment's start (the cap lags one increment)
+        # increment's start (the cap lags one increment); static mu for a
+        # contact that stuck, kinetic mu for one that slipped
         ft = None
         if sc.mu.any() and st.fr_on.any():
             dq = q - st.q
             du = (st.fr_t * dq[None, :, :]).sum(axis=2)
-            ft, ue = ct.coulomb(sc.k_s, st.fr_ue, du, sc.mu[:, None] * st.fr_cap)
+            ft, ue = ct.coulomb(sc.k_s, st.fr_ue, du, self._cap(st))
             ft = np.where(st.fr_on, ft, 0.0)
             g += (ft[:, :, None] * st.fr_t).sum(axis=0)
         # gravity and the regulariser of the free slide
@@ -238,13 +245,17 @@ class Chain:
             dq = q - st.q
             du = (st.fr_t * dq[None, :, :]).sum(axis=2)
             trial = sc.k_s * (st.fr_ue + du)
-            stick = st.fr_on & (np.abs(trial) < sc.mu[:, None] * st.fr_cap)
+            stick = st.fr_on & (np.abs(trial) < self._cap(st))
             for ci, i in zip(*np.nonzero(stick)):
                 t = st.fr_t[ci, i]
                 H[i, :, i, :] += sc.k_s * np.outer(t, t)
         H = H.reshape(3 * n, 3 * n)
         H[0::3, 0::3] += sc.k_reg / n ** 2
         return H
+
+    def _cap(self, st):
+        sc = self.sc
+        return np.where(st.fr_slip, sc.mu_k[:, None], sc.mu[:, None]) * st.fr_cap
 
     def _contact_block(self, law, dp, px, py, c, s, half, cx, cy, R):
         """3 x 3 Hessian of one circle-capsule contact's potential."""
@@ -380,6 +391,11 @@ class Chain:
             tx, ty = -uy, ux
             new.fr_t = np.stack([tx, ty, -py * tx + px * ty], axis=2)
             new.fr_cap = np.where(on, F, 0.0)
+            if out["ft"] is not None:
+                new.fr_slip = on & st.fr_on & (np.abs(out["ft"]) >= self._cap(st) * (1 - 1e-9)) \
+                    & (self._cap(st) > 0)
+            else:
+                new.fr_slip = np.zeros_like(on)
         return new, out
 
 
@@ -393,12 +409,14 @@ class Curve:
         self.events = []  # (travel, kind, detail)
         self.joints = None
         self.peak_moment = 0.0  # the largest joint moment at the peak force, N m
+        self.peak_alpha = 0.0  # and the largest joint angle there, rad
+        self.on_state = None
 
     def arrays(self):
         return np.array(self.travel), np.array(self.force)
 
 
-def run(scene, path, step=0.02, on_step=None, stop_after_drop=False):
+def run(scene, path, step=0.02, on_step=None, stop_after_drop=False, on_state=None):
     """Solve the test along a plunger path: a sequence of travels (mm) to
     pass through in order, starting at 0 (e.g. [0, 8, 0] loads to 8 mm and
     unloads). Travel 0 is first touch of the tube settled under its weight.
@@ -407,7 +425,8 @@ def run(scene, path, step=0.02, on_step=None, stop_after_drop=False):
     last state of the lost branch, the new one), a fracture as two points
     at one travel. Unloading ends early once the plunger has been free of
     the tube for 0.1 mm. stop_after_drop: stop loading once the force has
-    fallen below half its peak (for sizing a test)."""
+    fallen below half its peak (for sizing a test). on_state(travel, outputs)
+    is called with every recorded point's outputs (moments, angles, ...)."""
     ch = Chain(scene)
     st = State(scene)
     scene.sag = 0.0
@@ -417,6 +436,7 @@ def run(scene, path, step=0.02, on_step=None, stop_after_drop=False):
     q, _ = ch.solve(st.q, path[0], st)
     st, out = _commit_fracture(ch, q, path[0], st, None)
     cv = Curve()
+    cv.on_state = on_state
     _record(cv, scene, st, path[0], out)
     prev = None
     u = path[0]
@@ -498,8 +518,11 @@ def _commit_fracture(ch, q, u, st, cv):
 
 
 def _record(cv, sc, st, u, out):
+    if cv.on_state:
+        cv.on_state(u, out)
     if not cv.force or out["force"] > max(cv.force):
         cv.peak_moment = float(np.abs(out["moment"]).max()) * 1e-3  # N m
+        cv.peak_alpha = float(np.abs(out["alpha"]).max())
     cv.travel.append(u)
     cv.force.append(out["force"])
     mid = sc.n // 2

@@ -9,7 +9,9 @@ plastically past a force F_y, its tangent then a fraction `ratio` of k_r,
 and keeps its plastic part (a permanent dent) on unloading.
 
 Tangential: Coulomb friction as a stick spring k_s of committed elastic
-slip, capped at mu F_n (true stick-slip, not viscous).
+slip, capped at mu F_n (true stick-slip, not viscous); the chain takes the
+static mu for a contact that stuck and the kinetic one for a contact that
+slipped at the start of an increment.
 
 Units: mm, N, N/mm.
 """
