@@ -224,34 +224,25 @@ def all_cases():
     """The suite's cases, in order. Seeds fixed: the same list every run."""
     C = []
 
-    def tube_for(seed, kind):
-        return draw_tube(np.random.default_rng(seed), kind)
-
-    def a(cid, hidden, seed, kind, nspans=2, per_span=1, ci=False, effects=None, rates=None,
-          unload=None, noise=None, requires=(), accept=None, note=""):
+    def add(source, cid, hidden, seed, kind, nspans=2, per_span=1, ci=False, effects=None,
+            rates=None, unload=None, noise=None, requires=(), accept=None, note=""):
         rng = np.random.default_rng(seed)
         tube = draw_tube(rng, kind)
         spans = _spans(rng, tube, nspans)
         plan = _plan(rng, spans, per_span, rates=rates, unload=unload, noise=noise)
-        params = draw_params_box(rng, kb_beam(tube, spans[0]))
+        draw = draw_params_box if source == "a" else draw_params_physical
+        params = draw(rng, kb_beam(tube, spans[0]))
         if ci:
             plan["max_samples"] = CI_SAMPLES
-        C.append(Case(cid, "a", hidden, seed, ci=ci, tube=tube, plan=plan,
+        C.append(Case(cid, source, hidden, seed, ci=ci, tube=tube, plan=plan,
                       effects=_draw_effects(rng, hidden, effects or {}), params=params,
                       requires=requires, accept=accept, note=note))
 
-    def b(cid, hidden, seed, kind, nspans=2, per_span=1, ci=False, effects=None, rates=None,
-          unload=None, noise=None, accept=None, note=""):
-        rng = np.random.default_rng(seed)
-        tube = draw_tube(rng, kind)
-        spans = _spans(rng, tube, nspans)
-        plan = _plan(rng, spans, per_span, rates=rates, unload=unload, noise=noise)
-        params = draw_params_physical(rng, kb_beam(tube, spans[0]))
-        if ci:
-            plan["max_samples"] = CI_SAMPLES
-        C.append(Case(cid, "b", hidden, seed, ci=ci, tube=tube, plan=plan,
-                      effects=_draw_effects(rng, hidden, effects or {}), params=params,
-                      accept=accept, note=note))
+    def a(*args, **kw):
+        add("a", *args, **kw)
+
+    def b(*args, **kw):
+        add("b", *args, **kw)
 
     two_rates = lambda lo: [lo, 10 * lo]
     # (a) tubedem's simulator, parameters over the whole fit box
@@ -301,8 +292,12 @@ def all_cases():
     b("b13-hinge", ["plastic_hinge"], 213, "aluminium", unload=True)
     b("b14-visco", ["viscoelastic"], 214, "pvc", per_span=2, rates=two_rates(0.1),
       unload=False)
-    b("b15-dent", ["plastic_denting"], 215, "pvc", ci=True, unload=True)
-    b("b16-dent", ["plastic_denting"], 216, "polymer", unload=True)
+    dent_note = ("the truth's dent keeps its plastic part: the unloading shows a set that "
+                 "tubedem's plastic_denting (no memory) leaves to plastic_hinge")
+    b("b15-dent", ["plastic_denting"], 215, "pvc", ci=True, unload=True,
+      accept=[{"plastic_denting"}, {"plastic_denting", "plastic_hinge"}], note=dent_note)
+    b("b16-dent", ["plastic_denting"], 216, "polymer", unload=True,
+      accept=[{"plastic_denting"}, {"plastic_denting", "plastic_hinge"}], note=dent_note)
     b("b17-fracture", ["fracture"], 217, "copper", ci=True, unload=False,
       effects=dict(fracture=dict(kind="angle")))
     b("b18-fracture", ["fracture"], 218, "pvc", unload=True,
