@@ -132,14 +132,23 @@ class Rig:
 
 def _monotone(d, F, sign):
     """The states in path order that the crosshead reaches moving one way:
-    those not behind the furthest reached so far."""
-    keep = np.zeros(len(d), dtype=bool)
+    those not behind the furthest reached so far. Where the path comes back
+    past that furthest point after a stretch behind it (a drop with the
+    load train springing back), the state there is interpolated in, so the
+    drop stays at one crosshead position."""
+    od, of = [], []
     best = -np.inf
-    for i, x in enumerate(sign * d):
-        if x >= best:
-            keep[i] = True
-            best = x
-    return d[keep], F[keep]
+    x = sign * d
+    for i in range(len(d)):
+        if x[i] >= best:
+            if i > 0 and x[i - 1] < best < x[i]:
+                w = (best - x[i - 1]) / (x[i] - x[i - 1])
+                od.append(sign * best)
+                of.append(F[i - 1] + w * (F[i] - F[i - 1]))
+            od.append(d[i])
+            of.append(F[i])
+            best = x[i]
+    return np.array(od), np.array(of)
 
 
 def _lookup(d, F, x, sign):
