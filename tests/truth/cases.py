@@ -555,7 +555,7 @@ class _TubedemSim:
                           moment=float(F[i] / 2 * (s / 2 - S / 2) * 1e-3))
         return out
 
-    def _extensions(self, eff, size):
+    def _extensions(self, eff, size, params):
         ext = {}
         if "plastic_hinge" in eff:
             ext["plastic_hinge"] = {"hinge": eff["plastic_hinge"]["hinge"]}
@@ -569,8 +569,13 @@ class _TubedemSim:
                                       * size["force"], "ratio": eff["plastic_denting"]["ratio"]}
         if "contact_stiffness" in eff:
             ext["contact_stiffness"] = {"factor": eff["contact_stiffness"]["factor"]}
-        if "fracture" in eff:  # the program's key: a joint breaks at a moment
-            ext["fracture"] = {"moment_Nm": eff["fracture"].get("frac", 0.85) * size["moment"]}
+        if "fracture" in eff:
+            # the program's fracture breaks a joint at a relative angle: a
+            # fraction of the buckle's onset angle (2 theta_b) breaks it before
+            # the buckle, as the moment kind of the truth does
+            f = eff["fracture"]
+            ext["fracture"] = {"angle_deg": f.get("frac", 0.85) * 2 * params["theta_b_deg"],
+                               "residual": f["residual"]}
         if "support_friction" in eff:
             ext["support_friction"] = {"mu": eff["support_friction"]["mu"]}
         return ext
@@ -585,7 +590,7 @@ class _TubedemSim:
                 dict(name=t["name"], span_mm=t["span"], rate_mm_s=rate, travel_mm=t["travel"],
                      unload_to_mm=t["unload_to"])])
             model = os.path.join(self.dir, "%s.t%d.model" % (self.case.id, k))
-            tubedem.write_model(model, p, self._extensions(eff, size[t["span"]]))
+            tubedem.write_model(model, p, self._extensions(eff, size[t["span"]], p))
             m = tubedem.bend(self.exe, tpl, tpl + ".out", model, true_inertia=True)
             curves.append((m.tests[0].displacement, m.tests[0].force))
         return curves
