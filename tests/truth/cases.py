@@ -232,6 +232,10 @@ def all_cases():
         plan = _plan(rng, spans, per_span, rates=rates, unload=unload, noise=noise)
         draw = draw_params_box if source == "a" else draw_params_physical
         params = draw(rng, kb_beam(tube, spans[0]))
+        while source == "a" and "fracture" in hidden and params["theta_b_deg"] < 0.4:
+            # the program's fracture angle is at least 0.5 deg: 70 % of the
+            # buckle's onset angle must reach it
+            params = draw(rng, kb_beam(tube, spans[0]))
         if ci:
             plan["max_samples"] = CI_SAMPLES
         C.append(Case(cid, source, hidden, seed, ci=ci, tube=tube, plan=plan,
@@ -531,29 +535,18 @@ class _TubedemSim:
 
     def __init__(self, case, out_dir, exe):
         self.case, self.dir, self.exe = case, out_dir, exe
+        self.sizer = _ChainSim(case)
         self.extra = {}
 
     def _header(self):
         return header_of(self.case.tube)
 
     def size(self, params, spans):
-        tpl = os.path.join(self.dir, self.case.id + ".size.csv")
-        tubedem.write_template(tpl, self._header(), [
-            dict(name="s%d" % s, span_mm=s, rate_mm_s=1.0, travel_mm=s / 6.0) for s in spans])
-        model = os.path.join(self.dir, self.case.id + ".size.model")
-        tubedem.write_model(model, params)
-        m = tubedem.bend(self.exe, tpl, tpl + ".out", model, true_inertia=False)
-        out = {}
-        for s, t in zip(spans, m.tests):
-            F, u = t.force, t.displacement
-            i = int(np.argmax(F))
-            if not (F[i:] < 0.5 * F[i]).any():
-                return None
-            # the central joints' lever: S/2 from mid-span, span/2 from a support
-            S = (s + 2 * self.case.tube["D"]) / 7
-            out[s] = dict(force=float(F[i]), travel=float(u[i]),
-                          moment=float(F[i] / 2 * (s / 2 - S / 2) * 1e-3))
-        return out
+        # The baseline's peak from the planar truth, which is this model
+        # (tests/test_truth_chain.py): the program's accelerated mode with
+        # its servo takes minutes on the long travels a sizing run needs,
+        # and the truth stops at the drop.
+        return self.sizer.size(params, spans)
 
     def _extensions(self, eff, size, params):
         ext = {}

@@ -106,7 +106,8 @@ class JointEffects:
       (2 theta_b) that is plastic (0 <= hinge < 1).
     fracture_moment_Nmm, fracture_alpha: the joint breaks when its moment
       (or its angle) passes this; fracture_residual: the fraction of the
-      moment a broken joint keeps."""
+      moment a broken joint keeps. A broken joint's section no longer
+      flattens (a crack, not a buckle): it bends on as a weakened spring."""
 
     def __init__(self, rate_factor=1.0, yield_moment_Nmm=np.inf, yield_hardening=0.02,
                  hinge=0.0, fracture_moment_Nmm=np.inf, fracture_alpha=np.inf,
@@ -149,7 +150,8 @@ def moment(p, e, st, alpha):
     a = np.abs(alpha)
     theta = a / 2
     d_new = flattening(p, theta)
-    grow = d_new > st.delta
+    # a broken joint is a crack, not a buckle: its section stays as it was
+    grow = (d_new > st.delta) & ~st.broken
     delta = np.where(grow, d_new, st.delta)
     # the side is the compressed one at the moment delta last grew (docs/model.md)
     side = np.where(grow, np.where(alpha >= 0, 1.0, -1.0), st.side)
