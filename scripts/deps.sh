@@ -21,6 +21,7 @@ packages=(
   python3-setuptools
   python3-pip
   python3-venv
+  python3-scipy
   libnlopt-dev
   help2man
   locales
