@@ -77,6 +77,19 @@ int diag_n_rates(const fit_data *fd);
 int diag_any_unload(const fit_data *fd);
 /* Replicates: the largest number of tests that share span and rate. */
 int diag_replicates(const fit_data *fd);
+/* 1 when the data show a force drop (diag_features.drop) and the fit's own
+ * curve (measured - resid) falls by at least half as much within two drop
+ * windows of it, on every test that has one: the model's snap-through
+ * gives the drops. resid: n_total. */
+int diag_drops_modelled(const fit_data *fd, const diag_features *feat, const double *resid);
+/* 1 when v sits on a bound of pi's fitting range (within 1e-6 of it);
+ * *upper: which one. */
+int diag_on_bound(double v, const tubedem_extension_param_info *pi, int *upper);
+/* 1 when a parameter of extension e in m sits on a bound that is neither
+ * its neutral value nor an end of a fraction (a range 0 to 1): the fit
+ * wanted to go further, and the extension stands in for an effect it does
+ * not describe. */
+int diag_stands_in(const tubedem_model *m, int e);
 
 /* diag_fit.c */
 void diag_fit_init(const diag *d, diag_fit *f);
@@ -105,6 +118,7 @@ typedef struct diag_candidate {
   int round;           /* the round it was last tried in */
   double dbic, rmse, heldout_rmse, z;
   int passed, named;
+  int stand_in; /* 1: a parameter ended on a far bound (diag_stands_in) */
   tubedem_model model;
 } diag_candidate;
 

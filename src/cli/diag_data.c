@@ -52,6 +52,52 @@ static void find_drop(const fit_data *fd, size_t i, diag_features *f)
   }
 }
 
+int diag_drops_modelled(const fit_data *fd, const diag_features *feat, const double *resid)
+{
+  int any = 0;
+  for (size_t i = 0; i < fd->n_tests; i++) {
+    if (!feat[i].drop)
+      continue;
+    any = 1;
+    const fit_test *ft = &fd->tests[i];
+    const double *force = ft->t->force, *r = resid + fit_offset(fd, i);
+    const size_t nl = ft->i_turn + 1, w = nl / 100 < 2 ? 2 : nl / 100;
+    const size_t k = feat[i].i_drop;
+    const size_t lo = k > 2 * w ? k - 2 * w : 0, hi = k + 2 * w < nl ? k + 2 * w : nl - 1;
+    double before = -INFINITY, after = INFINITY;
+    for (size_t j = lo; j <= k && j < nl; j++)
+      before = fmax(before, force[j] - r[j]);
+    for (size_t j = k; j <= hi; j++)
+      after = fmin(after, force[j] - r[j]);
+    if (!(before - after >= 0.5 * (feat[i].drop_from - feat[i].drop_to)))
+      return 0;
+  }
+  return any;
+}
+
+int diag_on_bound(double v, const tubedem_extension_param_info *pi, int *upper)
+{
+  const double tol_hi = 1e-6 * (pi->log_scale ? pi->hi : pi->hi - pi->lo);
+  const double tol_lo = 1e-6 * (pi->log_scale ? pi->lo : pi->hi - pi->lo);
+  *upper = v >= pi->hi - tol_hi;
+  return *upper || v <= pi->lo + tol_lo;
+}
+
+int diag_stands_in(const tubedem_model *m, int e)
+{
+  for (int k = 0; k < tubedem_extension_param_count(e); k++) {
+    tubedem_extension_param_info pi;
+    int upper;
+    if (tubedem_extension_param(e, k, &pi) != TUBEDEM_OK || !diag_on_bound(m->ext[e][k], &pi, &upper))
+      continue;
+    const double b = upper ? pi.hi : pi.lo;
+    const int fraction = pi.lo == 0.0 && pi.hi == 1.0 && !pi.log_scale;
+    if (b != pi.neutral && !fraction)
+      return 1;
+  }
+  return 0;
+}
+
 void diag_features_of(const fit_data *fd, diag_features *feat)
 {
   for (size_t i = 0; i < fd->n_tests; i++) {

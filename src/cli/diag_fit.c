@@ -246,20 +246,73 @@ static void profile_new(diag *d, unsigned fresh, tubedem_model *m, const fit_fac
   static const double g1[5] = {0.1, 0.3, 0.5, 0.7, 0.9}, g2[3] = {0.2, 0.5, 0.8};
   const int npts = nq == 1 ? 5 : 9;
   double *r = cli_malloc(d->fd->n_total * sizeof *r);
-  double best = INFINITY;
-  tubedem_model keep = *m;
-  for (int g = 0; g < npts; g++) {
-    double x[2] = {nq == 1 ? g1[g] : g2[g / 3], g2[g % 3]};
+  tubedem_model without = *m;
+  without.extensions &= ~fresh;
+  const double rss0 = fit_residuals_ex(d->fd, &without, factors, NULL, r, profile);
+  double best = INFINITY, best_active = INFINITY;
+  tubedem_model keep = *m, keep_active = *m;
+  /* a yield moment is looked for where the data put it: below the
+   * smallest moment at a test's peak (F S / 4 at the middle joint of a
+   * three-point test), down to half of it; a grid over its whole range
+   * (0.05 to 500 N m) steps 2.5-fold and can miss the peak's own decade */
+  double yx[5];
+  const int yield_only = fresh == (1u << TUBEDEM_EXT_PRE_PEAK_YIELD);
+  if (yield_only) {
+    double mmin = INFINITY;
+    for (size_t i = 0; i < d->fd->n_tests; i++) {
+      double mp = d->fd->tests[i].peak * d->fd->tests[i].def.span / 4.0;
+      if (mp > 0 && mp < mmin)
+        mmin = mp;
+    }
+    static const double fr[5] = {0.5, 0.65, 0.8, 0.9, 0.97};
+    for (int g = 0; g < 5; g++)
+      yx[g] = isfinite(mmin) && q[0].log_scale
+                  ? fmin(fmax(log(fr[g] * mmin / q[0].lo) / log(q[0].hi / q[0].lo), 0.0), 1.0)
+                  : g1[g];
+  }
+  /* a hinge takes a share h of the rotation past the onset 2 theta_b,
+   * which delays the snap that the current fit placed where the data have
+   * it (a synthetic hinge of 0.35 moved it from 4.8 to past 6 mm: the
+   * start's RSS was 60 times the baseline's), slows the decay after it,
+   * and lowers the force before the peak, which the current fit's earlier
+   * onset had matched. Each h (nine of its range) is tried with the second
+   * phase's angle past theta_b stretched by 1 / (1 - h) and b2 shortened by
+   * (1 - h), which keep the snap and the drop near their place, and the
+   * onset raised by 0 to 12%: on that file the best of these starts had 0.4
+   * of the baseline's RSS, where the hinge alone had 8.6 times it. */
+  static const double g9[9] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
+  static const double onset[5] = {1.0, 1.03, 1.06, 1.09, 1.12};
+  const int hinge = fresh == (1u << TUBEDEM_EXT_PLASTIC_HINGE);
+  const int nscale = hinge ? 5 : 1, ngrid = hinge ? 9 : npts;
+  for (int gg = 0; gg < ngrid * nscale; gg++) {
+    const int g = gg / nscale;
+    double x[2] = {nq == 1 ? (yield_only ? yx[g] : hinge ? g9[g] : g1[g]) : g2[g / 3], g2[g % 3]};
     tubedem_model t;
     fit_apply(q, nq, x, m, &t, NULL);
+    if (hinge) {
+      const double h = t.ext[TUBEDEM_EXT_PLASTIC_HINGE][0], s = onset[gg % nscale];
+      const double tb = t.bending.theta_b * s;
+      t.bending.theta_b2 = tb + (t.bending.theta_b2 - t.bending.theta_b) / (1.0 - h);
+      t.bending.theta_b = tb;
+      t.bending.b2 *= 1.0 - h;
+    }
     double rss = fit_residuals_ex(d->fd, &t, factors, NULL, r, profile);
     if (rss < best) {
       best = rss;
       keep = t;
     }
+    /* a yield moment above every test's peak, or a fracture angle beyond
+     * the travel, changes nothing: a start there is a plateau that no local
+     * search leaves. The best point that changes the curves is kept
+     * instead, unless none does; the local search may still return to the
+     * plateau, where the candidate then changes nothing. */
+    if (rss < best_active && fabs(rss - rss0) > 1e-9 * rss0) {
+      best_active = rss;
+      keep_active = t;
+    }
   }
   free(r);
-  *m = keep;
+  *m = isfinite(best_active) ? keep_active : keep;
 }
 
 static void normalise_factors(const fit_data *fd, fit_factor *f, tubedem_model *m)
@@ -368,9 +421,11 @@ int diag_fit_form(diag *d, const diag_fit *from, unsigned add, int variability, 
   unsigned fresh = add & ~FIT_RIG_EXTS & ~(1u << TUBEDEM_EXT_SPECIMEN_VARIABILITY);
   profile_new(d, fresh, &out->model, out->factors, profile);
   if (variability || out->variability) {
-    /* new factors: twice over each test and the shared parameters; held
-     * factors while another candidate is screened; once over when refined */
-    int rounds = !out->factors ? 2 : d->screening ? 0 : 1;
+    /* new factors: twice over each test and the shared parameters; once
+     * over when another candidate is added (held factors fitted for a model
+     * without it hide what it does: a yield moment changes every test's
+     * peak, which the factors had been bent to give) */
+    int rounds = !out->factors ? 2 : 1;
     out->variability = 1;
     if (!out->factors) {
       out->factors = cli_malloc(fd->n_tests * sizeof *out->factors);

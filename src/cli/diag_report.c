@@ -103,11 +103,8 @@ static int bounds_hit(const tubedem_model *m, unsigned named, bound_hit *hit)
       tubedem_extension_param_info pi;
       if (tubedem_extension_param(e, k, &pi) != TUBEDEM_OK)
         continue;
-      double v = m->ext[e][k];
-      double tol_hi = 1e-6 * (pi.log_scale ? pi.hi : pi.hi - pi.lo);
-      double tol_lo = 1e-6 * (pi.log_scale ? pi.lo : pi.hi - pi.lo);
-      int upper = v >= pi.hi - tol_hi;
-      if (upper || v <= pi.lo + tol_lo)
+      int upper;
+      if (diag_on_bound(m->ext[e][k], &pi, &upper))
         hit[n++] = (bound_hit){e, k, upper, pi};
     }
   }
@@ -210,6 +207,7 @@ void diag_print(FILE *f, const diag *d, const diag_outcome *o, const char *file,
     fprintf(f, "  %-21s %5d %10.4g %10.1f %11.4g %7.2g  %s\n", tubedem_extension_name(e), c->round,
             c->rmse, c->dbic, c->heldout_rmse, c->z,
             c->named                      ? "NAMED"
+            : c->stand_in                 ? "on a bound of its range: a stand-in"
             : c->dbic < -10 && !c->passed ? "held-out: no better"
                                           : "");
   }
@@ -430,7 +428,8 @@ int diag_json(const char *path, const diag *d, const diag_outcome *o, const char
       json_number(f, c->heldout_rmse);
       tubedem_file_printf(f, ", \"heldout_z\": ");
       json_number(f, c->z);
-      tubedem_file_printf(f, ", \"named\": %s", c->named ? "true" : "false");
+      tubedem_file_printf(f, ", \"named\": %s, \"stand_in\": %s", c->named ? "true" : "false",
+                          c->stand_in ? "true" : "false");
       if (c->dbic < -10) {
         tubedem_file_printf(f, ", \"parameters\": ");
         json_model(f, &c->model, "      ");

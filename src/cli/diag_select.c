@@ -88,7 +88,8 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
   for (int round = 1; round <= max_causes && systematic; round++) {
     out->rounds = round;
     /* screening: each candidate on top of the current model with a third
-     * of the budget; the three that lower the BIC most get the rest */
+     * of the budget and half the Levenberg-Marquardt steps; the three that lower
+     * the BIC most get the rest */
     const int full = d->ext_evals, full_lm = d->lm_iters;
     d->ext_evals = full / 3 > 12 ? full / 3 : 12;
     d->lm_iters = full_lm / 2 > 1 ? full_lm / 2 : 1;
@@ -98,6 +99,21 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
       diag_candidate *c = &out->cand[e];
       if (c->skipped || (out->named & (1u << e)))
         continue;
+      /* a candidate that did not lower the BIC at all on top of a model
+       * that lacked one cause will not on top of the model that has it:
+       * after the first round only those that helped somewhat are tried
+       * again (a third of the work of a later round on the real files) */
+      if (round > 1 && !(c->dbic < 0))
+        continue;
+      /* a fracture is a drop the model does not make; where its own
+       * buckle snaps through at every drop the data show, a fracture could
+       * only rescale what follows, and stood in for a plastic hinge's lower
+       * post-buckling force on synthetic files */
+      if (e == TUBEDEM_EXT_FRACTURE && cur.resid && diag_drops_modelled(fd, d->feat, cur.resid)) {
+        c->skipped = "the model's own buckle snaps through at every force drop the data show: a "
+                     "fracture would only rescale what follows";
+        continue;
+      }
       cli_progress("tubedem diagnose: round %d, candidate %s\n", round, tubedem_extension_name(e));
       int var = e == TUBEDEM_EXT_SPECIMEN_VARIABILITY;
       if (diag_fit_form(d, &cur, var ? 0 : 1u << e, var, &trial[e], tubedem_extension_name(e)))
@@ -145,6 +161,13 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
         c->heldout_rmse = trial[e].heldout_rmse;
         ok = diag_heldout_better(d, &cur, &trial[e], &c->z);
       }
+      /* a candidate whose own parameter ends on a far bound of its range
+       * is not named: it stands in for another effect (seating at its 100
+       * N took up what an unconverged hinge left; on real data seating at
+       * its bound took a toe that was not one) */
+      c->stand_in = e != TUBEDEM_EXT_SPECIMEN_VARIABILITY && diag_stands_in(&trial[e].model, e);
+      if (c->stand_in)
+        ok = 0;
       c->passed = ok;
       c->model = trial[e].model;
       if (ok && (best < 0 || trial[e].bic < trial[best].bic))
