@@ -44,7 +44,7 @@ static const ext_row rows[TUBEDEM_EXT_COUNT] = {
      "the material yields before the tube buckles, rounding the rise and lowering the peak "
      "below what elastic bending up to the buckle gives",
      1,
-     {{"yield_moment_Nm", 1.0, 0.05, 500.0, 500.0, 1}}},
+     {{"yield_moment_Nm", 1.0, 1e-3, 500.0, 500.0, 1}}},
     {"support_friction",
      "the supports hold the tube with another friction coefficient than the header's, which "
      "changes the support reactions' horizontal part",
