@@ -49,7 +49,7 @@ def main():
         with open(bad, "w") as f:
             f.write("# tubedem-measurement 1\n# outer_diameter_mm = 16\n# wall_mm = 9\n")
         rc, _, err = run("diagnose", bad)
-        check(rc == 1 and "bad.csv:3:" in err and "thinner" in err, "malformed file: line named: " + err)
+        check(rc == 1 and "bad.csv:3:" in err and "at most the outer radius" in err, "malformed file: line named: " + err)
         out = os.path.join(d, "sim.csv")
         rc, _, err = run("bend", "--table2", "6", "--travel", "1", "--quiet", "-o", out)
         check(rc == 0, "bend from options: " + err)

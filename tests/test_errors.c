@@ -224,8 +224,8 @@ static void test_bad_defs(void **unused)
 
     /* geometry */
     d = good;
-    d.wall = d.outer_radius; /* no bore left */
-    expect_def_fails(law, &d, "wall = 0.00412", "outer_radius");
+    d.wall = 1.01 * d.outer_radius; /* thicker than a solid rod */
+    expect_def_fails(law, &d, "wall = 0.0041612", "outer_radius");
     d.wall = 0.006;
     expect_def_fails(law, &d, "wall = 0.006", NULL);
     d.wall = 0;

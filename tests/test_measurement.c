@@ -218,10 +218,10 @@ static const bad_case bad_cases[] = {
     {"empty value", HEAD "# poisson =\n" COLS "a,200,1,0,0,0\n", 8, "empty value"},
     {"repeated key", HEAD "# wall_mm = 1\n" COLS "a,200,1,0,0,0\n", 8, "repeats"},
     {"wall thicker than radius",
-     "# tubedem-measurement 1\n# outer_diameter_mm = 16\n# wall_mm = 8\n"
+     "# tubedem-measurement 1\n# outer_diameter_mm = 16\n# wall_mm = 8.01\n"
      "# youngs_modulus_Pa = 3.38e9\n# mass_per_m_kg = 0.094\n# support_radius_mm = 10\n"
      "# plunger_radius_mm = 10\n" COLS "a,200,1,0,0,0\n",
-     3, "thinner than the outer radius"},
+     3, "at most the outer radius"},
     {"missing column", HEAD "test,span_mm,rate_mm_s,displacement_mm\na,200,1,0\n", 8,
      "no column 'force_N'"},
     {"repeated column", HEAD "test,span_mm,rate_mm_s,force_N,displacement_mm,force_N\n", 8,
@@ -557,12 +557,23 @@ static void test_per_test_columns(void **state)
       "# youngs_modulus_Pa = 1.8e8\n# mass_per_m_kg = 0.008\n# support_radius_mm = 2.5\n"
       "# plunger_radius_mm = 2.5\n"
       "test,span_mm,rate_mm_s,displacement_mm,force_N,wall_mm,preload_N\n"
-      "s1,17,0.0167,0.0,0.37,1.65,0.3\n";
+      "s1,17,0.0167,0.0,0.37,1.66,0.3\n";
   tubedem_measurement *x = NULL;
   assert_int_equal(tubedem_measurement_parse(thick, strlen(thick), "t.csv", &x, &err),
                    TUBEDEM_E_PARSE);
   assert_non_null(strstr(err.message, "t.csv:9:"));
   assert_non_null(strstr(err.message, "wall_mm"));
+  /* a wall of exactly the radius is a solid rod (a root, a fibre), accepted */
+  static const char *const solid =
+      "# tubedem-measurement 1\n# outer_diameter_mm = 3.939\n# wall_mm = 1.9695\n"
+      "# youngs_modulus_Pa = 1.1e8\n# mass_per_m_kg = 0.012\n# support_radius_mm = 2.5\n"
+      "# plunger_radius_mm = 2.5\n"
+      "test,span_mm,rate_mm_s,displacement_mm,force_N\n"
+      "s1,17,0.0167,0.0,0.37\n";
+  if (tubedem_measurement_parse(solid, strlen(solid), "s.csv", &x, &err) != TUBEDEM_OK)
+    fail_msg("a solid rod refused: %s", err.message);
+  tubedem_measurement_destroy(x);
+  x = NULL;
   static const char *const neg =
       "# tubedem-measurement 1\n# outer_diameter_mm = 3.3\n# wall_mm = 1.6\n"
       "# youngs_modulus_Pa = 1.8e8\n# mass_per_m_kg = 0.008\n# support_radius_mm = 2.5\n"

@@ -65,7 +65,7 @@ extern "C" {
 typedef struct tubedem_joint_def {
   size_t struct_size;    /* sizeof(tubedem_joint_def), set by _init */
   double outer_radius;   /* r = D/2, m, > 0; the springs sit at this radius. Default 0.005 */
-  double wall;           /* t, m, 0 < t < r. Default 0.0005 */
+  double wall;           /* t, m, 0 < t <= r (r: a solid rod). Default 0.0005 */
   double segment_length; /* S, m, > 0 (Eqs. 5-6). Default 0.03 */
   int n_springs;         /* N, springs per joint; the law says which N it accepts. Default 20 */
   double k_trans;        /* N/m, >= 0: disk-centre spring. Default 0 */
@@ -81,7 +81,7 @@ typedef struct tubedem_joint_def {
 TUBEDEM_API tubedem_status tubedem_joint_def_init(tubedem_joint_def *def, size_t struct_size);
 
 /* Validate a def on its own (not against a law): finite, positive radius and
- * segment length, 0 < wall < radius, N >= 1, non-negative springs. */
+ * segment length, 0 < wall <= radius, N >= 1, non-negative springs. */
 TUBEDEM_API tubedem_status tubedem_joint_def_check(const tubedem_joint_def *def,
                                                    tubedem_error *err);
 

@@ -11,7 +11,7 @@
  *
  * Reading is all or nothing: any malformed input (a bad first line, a
  * missing or repeated key, a value that is not a plain decimal number, NaN or
- * infinity, an empty field, a wall not thinner than the radius, a missing
+ * infinity, an empty field, a wall thicker than the radius, a missing
  * column, a row with the wrong number of fields, a test whose rows are not
  * contiguous or not in time order, span or rate changing within a test, a
  * last line cut short, a control character in a text value, a line after
@@ -78,7 +78,7 @@ typedef struct tubedem_measurement_test {
    * force under which the machine zeroed its displacement (the fit then
    * starts the model's curve there instead of estimating it). */
   double outer_diameter; /* m, > 0 */
-  double wall;           /* m, 0 < wall < outer_diameter / 2 */
+  double wall;           /* m, 0 < wall <= outer_diameter / 2 (equal: solid) */
   double youngs_modulus; /* Pa, > 0 */
   double tube_length;    /* m, > span */
   double preload;        /* N, >= 0 */
@@ -95,7 +95,7 @@ typedef struct tubedem_measurement {
   size_t struct_size;        /* sizeof(tubedem_measurement) */
   char *material;            /* free text or NULL, owned */
   double outer_diameter;     /* m, > 0 (outer_diameter_mm, required) */
-  double wall;               /* m, 0 < wall < outer_diameter / 2 (wall_mm, required) */
+  double wall;               /* m, 0 < wall <= outer_diameter / 2 (wall_mm, required) */
   double youngs_modulus;     /* Pa, > 0 (youngs_modulus_Pa, required) */
   double poisson;            /* -1 < nu < 0.5 (poisson, default 0.3) */
   double mass_per_length;    /* kg/m, > 0 (mass_per_m_kg, required) */

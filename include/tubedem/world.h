@@ -139,7 +139,7 @@ enum {
 typedef struct tubedem_tube_def {
   size_t struct_size;      /* sizeof(tubedem_tube_def), set by _init */
   double outer_diameter;   /* D, m, > 0. Default 0.00824 (copper, Table 1) */
-  double wall;             /* t, m, 0 < t < D/2. Default 0.00064 */
+  double wall;             /* t, m, 0 < t <= D/2 (D/2: a solid rod). Default 0.00064 */
   double length;           /* L, m, > 0. Default 0.2 */
   int n_segments;          /* >= 1. Default 7 (the paper's) */
   int n_springs;           /* N per joint, as the law accepts. Default 20 */

@@ -390,8 +390,8 @@ static const char *header_range_error(int k, double v, const tubedem_measurement
   case K_WALL:
     if (!(v > 0))
       return "a value > 0";
-    if (m->outer_diameter > 0 && !(v < 0.5 * m->outer_diameter))
-      return "a wall thinner than the outer radius (outer_diameter_mm / 2)";
+    if (m->outer_diameter > 0 && !(v <= 0.5 * m->outer_diameter))
+      return "a wall at most the outer radius (outer_diameter_mm / 2; equal: a solid rod)";
     return NULL;
   case K_POISSON:
     return (v > -1 && v < 0.5) ? NULL : "-1 < value < 0.5";
@@ -409,10 +409,11 @@ static const char *per_test_error(const tubedem_measurement *m, size_t i)
   const double D = tubedem_measurement_get_outer_diameter(m, i);
   if (!isnan(t->outer_diameter) && !(isfinite(t->outer_diameter) && t->outer_diameter > 0))
     return "outer_diameter_mm: expected a finite value > 0";
-  if (!isnan(t->wall) && !(isfinite(t->wall) && t->wall > 0 && t->wall < 0.5 * D))
-    return "wall_mm: expected a wall thinner than the outer radius (outer_diameter_mm / 2)";
-  if (isnan(t->wall) && !(m->wall < 0.5 * D))
-    return "outer_diameter_mm: expected more than twice the header's wall_mm";
+  if (!isnan(t->wall) && !(isfinite(t->wall) && t->wall > 0 && t->wall <= 0.5 * D))
+    return "wall_mm: expected a wall at most the outer radius (outer_diameter_mm / 2; equal: a "
+           "solid rod)";
+  if (isnan(t->wall) && !(m->wall <= 0.5 * D))
+    return "outer_diameter_mm: expected at least twice the header's wall_mm";
   if (!isnan(t->youngs_modulus) && !(isfinite(t->youngs_modulus) && t->youngs_modulus > 0))
     return "youngs_modulus_Pa: expected a finite value > 0";
   if (!isnan(t->tube_length) && !(isfinite(t->tube_length) && t->tube_length > t->span))

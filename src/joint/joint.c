@@ -64,10 +64,10 @@ tubedem_status tubedem_joint_def_check(const tubedem_joint_def *def, tubedem_err
                              def->struct_size, TD_JOINT_DEF_V1_SIZE);
   TD_TRY(td_check_pos(err, "outer_radius", def->outer_radius, "m"));
   TD_TRY(td_check_pos(err, "wall", def->wall, "m"));
-  if (!(def->wall < def->outer_radius))
+  if (!(def->wall <= def->outer_radius))
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
-                             "wall = %g m: expected less than outer_radius = %g m (a wall thicker "
-                             "than the radius leaves no bore)",
+                             "wall = %g m: expected at most outer_radius = %g m (equal: a solid "
+                             "rod, which does not flatten)",
                              def->wall, def->outer_radius);
   TD_TRY(td_check_pos(err, "segment_length", def->segment_length, "m"));
   if (def->n_springs < 1)

@@ -47,10 +47,10 @@ static tubedem_status check_tube_def(const tubedem_tube_def *d, tubedem_error *e
                              d->struct_size, sizeof *d);
   TD_TRY(td_check_pos(err, "outer_diameter", d->outer_diameter, "m"));
   TD_TRY(td_check_pos(err, "wall", d->wall, "m"));
-  if (!(d->wall < 0.5 * d->outer_diameter))
+  if (!(d->wall <= 0.5 * d->outer_diameter))
     return tubedem_error_set(err, TUBEDEM_E_INVALID,
-                             "wall = %g m: expected less than the radius %g m", d->wall,
-                             0.5 * d->outer_diameter);
+                             "wall = %g m: expected at most the radius %g m (equal: a solid rod)",
+                             d->wall, 0.5 * d->outer_diameter);
   TD_TRY(td_check_pos(err, "length", d->length, "m"));
   if (d->n_segments < 1 || d->n_segments > 1000000)
     return tubedem_error_set(err, TUBEDEM_E_INVALID, "n_segments = %d: expected 1 to 1000000",
