@@ -420,6 +420,76 @@ static void test_bulk_scene_restart(void **st)
   remove(path);
 }
 
+/* Every number a loaded state hands to the world must be finite: a NaN
+ * written at each 8-byte offset of a state blob in turn (segments, forces,
+ * joint outputs, machine elements, contacts, and fields that are not
+ * doubles) is refused, or, where it lands in a law's own opaque state or in
+ * bits that are not a double, loaded with every segment, joint output,
+ * element and contact still finite. */
+static int all_finite(const double *v, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (!isfinite(v[i]))
+      return 0;
+  return 1;
+}
+
+static void test_nan_anywhere_refused(void **st)
+{
+  (void)st;
+  mini_pile p;
+  mini_pile_make(&p, 1, 0.0);
+  TH_ASSERT_OK(tubedem_world_step(p.world, 200));
+  assert_true(tubedem_world_get_contact_count(p.world) > 0);
+  size_t n = 0;
+  unsigned char *good = mini_pile_state(p.world, &n);
+  unsigned char *bad = malloc(n);
+  assert_non_null(bad);
+  const double nan = NAN;
+  size_t refused = 0;
+  /* every 4 bytes: the blob's doubles need not sit at multiples of 8 */
+  for (size_t at = 0; at + sizeof nan <= n; at += 4) {
+    memcpy(bad, good, n);
+    memcpy(bad + at, &nan, sizeof nan);
+    tubedem_error err;
+    if (tubedem_world_load_state(p.world, bad, n, &err) != TUBEDEM_OK) {
+      refused++;
+      continue;
+    }
+    for (int t = 0; t < p.n_tubes; t++) {
+      tubedem_body_state seg[7];
+      tubedem_joint_output jo[6]; /* mini_pile's tubes: the paper's seven segments */
+      TH_ASSERT_OK(tubedem_tube_get_segments(p.world, p.tubes[t], seg, 7));
+      TH_ASSERT_OK(tubedem_tube_get_joints(p.world, p.tubes[t], jo, 6));
+      if (!all_finite((const double *)seg, sizeof seg / (sizeof(double))) ||
+          !all_finite((const double *)jo, sizeof jo / (sizeof(double))))
+        fail_msg("a NaN at byte %zu of %zu was loaded into tube %d", at, n, t);
+    }
+    for (uint32_t e = 0; e < 2; e++) {
+      tubedem_body_state es;
+      TH_ASSERT_OK(tubedem_element_get_state(p.world, (tubedem_element_id){e, 1}, &es));
+      if (!all_finite((const double *)&es, sizeof es / sizeof(double)))
+        fail_msg("a NaN at byte %zu was loaded into element %u", at, (unsigned)e);
+    }
+    size_t nc = tubedem_world_get_contact_count(p.world);
+    tubedem_contact_record *cr = calloc(nc ? nc : 1, sizeof *cr);
+    assert_non_null(cr);
+    TH_ASSERT_OK(tubedem_world_get_contacts(p.world, cr, nc));
+    for (size_t c = 0; c < nc; c++)
+      if (!all_finite(cr[c].point, 3) || !all_finite(cr[c].normal, 3) ||
+          !all_finite(cr[c].force, 3) || !isfinite(cr[c].overlap))
+        fail_msg("a NaN at byte %zu was loaded into contact %zu", at, c);
+    free(cr);
+  }
+  /* a NaN on a double's place is refused: one offset in two of the blob's
+   * doubles, which are nearly all of it (3501 of 7011 offsets here) */
+  assert_true((double)refused > 0.45 * (double)(n / 4));
+  TH_ASSERT_OK(tubedem_world_load_state(p.world, good, n, NULL));
+  free(bad);
+  free(good);
+  mini_pile_free(&p);
+}
+
 int main(int argc, char **argv)
 {
   (void)argc;
@@ -431,6 +501,7 @@ int main(int argc, char **argv)
       cmocka_unit_test(test_other_material_refused),
       cmocka_unit_test(test_user_bytes),
       cmocka_unit_test(test_bulk_scene_restart),
+      cmocka_unit_test(test_nan_anywhere_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

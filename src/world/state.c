@@ -4,6 +4,7 @@
  * its layout, the fingerprint of what the defs determine, and a load that
  * checks everything before it changes anything.
  */
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -133,6 +134,18 @@ static void write_state(const tubedem_world *w, td_writer *wr)
 }
 
 /* Contact i of a blob's list (checked to be there) as the world keeps it. */
+/* 1 when the n doubles at p (unaligned) are all finite. */
+static int doubles_finite(const unsigned char *p, size_t n)
+{
+  for (size_t i = 0; i < n; i++) {
+    double v;
+    memcpy(&v, p + i * sizeof v, sizeof v);
+    if (!isfinite(v))
+      return 0;
+  }
+  return 1;
+}
+
 static td_contact read_contact(const unsigned char *list, size_t i)
 {
   const unsigned char *q = list + i * TD_STATE_CONTACT_BYTES;
@@ -329,6 +342,16 @@ tubedem_status tubedem_world_load_state(tubedem_world *w, const void *buf, size_
                          "speed, spin or position, or not a unit rotation",
                          i);
   }
+  /* and so must every other number the world would compute with: joint
+   * outputs (forces carried into the next kick), machine elements, contacts */
+  if (!doubles_finite(rd.p + at_jout, w->n_joint * (sizeof(tubedem_joint_output) / sizeof(double))))
+    return state_error(w, err, "world state: a joint output is not finite");
+  for (size_t e = 0; e < w->n_elements; e++)
+    if (!doubles_finite(rd.p + at_el + e * el_rec, el_rec / sizeof(double)))
+      return state_error(w, err, "world state: machine element %zu is not finite", e);
+  for (size_t c = 0; c < nc; c++)
+    if (!doubles_finite(rd.p + at_c + c * TD_STATE_CONTACT_BYTES + 2 * sizeof(int32_t), 11))
+      return state_error(w, err, "world state: contact %zu is not finite", c);
   for (size_t c = 0; c < nc; c++) {
     int32_t a, b;
     memcpy(&a, rd.p + at_c + c * TD_STATE_CONTACT_BYTES, sizeof a);
