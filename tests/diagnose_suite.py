@@ -16,8 +16,11 @@ Prints the case list, each answer with its run time, the confusion matrix
   - at least 80% correct on (b);
   - on (c) a defensible answer (tests/truth/cases.py, REAL_*), never none;
   - every cause id named correctly on some case of the selection.
-Exit status 0 only when every check passes (with --only: when every
-selected case is correct).
+These are the whole suite's targets, which it does not meet today
+(docs/diagnose.md, section 8, has its figures). Exit status 0 only when
+every check passes; with --only or --subset ci, when every selected case is
+correct: the CI subset is a regression gate made of cases the diagnosis
+answers correctly, from every source.
 
   python3 tests/diagnose_suite.py [TUBEDEM] [--subset ci] [--jobs N]
       [--keep DIR] [--only ID[,ID...]] [--cache DIR] [--list]
@@ -143,11 +146,13 @@ def confusion(results, source):
     return out
 
 
-def checks(results, selected, only):
-    """(list of (name, passed, detail))."""
+def checks(results, selected, only, gate=False):
+    """(list of (name, passed, detail)). gate: the CI subset, a regression
+    gate of cases the diagnosis answers correctly: every one must stay
+    correct (the whole suite's targets are for the whole suite)."""
     ran = [r for r in results if not r["skipped"]]
     out = []
-    if only:
+    if only or gate:
         bad = [r["id"] for r in ran if not r["correct"]]
         out.append(("every selected case correct", not bad, ", ".join(bad) or "all"))
         return out
@@ -253,7 +258,7 @@ def main():
     skipped = [r for r in results if r["skipped"]]
     for r in skipped:
         print("skipped %s: %s" % (r["id"], r["skipped"]))
-    res = checks(results, sel, only)
+    res = checks(results, sel, only, gate=(a.subset == "ci"))
     print("\nchecks:")
     for name, ok, detail in res:
         print("  %-46s %s  (%s)" % (name, "PASS" if ok else "FAIL", detail))

@@ -86,9 +86,9 @@ int diag_drops_modelled(const fit_data *fd, const diag_features *feat, const dou
  * *upper: which one. */
 int diag_on_bound(double v, const tubedem_extension_param_info *pi, int *upper);
 /* 1 when a parameter of extension e in m sits on a bound that is neither
- * its neutral value nor an end of a fraction (a range 0 to 1): the fit
- * wanted to go further, and the extension stands in for an effect it does
- * not describe. */
+ * its neutral value, nor an end of a fraction (a range 0 to 1), nor the
+ * sharpest seating toe (a plain gap): the fit wanted to go further, and
+ * the extension stands in for an effect it does not describe. */
 int diag_stands_in(const tubedem_model *m, int e);
 
 /* diag_fit.c */

@@ -92,7 +92,11 @@ int diag_stands_in(const tubedem_model *m, int e)
       continue;
     const double b = upper ? pi.hi : pi.lo;
     const int fraction = pi.lo == 0.0 && pi.hi == 1.0 && !pi.log_scale;
-    if (b != pi.neutral && !fraction)
+    /* a seating toe taken up at its least force is a plain gap (zero
+     * force, then the curve): a limit of the shape, not a strength that
+     * wanted more */
+    const int sharp_gap = e == TUBEDEM_EXT_SEATING && k == 1 && !upper;
+    if (b != pi.neutral && !fraction && !sharp_gap)
       return 1;
   }
   return 0;
