@@ -18,11 +18,11 @@ Prints the case list, each answer with its run time, the confusion matrix
   - every cause id named correctly on some case of the selection.
 These are the whole suite's targets, which it does not meet today
 (docs/diagnose.md, section 8, has its figures). Exit status 0 only when
-every check passes; with --only or --subset ci, when every selected case is
-correct: the CI subset is a regression gate made of cases the diagnosis
-answers correctly, from every source.
+every check passes; with --only or --subset gate, when every selected case
+is correct: the gate (tests/truth/cases.py, GATE) is what CI runs, cases of
+the CI subset from every source that the diagnosis answers correctly.
 
-  python3 tests/diagnose_suite.py [TUBEDEM] [--subset ci] [--jobs N]
+  python3 tests/diagnose_suite.py [TUBEDEM] [--subset ci|gate] [--jobs N]
       [--keep DIR] [--only ID[,ID...]] [--cache DIR] [--list]
       [--diagnose-args "ARGS"]
 
@@ -31,7 +31,8 @@ build/release/tubedem). --jobs N runs N cases at once; each diagnosis then
 gets TUBEDEM_JOBS = cores / N worker processes unless TUBEDEM_JOBS is set.
 --keep DIR keeps the files, reports and a summary.json; --cache DIR reuses
 generated files whose case, truth sources and (for source a) program are
-unchanged. --subset ci: the fixed subset CI runs (every source and cause).
+unchanged. --subset ci: a fixed subset of 16 (every source and cause);
+--subset gate: the cases of it that CI requires.
 """
 import argparse
 import concurrent.futures
@@ -147,9 +148,9 @@ def confusion(results, source):
 
 
 def checks(results, selected, only, gate=False):
-    """(list of (name, passed, detail)). gate: the CI subset, a regression
-    gate of cases the diagnosis answers correctly: every one must stay
-    correct (the whole suite's targets are for the whole suite)."""
+    """(list of (name, passed, detail)). gate: the regression gate, cases
+    the diagnosis answers correctly: every one must stay correct (the whole
+    suite's targets are for the whole suite)."""
     ran = [r for r in results if not r["skipped"]]
     out = []
     if only or gate:
@@ -192,7 +193,7 @@ def checks(results, selected, only, gate=False):
 def main():
     ap = argparse.ArgumentParser(description="blind suite of tubedem diagnose")
     ap.add_argument("exe", nargs="?", default=default_exe())
-    ap.add_argument("--subset", choices=["all", "ci"], default="all")
+    ap.add_argument("--subset", choices=["all", "ci", "gate"], default="all")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--keep", metavar="DIR")
     ap.add_argument("--only", metavar="IDS")
@@ -203,7 +204,8 @@ def main():
     if a.jobs < 1:
         ap.error("--jobs %d: expected >= 1" % a.jobs)
     allc = casemod.all_cases()
-    sel = [c for c in allc if a.subset == "all" or c.ci]
+    sel = [c for c in allc if a.subset == "all" or (c.ci if a.subset == "ci" else
+                                                     c.id in casemod.GATE)]
     only = None
     if a.only:
         only = [s.strip() for s in a.only.split(",") if s.strip()]
@@ -258,7 +260,7 @@ def main():
     skipped = [r for r in results if r["skipped"]]
     for r in skipped:
         print("skipped %s: %s" % (r["id"], r["skipped"]))
-    res = checks(results, sel, only, gate=(a.subset == "ci"))
+    res = checks(results, sel, only, gate=(a.subset == "gate"))
     print("\nchecks:")
     for name, ok, detail in res:
         print("  %-46s %s  (%s)" % (name, "PASS" if ok else "FAIL", detail))

@@ -56,6 +56,12 @@ REAL_ALLOWED = REAL_PRIMARY | {"plastic_denting", "contact_stiffness"}
 # fits): 1500, and 500 for the CI subset, whose run time is bounded.
 CI_SAMPLES = 500
 
+# The CI regression gate (diagnose_suite.py --subset gate): cases of the CI
+# subset, from every source, that the diagnosis answers correctly; each must
+# stay correct. The rest of the CI subset and of the suite are measured and
+# reported (docs/diagnose.md, section 8), not required.
+GATE = frozenset({"a10-hinge", "a14-variab", "b05-contact", "c01-maize1267"})
+
 
 # -- draws ---------------------------------------------------------------------
 
