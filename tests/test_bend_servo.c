@@ -33,6 +33,9 @@ static void test_restless_tube_ends(void **st)
   d.max_travel = 0.051;
   d.sample_travel = 1e-4;
   assert_int_equal(tubedem_bend_def_accelerate(&d), TUBEDEM_OK);
+  /* the scale of 1000 the accelerated mode used before it capped slow
+   * tubes (test_accelerate_scale): at it this tube does slide through */
+  d.tube.inertia_scale = 1000.0;
   enum { CAP = 1000 };
   tubedem_bend_sample *s = calloc(CAP, sizeof *s);
   assert_non_null(s);

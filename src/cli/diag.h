@@ -58,7 +58,6 @@ typedef struct diag {
   int ext_evals;       /* a candidate's local budget */
   int ho_evals;        /* a held-out refit's budget (Nelder-Mead evaluations) */
   int lm_iters;        /* Levenberg-Marquardt steps after a candidate's local run */
-  int screening;       /* 1 while candidates are screened: specimen factors held */
   int n_groups;        /* held-out groups (0: none possible) */
   int *group;          /* per test */
   const char *scheme;  /* how the groups were formed */

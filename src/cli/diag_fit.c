@@ -357,21 +357,12 @@ static void factors_from_data(const diag *d, const tubedem_model *m, fit_factor 
 }
 
 /* Specimen factors: each test's two factors alone (its own runs only),
- * then the shared parameters with the factors held, twice over. */
+ * then the shared parameters with the factors held; `rounds` times. */
 static void fit_factors(diag *d, const fit_param *p, int n, diag_fit *f, int rounds,
                         const char *what)
 {
   fit_data *fd = d->fd;
   int *mask = cli_calloc(fd->n_tests, sizeof *mask);
-  if (rounds == 0) {
-    /* the factors held: the shared parameters alone */
-    fit_options o = d->opt;
-    o.factors = f->factors;
-    o.profile = f->exts & FIT_RIG_EXTS;
-    o.local_evals = d->ext_evals;
-    o.lm_iters = d->lm_iters;
-    fit_run(fd, p, n, &f->model, &o, 0, what);
-  }
   for (int round = 0; round < rounds; round++) {
     for (size_t i = 0; i < fd->n_tests; i++) {
       fit_param q[2];

@@ -93,7 +93,6 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
     const int full = d->ext_evals, full_lm = d->lm_iters;
     d->ext_evals = full / 3 > 12 ? full / 3 : 12;
     d->lm_iters = full_lm / 2 > 1 ? full_lm / 2 : 1;
-    d->screening = 1;
     int tried[TUBEDEM_EXT_COUNT], nt_ = 0;
     for (int e = 0; e < TUBEDEM_EXT_COUNT; e++) {
       diag_candidate *c = &out->cand[e];
@@ -126,7 +125,6 @@ int diag_run(diag *d, unsigned allowed, int max_causes, diag_outcome *out)
     }
     d->ext_evals = full;
     d->lm_iters = full_lm;
-    d->screening = 0;
     for (int a = 1; a < nt_; a++)
       for (int b = a; b > 0 && out->cand[tried[b]].dbic < out->cand[tried[b - 1]].dbic; b--) {
         int t = tried[b];
